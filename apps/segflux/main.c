@@ -1,0 +1,59 @@
+/* segflux command-line entry point: dispatches to the subcommands listed below. This is the
+ * only code in segflux that prints final errors and calls exit. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "commands.h"
+#include "segflux/core.h"
+#include "segflux/version.h"
+
+static const sf_command commands[] = {
+    {"run", "run a DEM simulation from an INI configuration", sf_cmd_run},
+};
+static const int ncommands = (int)(sizeof commands / sizeof commands[0]);
+
+int sf_app_fail(void) {
+  fprintf(stderr, "segflux: error: %s\n", sf_error_message());
+  if (getenv("SEGFLUX_DEBUG")) fprintf(stderr, "segflux: (recorded at %s)\n", sf_error_where());
+  return 1;
+}
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "segflux %s - granular segregation toolkit (DEM, coarse-graining, analysis, continuum)\n\n"
+          "usage: segflux <command> [options]\n\ncommands:\n",
+          SF_VERSION_STRING);
+  for (int i = 0; i < ncommands; i++) fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+  fprintf(out, "  %-10s %s\n", "help", "show this help, or 'segflux help <command>'");
+  fprintf(out, "\noptions:\n  --version  print the version\n  --help     show this help\n");
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const char *cmd = argv[1];
+  if (!strcmp(cmd, "--version") || !strcmp(cmd, "version")) {
+    printf("segflux %s\n", SF_VERSION_STRING);
+    return 0;
+  }
+  if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
+    if (argc >= 3) {
+      for (int i = 0; i < ncommands; i++)
+        if (!strcmp(argv[2], commands[i].name)) {
+          char *hargv[] = {argv[2], "--help", NULL};
+          return commands[i].run(2, hargv);
+        }
+      fprintf(stderr, "segflux: error: unknown command '%s'\n", argv[2]);
+      return 2;
+    }
+    usage(stdout);
+    return 0;
+  }
+  for (int i = 0; i < ncommands; i++)
+    if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
+  fprintf(stderr, "segflux: error: unknown command '%s' (try 'segflux help')\n", cmd);
+  return 2;
+}

@@ -1,0 +1,27 @@
+# Every tests/<label>/*.c is one test program, labelled by its directory. Programs print one
+# PASS/FAIL line per check and exit non-zero on any failure. Shell tests (*.sh) in the same
+# directories are run with bash and get the segflux binary and source dir as arguments.
+file(GLOB SEGFLUX_TEST_DIRS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
+foreach(dir ${SEGFLUX_TEST_DIRS})
+  if(NOT IS_DIRECTORY ${dir})
+    continue()
+  endif()
+  get_filename_component(label ${dir} NAME)
+  file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.c)
+  foreach(src ${srcs})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${label}_${name} ${src})
+    target_include_directories(${label}_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(${label}_${name} PRIVATE segflux_lib)
+    segflux_warnings(${label}_${name})
+    add_test(NAME ${label}_${name} COMMAND ${label}_${name})
+    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label}
+      ENVIRONMENT "SEGFLUX_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEGFLUX_BIN=$<TARGET_FILE:segflux>")
+  endforeach()
+  file(GLOB shs CONFIGURE_DEPENDS ${dir}/*.sh)
+  foreach(sh ${shs})
+    get_filename_component(name ${sh} NAME_WE)
+    add_test(NAME ${label}_${name} COMMAND bash ${sh} $<TARGET_FILE:segflux> ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label})
+  endforeach()
+endforeach()

@@ -1,0 +1,73 @@
+/* segflux core: status codes and error recording, logging, timers, atomic file output.
+ *
+ * Every fallible function returns an sf_status. On failure it records a message (with the
+ * source file and line of the place that detected it) through SF_ERROR; callers propagate
+ * with SF_CHECK. Only apps/ prints the final message and exits. */
+#ifndef SEGFLUX_CORE_H
+#define SEGFLUX_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+typedef enum sf_status {
+  SF_OK = 0,
+  SF_ENOMEM,     /* allocation failed */
+  SF_EINVAL,     /* invalid argument or value */
+  SF_ECONFIG,    /* configuration file error */
+  SF_EIO,        /* file could not be read or written */
+  SF_EFORMAT,    /* malformed input file */
+  SF_EPHYSICS,   /* health check failed: non-finite value, excessive overlap */
+  SF_EINTERRUPT, /* stopped by a signal */
+  SF_ENUMERIC    /* a numerical method failed */
+} sf_status;
+
+/* Record an error message (printf-style) and return st. Thread-safe: the message is kept in
+ * thread-local storage; the first error of a chain is kept unless sf_error_clear is called. */
+sf_status sf_error_set(sf_status st, const char *file, int line, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+const char *sf_error_message(void);  /* user-facing text of the last error */
+const char *sf_error_where(void);    /* "file.c:123" where it was recorded */
+void sf_error_clear(void);
+const char *sf_status_name(sf_status st);
+
+#define SF_ERROR(st, ...) sf_error_set((st), __FILE__, __LINE__, __VA_ARGS__)
+#define SF_CHECK(expr)                   \
+  do {                                   \
+    sf_status sf_check_st_ = (expr);     \
+    if (sf_check_st_ != SF_OK) return sf_check_st_; \
+  } while (0)
+
+/* Allocation helpers: 64-byte aligned, zero-filled; NULL on failure (caller reports). */
+void *sf_calloc(size_t n, size_t size);
+void sf_free(void *p);
+/* Grow *p (aligned, contents kept, new part zeroed) to hold n elements of size; *cap updated. */
+sf_status sf_grow(void **p, size_t *cap, size_t n, size_t size);
+
+/* Logging: messages go to stderr with a level prefix; SF_LOG_QUIET silences info. */
+typedef enum { SF_LOG_ERROR = 0, SF_LOG_WARN = 1, SF_LOG_INFO = 2, SF_LOG_DEBUG = 3 } sf_log_level;
+void sf_log_set_level(sf_log_level lvl);
+sf_log_level sf_log_get_level(void);
+void sf_log(sf_log_level lvl, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Wall-clock seconds (monotonic). */
+double sf_time_now(void);
+
+/* Threads: number of OpenMP threads used by segflux kernels (1 without OpenMP). */
+int sf_threads_get(void);
+void sf_threads_set(int n);
+
+/* Atomic output: write to PATH.tmp.<pid>, then rename onto PATH on commit. */
+typedef struct sf_afile {
+  FILE *fp;
+  char *path;
+  char *tmp;
+} sf_afile;
+sf_status sf_afile_open(sf_afile *af, const char *path, const char *mode);
+sf_status sf_afile_commit(sf_afile *af);  /* flush, fsync, close, rename */
+void sf_afile_abort(sf_afile *af);        /* close and remove the temporary */
+
+/* Create a directory and its parents (like mkdir -p). */
+sf_status sf_mkdir_p(const char *path);
+
+#endif

@@ -1,0 +1,155 @@
+/* segflux DEM: particles (struct of arrays), species, walls, contact parameters and the
+ * simulation driver (velocity Verlet with a linear spring-dashpot and Coulomb friction).
+ *
+ * Units are SI throughout: metres, seconds, kilograms, newtons, radians.
+ * See docs/architecture.md for the flow of a step. */
+#ifndef SEGFLUX_DEM_H
+#define SEGFLUX_DEM_H
+
+#include <stdint.h>
+
+#include "segflux/core.h"
+
+#define SF_MAX_SPECIES 8
+#define SF_MAX_WALLS 32
+#define SF_NAME_LEN 32
+
+/* Particle flags. */
+#define SF_PFLAG_FIXED 1u /* not integrated (frozen or stuck to a sticking wall) */
+
+/* Particle store, struct of arrays. Arrays are 64-byte aligned and hold cap elements.
+ * Index order changes at every neighbour rebuild (particles are sorted by cell); use id to
+ * follow a particle. Positions on periodic axes are wrapped into [lo, hi) at rebuilds only,
+ * so between rebuilds they may lie up to skin/2 outside the box. */
+typedef struct sf_particles {
+  size_t n, cap;
+  double *x, *y, *z;    /* position, m */
+  double *vx, *vy, *vz; /* velocity, m/s */
+  double *wx, *wy, *wz; /* angular velocity, rad/s */
+  double *fx, *fy, *fz; /* force accumulator, N */
+  double *tx, *ty, *tz; /* torque accumulator, N m */
+  double *px, *py, *pz; /* velocity predictor increment dt/2 * a(t) for the normal damping, m/s */
+  double *r;            /* radius, m */
+  double *m;            /* mass, kg */
+  double *invm;         /* 1/m, 0 for fixed particles, 1/kg */
+  double *invI;         /* 1/(2/5 m r^2), 0 for fixed particles */
+  float *x0, *y0, *z0;  /* position at the last neighbour build */
+  int64_t *id;          /* global id, unique, > 0 */
+  uint8_t *species;     /* species index */
+  uint8_t *flags;       /* SF_PFLAG_* */
+} sf_particles;
+
+typedef struct sf_species {
+  char name[SF_NAME_LEN];
+  double density;  /* kg/m^3 */
+  double diameter; /* nominal (mean) diameter, m */
+  double spread;   /* diameters uniform in [(1-spread) d, (1+spread) d] when generated */
+} sf_species;
+
+/* Contact law parameters for one pair of materials (models.md section 1). */
+typedef struct sf_contact_spec {
+  double tc;       /* binary collision time, s */
+  double e;        /* normal restitution coefficient, (0, 1] */
+  double mu;       /* Coulomb friction coefficient, >= 0 */
+  double kt_ratio; /* tangential stiffness / normal stiffness (default 2/7) */
+  double gt_ratio; /* tangential damping / normal damping (default 0) */
+} sf_contact_spec;
+
+/* Resolved per-pair parameters used by the kernels: k_n = m_eff * kfac, gamma_n = m_eff *
+ * gfac, k_t = kt * k_n, gamma_t = gt * gamma_n. */
+typedef struct sf_pairp {
+  double kfac; /* (pi^2 + ln^2 e) / tc^2, 1/s^2 */
+  double gfac; /* -2 ln e / tc, 1/s */
+  double kt;   /* kt_ratio */
+  double gt;   /* gt_ratio */
+  double mu;
+  double ikt;  /* 1 / (kt kfac): 1/k_t = (1/m_eff) ikt */
+} sf_pairp;
+
+/* A plane wall. Particles on the side the normal points to are pushed out; a bounded wall
+ * acts only where the contact point lies inside the rectangle |s.u| <= hu, |s.v| <= hv with
+ * s the offset from point and v = n x u. A sticking wall fixes every particle that touches it. */
+typedef struct sf_wall {
+  char name[SF_NAME_LEN];
+  double p[3];  /* a point on the plane (rectangle centre when bounded), m */
+  double n[3];  /* unit normal into the domain */
+  int bounded;  /* 0: infinite plane, 1: rectangle */
+  double u[3];  /* unit in-plane axis (bounded walls) */
+  double v[3];  /* n x u (derived at setup) */
+  double hu, hv; /* half extents, m */
+  int sticking;
+  sf_contact_spec contact; /* particle-wall law (m_eff = m_i) */
+  double force[3];         /* total force on the wall from particles in the last step, N */
+} sf_wall;
+
+typedef struct sf_nbr sf_nbr;
+
+/* Per-phase timers (seconds, cumulative). */
+typedef struct sf_timers {
+  double force, integrate, rebuild, other;
+} sf_timers;
+
+typedef struct sf_sim {
+  sf_particles p;
+  int nspecies;
+  sf_species species[SF_MAX_SPECIES];
+  sf_contact_spec contact; /* default particle-particle law */
+  int has_pair_contact[SF_MAX_SPECIES][SF_MAX_SPECIES];
+  sf_contact_spec pair_contact[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* overrides, symmetric */
+  sf_pairp pairp[SF_MAX_SPECIES][SF_MAX_SPECIES];              /* resolved at setup */
+  int nwalls;
+  sf_wall walls[SF_MAX_WALLS];
+  sf_pairp wallp[SF_MAX_WALLS];
+  double lo[3], hi[3]; /* domain box, m */
+  int periodic[3];
+  double g[3];         /* gravity, m/s^2 */
+  double dt;           /* time step, s (0: tc/40 chosen at setup) */
+  double skin;         /* neighbour skin, m (0: 0.2 x smallest diameter) */
+  double max_initial_overlap; /* refuse initial overlaps above this fraction of the smaller diameter */
+  double time;
+  int64_t step;
+  int64_t next_id;     /* id given to the next added particle without one */
+  int64_t nlost;       /* particles removed because they left a non-periodic side of the box */
+  int64_t nlost_species[SF_MAX_SPECIES];
+  int64_t nrebuild;
+  int64_t contacts;    /* touching particle-particle pairs at the last force evaluation */
+  int64_t wall_contacts;
+  int is_setup;
+  int half_pending;    /* velocities lag by half a kick (fused kick-drift in progress) */
+  int need_rebuild;
+  sf_nbr *nbr;
+  sf_timers timers;
+} sf_sim;
+
+sf_status sf_sim_create(sf_sim **out);
+void sf_sim_destroy(sf_sim **sim);
+
+/* Add a species; returns its index in *idx. */
+sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx);
+/* Override the contact law for one species pair (symmetric). */
+sf_status sf_sim_set_pair_contact(sf_sim *sim, int a, int b, const sf_contact_spec *c);
+/* Add a wall (normal normalised here; v derived at setup). */
+sf_status sf_sim_add_wall(sf_sim *sim, const sf_wall *w, int *idx);
+/* Add a particle. id <= 0 assigns the next free id. Allowed before and after setup; after
+ * setup the particle enters the neighbour lists at the next step. */
+sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double x[3],
+                              const double v[3], const double w[3], double radius, int fixed);
+/* Validate everything, resolve contact parameters, choose dt and skin, check initial
+ * overlaps, build neighbour lists and compute the initial forces. */
+sf_status sf_sim_setup(sf_sim *sim);
+/* Advance nsteps steps (velocities are synchronised on return). */
+sf_status sf_sim_run(sf_sim *sim, int64_t nsteps);
+/* Check finiteness and overlaps (beyond max_overlap x smaller diameter). */
+sf_status sf_sim_health(sf_sim *sim, double max_overlap);
+
+/* Diagnostics. */
+void sf_sim_energy(const sf_sim *sim, double *ke_trans, double *ke_rot);
+double sf_sim_potential_gravity(const sf_sim *sim);  /* sum m (-g.x), J */
+double sf_sim_elastic_energy(const sf_sim *sim);     /* sum 1/2 k_n delta^2 over contacts, J */
+size_t sf_sim_bytes(const sf_sim *sim);              /* heap bytes held by particles and lists */
+/* Find a particle index by id (linear search), -1 if absent. */
+long sf_sim_find(const sf_sim *sim, int64_t id);
+/* Resolve (tc, e, mu, ...) into kernel parameters. */
+sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out);
+
+#endif

@@ -1,0 +1,45 @@
+/* segflux input and output: INI configuration (iniparser), particle files (CSV, LAMMPS data),
+ * LAMMPS/LIGGGHTS-compatible dump custom frames, thermo log. All outputs are written to a
+ * temporary file and renamed (sf_afile). */
+#ifndef SEGFLUX_IO_H
+#define SEGFLUX_IO_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "segflux/dem.h"
+
+#define SF_PATH_LEN 4096
+
+/* Run control read from [run] and [output]. */
+typedef struct sf_run_config {
+  char path[SF_PATH_LEN];       /* the configuration file */
+  int64_t steps;                /* number of steps to run */
+  int threads;                  /* 0: OpenMP default */
+  uint64_t seed;
+  int64_t health_every;         /* steps between health checks */
+  double max_overlap;           /* health limit, fraction of the smaller diameter */
+  char outdir[SF_PATH_LEN];
+  char dump_pattern[256];       /* file name in outdir, '*' replaced by the step */
+  int64_t dump_every;           /* steps, 0 = no dumps */
+  int dump_gzip;
+  int64_t thermo_every;         /* steps */
+  char thermo_name[256];
+} sf_run_config;
+
+/* Load CONFIG into a created (not yet set up) simulation. Errors name the file, the line
+ * (found by locating the key in its section), the section and key, and the expected value. */
+sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc);
+
+/* Particle files. type_map[t] gives the species of LAMMPS type t (1-based) and
+ * type_fixed[t] whether it is frozen; NULL maps type t to species t-1. */
+sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map,
+                              const int *type_fixed, int ntypes, double box_lo[3], double box_hi[3],
+                              int *have_box);
+sf_status sf_read_particles_csv(const char *path, sf_sim *sim);
+
+/* Write one LAMMPS dump custom frame (id type x y z vx vy vz omegax omegay omegaz radius
+ * mass, 17 significant digits) to path, atomically; gzip when gz != 0. */
+sf_status sf_dump_write(const sf_sim *sim, const char *path, int gz);
+
+#endif

@@ -1,0 +1,24 @@
+/* Internal interfaces shared by the files of src/dem (not installed). */
+#ifndef SEGFLUX_DEM_INTERNAL_H
+#define SEGFLUX_DEM_INTERNAL_H
+
+#include "segflux/dem.h"
+#include "segflux/nbr.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+sf_status sf_particles_reserve(sf_particles *p, size_t n);
+void sf_particles_free(sf_particles *p);
+size_t sf_particles_bytes_per(void);
+void sf_particle_set_fixed(sf_particles *p, size_t i);
+
+/* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out. */
+void sf_forces_compute(sf_sim *sim);
+/* integrate.c: velocity Verlet pieces. kick is the velocity update factor (dt/2, or dt when
+ * the previous step's second half-kick is fused in). */
+void sf_integrate_kick_drift(sf_sim *sim, double kick);
+void sf_integrate_kick(sf_sim *sim, double kick);
+
+#endif

@@ -1,0 +1,79 @@
+/* Velocity Verlet for translation and rotation (spheres: no gyroscopic term).
+ *
+ * One step is kick(dt/2) - drift(dt) - forces - kick(dt/2). Consecutive steps fuse the second
+ * half-kick of one step with the first of the next (a single kick of dt) so each step streams
+ * through the particle arrays once; sf_sim_run applies the final half-kick before returning,
+ * so velocities seen outside are always synchronous with positions.
+ *
+ * The drift also stores the predictor increment p = dt/2 a(t) used by the normal damping
+ * (contact_kernel.h), zeroes the force accumulators and tracks the largest displacement since
+ * the last neighbour build. Fixed particles are not integrated. Gravity enters as an
+ * acceleration here, not as a force. */
+#include <math.h>
+
+#include "dem_internal.h"
+
+void sf_integrate_kick_drift(sf_sim *sim, double kick) {
+  sf_particles *p = &sim->p;
+  const size_t n = p->n;
+  const double dt = sim->dt, hdt = 0.5 * sim->dt;
+  const double gx = sim->g[0], gy = sim->g[1], gz = sim->g[2];
+  double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z;
+  double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
+  double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
+  double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+  double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+  double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
+  const double *restrict invm = p->invm, *restrict invI = p->invI;
+  const float *restrict x0 = p->x0, *restrict y0 = p->y0, *restrict z0 = p->z0;
+  const uint8_t *restrict fl = p->flags;
+  double dmax = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : dmax)
+  for (size_t i = 0; i < n; i++) {
+    if (!(fl[i] & SF_PFLAG_FIXED)) {
+      const double im = invm[i], iI = invI[i];
+      const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
+      vx[i] += kick * ax;
+      vy[i] += kick * ay;
+      vz[i] += kick * az;
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      z[i] += dt * vz[i];
+      px[i] = hdt * ax;
+      py[i] = hdt * ay;
+      pz[i] = hdt * az;
+      wx[i] += kick * tx[i] * iI;
+      wy[i] += kick * ty[i] * iI;
+      wz[i] += kick * tz[i] * iI;
+      const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
+      const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+      if (d2 > dmax) dmax = d2;
+    }
+    fx[i] = fy[i] = fz[i] = 0.0;
+    tx[i] = ty[i] = tz[i] = 0.0;
+  }
+  if (dmax > sim->nbr->max_disp2) sim->nbr->max_disp2 = dmax;
+}
+
+void sf_integrate_kick(sf_sim *sim, double kick) {
+  sf_particles *p = &sim->p;
+  const size_t n = p->n;
+  const double gx = sim->g[0], gy = sim->g[1], gz = sim->g[2];
+  double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
+  double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
+  const double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+  const double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+  const double *restrict invm = p->invm, *restrict invI = p->invI;
+  const uint8_t *restrict fl = p->flags;
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) {
+    if (fl[i] & SF_PFLAG_FIXED) continue;
+    const double im = invm[i], iI = invI[i];
+    vx[i] += kick * (fx[i] * im + gx);
+    vy[i] += kick * (fy[i] * im + gy);
+    vz[i] += kick * (fz[i] * im + gz);
+    wx[i] += kick * tx[i] * iI;
+    wy[i] += kick * ty[i] * iI;
+    wz[i] += kick * tz[i] * iI;
+  }
+}

@@ -1,0 +1,311 @@
+/* Simulation driver: set-up and validation, parameter resolution per species pair, the step
+ * loop, health checks and energy diagnostics.
+ *
+ * Step (velocity Verlet, see integrate.c): kick + drift, neighbour rebuild when the largest
+ * displacement since the last build exceeds skin/2 (or particles were added), forces
+ * (forces.c), and the closing half-kick before sf_sim_run returns.
+ *
+ * Contact parameters (models.md s1): per pair k_n = m_eff (pi^2 + ln^2 e)/t_c^2 and
+ * gamma_n = -2 m_eff ln(e)/t_c, resolved here into mass-free factors so the kernel only
+ * multiplies by the pair's m_eff. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "contact_kernel.h"
+#include "dem_internal.h"
+
+sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out) {
+  if (!(c->tc > 0.0) || !isfinite(c->tc))
+    return SF_ERROR(SF_EINVAL, "collision time tc must be > 0, got %g", c->tc);
+  if (!(c->e > 0.0 && c->e <= 1.0))
+    return SF_ERROR(SF_EINVAL, "restitution e must be in (0, 1], got %g", c->e);
+  if (!(c->mu >= 0.0) || !isfinite(c->mu))
+    return SF_ERROR(SF_EINVAL, "friction mu must be >= 0, got %g", c->mu);
+  if (!(c->kt_ratio > 0.0) || !isfinite(c->kt_ratio))
+    return SF_ERROR(SF_EINVAL, "kt_ratio must be > 0, got %g", c->kt_ratio);
+  if (!(c->gt_ratio >= 0.0) || !isfinite(c->gt_ratio))
+    return SF_ERROR(SF_EINVAL, "gt_ratio must be >= 0, got %g", c->gt_ratio);
+  const double le = log(c->e);
+  out->kfac = (M_PI * M_PI + le * le) / (c->tc * c->tc);
+  out->gfac = -2.0 * le / c->tc;
+  out->kt = c->kt_ratio;
+  out->gt = c->gt_ratio;
+  out->mu = c->mu;
+  out->ikt = 1.0 / (c->kt_ratio * out->kfac);
+  return SF_OK;
+}
+
+sf_status sf_sim_create(sf_sim **out) {
+  sf_sim *sim = calloc(1, sizeof *sim);
+  if (!sim) return SF_ERROR(SF_ENOMEM, "out of memory");
+  sim->contact.tc = 1e-3;
+  sim->contact.e = 0.8;
+  sim->contact.mu = 0.4;
+  sim->contact.kt_ratio = 2.0 / 7.0;
+  sim->contact.gt_ratio = 0.0;
+  sim->g[2] = -9.81;
+  sim->max_initial_overlap = 0.1;
+  sim->next_id = 1;
+  for (int d = 0; d < 3; d++) {
+    sim->lo[d] = 0.0;
+    sim->hi[d] = 1.0;
+  }
+  *out = sim;
+  return SF_OK;
+}
+
+void sf_sim_destroy(sf_sim **psim) {
+  if (!psim || !*psim) return;
+  sf_sim *sim = *psim;
+  sf_particles_free(&sim->p);
+  sf_nbr_destroy(&sim->nbr);
+  free(sim);
+  *psim = NULL;
+}
+
+sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx) {
+  if (sim->nspecies >= SF_MAX_SPECIES)
+    return SF_ERROR(SF_EINVAL, "too many species (at most %d)", SF_MAX_SPECIES);
+  if (!(sp->density > 0.0) || !isfinite(sp->density))
+    return SF_ERROR(SF_EINVAL, "species '%s': density must be > 0, got %g", sp->name, sp->density);
+  if (!(sp->diameter > 0.0) || !isfinite(sp->diameter))
+    return SF_ERROR(SF_EINVAL, "species '%s': diameter must be > 0, got %g", sp->name, sp->diameter);
+  if (!(sp->spread >= 0.0 && sp->spread < 1.0))
+    return SF_ERROR(SF_EINVAL, "species '%s': spread must be in [0, 1), got %g", sp->name, sp->spread);
+  sim->species[sim->nspecies] = *sp;
+  if (idx) *idx = sim->nspecies;
+  sim->nspecies++;
+  return SF_OK;
+}
+
+sf_status sf_sim_set_pair_contact(sf_sim *sim, int a, int b, const sf_contact_spec *c) {
+  if (a < 0 || b < 0 || a >= sim->nspecies || b >= sim->nspecies)
+    return SF_ERROR(SF_EINVAL, "species pair (%d, %d) out of range", a, b);
+  sim->pair_contact[a][b] = sim->pair_contact[b][a] = *c;
+  sim->has_pair_contact[a][b] = sim->has_pair_contact[b][a] = 1;
+  return SF_OK;
+}
+
+static void normalize3(double v[3]) {
+  const double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  v[0] /= n;
+  v[1] /= n;
+  v[2] /= n;
+}
+
+sf_status sf_sim_add_wall(sf_sim *sim, const sf_wall *w, int *idx) {
+  if (sim->nwalls >= SF_MAX_WALLS) return SF_ERROR(SF_EINVAL, "too many walls (at most %d)", SF_MAX_WALLS);
+  sf_wall c = *w;
+  const double nn = sqrt(c.n[0] * c.n[0] + c.n[1] * c.n[1] + c.n[2] * c.n[2]);
+  if (!(nn > 0.0) || !isfinite(nn)) return SF_ERROR(SF_EINVAL, "wall '%s': normal must be a non-zero vector", c.name);
+  normalize3(c.n);
+  if (c.bounded) {
+    const double un = c.u[0] * c.n[0] + c.u[1] * c.n[1] + c.u[2] * c.n[2];
+    for (int d = 0; d < 3; d++) c.u[d] -= un * c.n[d];
+    const double uu = sqrt(c.u[0] * c.u[0] + c.u[1] * c.u[1] + c.u[2] * c.u[2]);
+    if (!(uu > 1e-12)) return SF_ERROR(SF_EINVAL, "wall '%s': axis u must not be parallel to the normal", c.name);
+    normalize3(c.u);
+    c.v[0] = c.n[1] * c.u[2] - c.n[2] * c.u[1];
+    c.v[1] = c.n[2] * c.u[0] - c.n[0] * c.u[2];
+    c.v[2] = c.n[0] * c.u[1] - c.n[1] * c.u[0];
+    if (!(c.hu > 0.0) || !(c.hv > 0.0))
+      return SF_ERROR(SF_EINVAL, "wall '%s': half extents must be > 0", c.name);
+  }
+  if (c.contact.tc == 0.0) c.contact = sim->contact;
+  c.force[0] = c.force[1] = c.force[2] = 0.0;
+  sim->walls[sim->nwalls] = c;
+  if (idx) *idx = sim->nwalls;
+  sim->nwalls++;
+  return SF_OK;
+}
+
+long sf_sim_find(const sf_sim *sim, int64_t id) {
+  for (size_t i = 0; i < sim->p.n; i++)
+    if (sim->p.id[i] == id) return (long)i;
+  return -1;
+}
+
+static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
+  const sf_particles *p = &sim->p;
+  const sf_nbr *nb = sim->nbr;
+  for (size_t i = 0; i < p->n; i++) {
+    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
+      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
+      const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
+      const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
+                   dz = p->z[i] - p->z[j] - sh[2];
+      const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
+      const double dmin = 2.0 * fmin(p->r[i], p->r[j]);
+      if (delta > limit * dmin)
+        return SF_ERROR(SF_EPHYSICS,
+                        "%s: particles %lld and %lld overlap by %.3g of the smaller diameter at "
+                        "step %lld (limit %.3g)",
+                        what, (long long)p->id[i], (long long)p->id[j], delta / dmin,
+                        (long long)sim->step, limit);
+    }
+  }
+  for (size_t k = 0; k < nb->nw; k++) {
+    const int32_t i = nb->wi[k];
+    int inside;
+    const double d = sf_wall_distance(&sim->walls[nb->ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+    const double delta = p->r[i] - d;
+    if (inside && delta > limit * 2.0 * p->r[i])
+      return SF_ERROR(SF_EPHYSICS, "%s: particle %lld overlaps wall '%s' by %.3g of its diameter at step %lld (limit %.3g)",
+                      what, (long long)p->id[i], sim->walls[nb->ww[k]].name, delta / (2.0 * p->r[i]),
+                      (long long)sim->step, limit);
+  }
+  return SF_OK;
+}
+
+sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
+  const sf_particles *p = &sim->p;
+  for (size_t i = 0; i < p->n; i++) {
+    if (!isfinite(p->x[i]) || !isfinite(p->y[i]) || !isfinite(p->z[i]) || !isfinite(p->vx[i]) ||
+        !isfinite(p->vy[i]) || !isfinite(p->vz[i]) || !isfinite(p->wx[i]) || !isfinite(p->wy[i]) ||
+        !isfinite(p->wz[i]))
+      return SF_ERROR(SF_EPHYSICS, "particle %lld has a non-finite position or velocity at step %lld",
+                      (long long)p->id[i], (long long)sim->step);
+  }
+  return check_overlaps(sim, max_overlap, "health check");
+}
+
+sf_status sf_sim_setup(sf_sim *sim) {
+  if (sim->nspecies == 0) return SF_ERROR(SF_EINVAL, "no species defined");
+  for (int d = 0; d < 3; d++)
+    if (!(sim->hi[d] > sim->lo[d]))
+      return SF_ERROR(SF_EINVAL, "domain: hi must exceed lo along %c (%g <= %g)", "xyz"[d], sim->hi[d], sim->lo[d]);
+  double tcmin = INFINITY;
+  for (int a = 0; a < sim->nspecies; a++)
+    for (int b = 0; b < sim->nspecies; b++) {
+      const sf_contact_spec *c = sim->has_pair_contact[a][b] ? &sim->pair_contact[a][b] : &sim->contact;
+      sf_status st = sf_contact_resolve(c, &sim->pairp[a][b]);
+      if (st != SF_OK) return st;
+      tcmin = fmin(tcmin, c->tc);
+    }
+  for (int w = 0; w < sim->nwalls; w++) {
+    sf_status st = sf_contact_resolve(&sim->walls[w].contact, &sim->wallp[w]);
+    if (st != SF_OK) return st;
+    tcmin = fmin(tcmin, sim->walls[w].contact.tc);
+  }
+  if (sim->dt == 0.0) sim->dt = tcmin / 40.0;
+  if (!(sim->dt > 0.0)) return SF_ERROR(SF_EINVAL, "time step dt must be > 0, got %g", sim->dt);
+  if (sim->dt > tcmin / 10.0)
+    return SF_ERROR(SF_EINVAL, "time step dt = %g s exceeds tc/10 = %g s (refused: the contact would be under-resolved)",
+                    sim->dt, tcmin / 10.0);
+  double rmin = INFINITY;
+  for (size_t i = 0; i < sim->p.n; i++) rmin = fmin(rmin, sim->p.r[i]);
+  if (!isfinite(rmin)) {
+    for (int a = 0; a < sim->nspecies; a++) rmin = fmin(rmin, 0.5 * sim->species[a].diameter * (1.0 - sim->species[a].spread));
+  }
+  if (sim->skin == 0.0) sim->skin = 0.2 * 2.0 * rmin;
+  if (!(sim->skin > 0.0)) return SF_ERROR(SF_EINVAL, "neighbour skin must be > 0, got %g", sim->skin);
+  if (!sim->nbr) SF_CHECK(sf_nbr_create(&sim->nbr, sim->skin));
+  sim->nbr->skin = sim->skin;
+  SF_CHECK(sf_nbr_build(sim));
+  sim->need_rebuild = 0;
+  SF_CHECK(check_overlaps(sim, sim->max_initial_overlap, "initial state"));
+  for (size_t i = 0; i < sim->p.n; i++) {
+    sim->p.fx[i] = sim->p.fy[i] = sim->p.fz[i] = 0.0;
+    sim->p.tx[i] = sim->p.ty[i] = sim->p.tz[i] = 0.0;
+    sim->p.px[i] = sim->p.py[i] = sim->p.pz[i] = 0.0;
+  }
+  sf_forces_compute(sim);
+  sim->half_pending = 0;
+  sim->is_setup = 1;
+  return SF_OK;
+}
+
+sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
+  if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
+  const double hdt = 0.5 * sim->dt;
+  const double trigger = 0.25 * sim->skin * sim->skin; /* (skin/2)^2 */
+  for (int64_t k = 0; k < nsteps; k++) {
+    double t0 = sf_time_now();
+    if (sim->need_rebuild && sim->half_pending) {
+      /* particles were added: bring velocities in step before they join */
+      sf_integrate_kick(sim, hdt);
+      sim->half_pending = 0;
+    }
+    sf_integrate_kick_drift(sim, sim->half_pending ? sim->dt : hdt);
+    double t1 = sf_time_now();
+    sim->timers.integrate += t1 - t0;
+    if (sim->need_rebuild || sim->nbr->max_disp2 > trigger) {
+      SF_CHECK(sf_nbr_build(sim));
+      sim->need_rebuild = 0;
+    }
+    double t2 = sf_time_now();
+    sim->timers.rebuild += t2 - t1;
+    sf_forces_compute(sim);
+    sim->timers.force += sf_time_now() - t2;
+    sim->half_pending = 1;
+    sim->step++;
+    sim->time += sim->dt;
+  }
+  if (sim->half_pending) {
+    double t0 = sf_time_now();
+    sf_integrate_kick(sim, hdt);
+    sim->half_pending = 0;
+    sim->timers.integrate += sf_time_now() - t0;
+  }
+  return SF_OK;
+}
+
+void sf_sim_energy(const sf_sim *sim, double *ke_trans, double *ke_rot) {
+  const sf_particles *p = &sim->p;
+  double kt = 0.0, kr = 0.0;
+  for (size_t i = 0; i < p->n; i++) {
+    if (p->flags[i] & SF_PFLAG_FIXED) continue;
+    kt += 0.5 * p->m[i] * (p->vx[i] * p->vx[i] + p->vy[i] * p->vy[i] + p->vz[i] * p->vz[i]);
+    kr += 0.5 * 0.4 * p->m[i] * p->r[i] * p->r[i] *
+          (p->wx[i] * p->wx[i] + p->wy[i] * p->wy[i] + p->wz[i] * p->wz[i]);
+  }
+  if (ke_trans) *ke_trans = kt;
+  if (ke_rot) *ke_rot = kr;
+}
+
+double sf_sim_potential_gravity(const sf_sim *sim) {
+  const sf_particles *p = &sim->p;
+  double u = 0.0;
+  for (size_t i = 0; i < p->n; i++)
+    if (!(p->flags[i] & SF_PFLAG_FIXED))
+      u -= p->m[i] * (sim->g[0] * p->x[i] + sim->g[1] * p->y[i] + sim->g[2] * p->z[i]);
+  return u;
+}
+
+double sf_sim_elastic_energy(const sf_sim *sim) {
+  const sf_particles *p = &sim->p;
+  const sf_nbr *nb = sim->nbr;
+  double u = 0.0;
+  for (size_t i = 0; i < p->n; i++) {
+    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
+      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
+      const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
+      const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
+                   dz = p->z[i] - p->z[j] - sh[2];
+      const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
+      const double im = p->invm[i] + p->invm[j];
+      if (delta <= 0.0 || im == 0.0) continue;
+      const sf_pairp *pp = &sim->pairp[p->species[i]][p->species[j]];
+      const double kn = pp->kfac / im;
+      const double *h = nb->hist + 3 * (size_t)k;
+      u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    }
+  }
+  for (size_t k = 0; k < nb->nw; k++) {
+    const int32_t i = nb->wi[k];
+    int inside;
+    const double d = sf_wall_distance(&sim->walls[nb->ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+    const double delta = p->r[i] - d;
+    if (!inside || delta <= 0.0 || p->invm[i] == 0.0) continue;
+    const sf_pairp *pp = &sim->wallp[nb->ww[k]];
+    const double kn = pp->kfac * p->m[i];
+    const double *h = nb->wh + 3 * k;
+    u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+  }
+  return u;
+}
+
+size_t sf_sim_bytes(const sf_sim *sim) {
+  return sim->p.cap * sf_particles_bytes_per() + sf_nbr_bytes(sim->nbr);
+}

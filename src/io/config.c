@@ -1,0 +1,651 @@
+/* INI configuration for `segflux run`, parsed with Debian's iniparser.
+ *
+ * Sections: [domain] [gravity] [contact] [contact.A.B] [species.NAME] [wall.NAME]
+ * [particles] [run] [output] (docs/config.md lists every key, its unit and default).
+ * Every key of every section is checked against a schema: unknown sections and keys,
+ * missing required keys, malformed numbers and out-of-range values are refused.
+ *
+ * iniparser keeps no line numbers, so an error message locates the key itself: the file is
+ * scanned for the "[section]" header and the "key =" line inside it (the closest iniparser
+ * allows; syntax errors found by iniparser itself carry its own line number). */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <iniparser.h>
+
+#include "segflux/io.h"
+
+typedef struct cfg {
+  const char *path;
+  dictionary *d;
+} cfg;
+
+/* Line of "key" inside "[section]" (case-insensitive), 0 when not found. */
+static int locate(const char *path, const char *sec, const char *key) {
+  FILE *f = fopen(path, "r");
+  if (!f) return 0;
+  char line[4096];
+  int ln = 0, in = 0, found = 0;
+  size_t klen = key ? strlen(key) : 0;
+  while (fgets(line, sizeof line, f)) {
+    ln++;
+    char *s = line;
+    while (isspace((unsigned char)*s)) s++;
+    if (*s == '[') {
+      char *e = strchr(s, ']');
+      if (!e) continue;
+      *e = 0;
+      char *name = s + 1;
+      while (isspace((unsigned char)*name)) name++;
+      size_t nl = strlen(name);
+      while (nl > 0 && isspace((unsigned char)name[nl - 1])) name[--nl] = 0;
+      in = strcasecmp(name, sec) == 0;
+      if (in && !key) {
+        found = ln;
+        break;
+      }
+      continue;
+    }
+    if (!in || !key) continue;
+    if (strncasecmp(s, key, klen) == 0) {
+      const char *t = s + klen;
+      while (*t == ' ' || *t == '\t') t++;
+      if (*t == '=' || *t == ':') {
+        found = ln;
+        break;
+      }
+    }
+  }
+  fclose(f);
+  return found;
+}
+
+static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...) {
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  int ln = locate(c->path, sec, key);
+  if (!ln && key) ln = locate(c->path, sec, NULL);
+  char where[64] = "";
+  if (ln) snprintf(where, sizeof where, ":%d", ln);
+  if (key)
+    return SF_ERROR(SF_ECONFIG, "%s%s: [%s] %s: %s", c->path, where, sec, key, msg);
+  return SF_ERROR(SF_ECONFIG, "%s%s: [%s]: %s", c->path, where, sec, msg);
+}
+
+static const char *get(const cfg *c, const char *sec, const char *key) {
+  char full[512];
+  snprintf(full, sizeof full, "%s:%s", sec, key);
+  return iniparser_getstring(c->d, full, NULL);
+}
+
+static sf_status need(const cfg *c, const char *sec, const char *key, const char **out) {
+  *out = get(c, sec, key);
+  if (!*out || !**out) return cfg_err(c, sec, key, "required key is missing");
+  return SF_OK;
+}
+
+/* Parse n numbers separated by spaces or commas. */
+static int parse_nums(const char *s, double *v, int n) {
+  const char *p = s;
+  for (int k = 0; k < n; k++) {
+    while (*p == ' ' || *p == '\t' || *p == ',') p++;
+    char *e;
+    errno = 0;
+    v[k] = strtod(p, &e);
+    if (e == p || errno == ERANGE || !isfinite(v[k])) return 0;
+    p = e;
+  }
+  while (*p == ' ' || *p == '\t' || *p == ',') p++;
+  return *p == 0;
+}
+
+/* Range codes for get_num. */
+enum { R_ANY, R_POS, R_NONNEG, R_UNIT_OC, R_FRAC, R_INT_POS, R_INT_NONNEG };
+static const char *range_text(int r) {
+  switch (r) {
+    case R_POS: return "a number > 0";
+    case R_NONNEG: return "a number >= 0";
+    case R_UNIT_OC: return "a number in (0, 1]";
+    case R_FRAC: return "a number in [0, 1)";
+    case R_INT_POS: return "an integer >= 1";
+    case R_INT_NONNEG: return "an integer >= 0";
+    default: return "a finite number";
+  }
+}
+
+static int in_range(double v, int r) {
+  switch (r) {
+    case R_POS: return v > 0.0;
+    case R_NONNEG: return v >= 0.0;
+    case R_UNIT_OC: return v > 0.0 && v <= 1.0;
+    case R_FRAC: return v >= 0.0 && v < 1.0;
+    case R_INT_POS: return v >= 1.0 && v == floor(v) && v < 9.2e18;
+    case R_INT_NONNEG: return v >= 0.0 && v == floor(v) && v < 9.2e18;
+    default: return 1;
+  }
+}
+
+/* Optional number: *out keeps its default when the key is absent. */
+static sf_status get_num(const cfg *c, const char *sec, const char *key, int range, double *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return SF_OK;
+  double v;
+  if (!parse_nums(s, &v, 1)) return cfg_err(c, sec, key, "expected %s, got '%s'", range_text(range), s);
+  if (!in_range(v, range)) return cfg_err(c, sec, key, "expected %s, got %s", range_text(range), s);
+  *out = v;
+  return SF_OK;
+}
+
+static sf_status need_num(const cfg *c, const char *sec, const char *key, int range, double *out) {
+  const char *s;
+  SF_CHECK(need(c, sec, key, &s));
+  return get_num(c, sec, key, range, out);
+}
+
+static sf_status get_vec(const cfg *c, const char *sec, const char *key, int required, double v[3]) {
+  const char *s = get(c, sec, key);
+  if (!s) return required ? cfg_err(c, sec, key, "required key is missing (three numbers x y z)") : SF_OK;
+  if (!parse_nums(s, v, 3)) return cfg_err(c, sec, key, "expected three numbers 'x y z', got '%s'", s);
+  return SF_OK;
+}
+
+static sf_status get_bool(const cfg *c, const char *sec, const char *key, int *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return SF_OK;
+  if (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1") || !strcasecmp(s, "on")) *out = 1;
+  else if (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0") || !strcasecmp(s, "off")) *out = 0;
+  else return cfg_err(c, sec, key, "expected true or false, got '%s'", s);
+  return SF_OK;
+}
+
+static sf_status get_str(const cfg *c, const char *sec, const char *key, char *out, size_t n) {
+  const char *s = get(c, sec, key);
+  if (!s) return SF_OK;
+  if (strlen(s) >= n) return cfg_err(c, sec, key, "value too long (at most %zu characters)", n - 1);
+  strcpy(out, s);
+  return SF_OK;
+}
+
+/* Schema: the keys each kind of section accepts. */
+static const char *keys_domain[] = {"lo", "hi", "periodic", NULL};
+static const char *keys_gravity[] = {"g", NULL};
+static const char *keys_contact[] = {"tc", "e", "mu", "kt_ratio", "gt_ratio", NULL};
+static const char *keys_species[] = {"diameter", "density", "spread", NULL};
+static const char *keys_wall[] = {"point", "normal", "u", "half_u", "half_v", "sticking", "tc", "e", "mu",
+                                  "kt_ratio", "gt_ratio", NULL};
+static const char *keys_particles[] = {"file", "format", "type_map", "create", "lo", "hi", "spacing",
+                                       "fraction", "velocity", "max_overlap", NULL};
+static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
+                                 "max_overlap", NULL};
+static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip",
+                                    "thermo", "thermo_every", NULL};
+
+static const char **schema_for(const char *sec) {
+  if (!strcmp(sec, "domain")) return keys_domain;
+  if (!strcmp(sec, "gravity")) return keys_gravity;
+  if (!strcmp(sec, "contact") || !strncmp(sec, "contact.", 8)) return keys_contact;
+  if (!strncmp(sec, "species.", 8) && sec[8]) return keys_species;
+  if (!strncmp(sec, "wall.", 5) && sec[5]) return keys_wall;
+  if (!strcmp(sec, "particles")) return keys_particles;
+  if (!strcmp(sec, "run")) return keys_run;
+  if (!strcmp(sec, "output")) return keys_output;
+  return NULL;
+}
+
+static sf_status check_schema(const cfg *c) {
+  const int nsec = iniparser_getnsec(c->d);
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(c->d, s);
+    const char **schema = schema_for(sec);
+    if (!schema)
+      return cfg_err(c, sec, NULL,
+                     "unknown section (expected domain, gravity, contact, contact.A.B, species.NAME, "
+                     "wall.NAME, particles, run or output)");
+    const int nk = iniparser_getsecnkeys(c->d, sec);
+    const char **keys = calloc((size_t)nk + 1, sizeof *keys);
+    if (!keys) return SF_ERROR(SF_ENOMEM, "out of memory");
+    iniparser_getseckeys(c->d, sec, keys);
+    for (int k = 0; k < nk; k++) {
+      const char *key = strchr(keys[k], ':');
+      key = key ? key + 1 : keys[k];
+      int ok = 0;
+      for (const char **q = schema; *q; q++)
+        if (!strcmp(*q, key)) ok = 1;
+      if (!ok) {
+        char known[512] = "";
+        for (const char **q = schema; *q; q++) {
+          strncat(known, *q, sizeof known - strlen(known) - 3);
+          if (q[1]) strncat(known, ", ", sizeof known - strlen(known) - 1);
+        }
+        char keycopy[256];
+        snprintf(keycopy, sizeof keycopy, "%s", key);
+        free(keys);
+        return cfg_err(c, sec, keycopy, "unknown key (this section accepts: %s)", known);
+      }
+    }
+    free(keys);
+  }
+  return SF_OK;
+}
+
+static sf_status read_contact(const cfg *c, const char *sec, sf_contact_spec *cs) {
+  SF_CHECK(get_num(c, sec, "tc", R_POS, &cs->tc));
+  SF_CHECK(get_num(c, sec, "e", R_UNIT_OC, &cs->e));
+  SF_CHECK(get_num(c, sec, "mu", R_NONNEG, &cs->mu));
+  SF_CHECK(get_num(c, sec, "kt_ratio", R_POS, &cs->kt_ratio));
+  SF_CHECK(get_num(c, sec, "gt_ratio", R_NONNEG, &cs->gt_ratio));
+  return SF_OK;
+}
+
+static int species_index(const sf_sim *sim, const char *name) {
+  for (int a = 0; a < sim->nspecies; a++)
+    if (!strcasecmp(sim->species[a].name, name)) return a;
+  return -1;
+}
+
+/* "1=small 2=large 3=small:fixed" -> map[type], fixed[type]. */
+static sf_status parse_type_map(const cfg *c, const sf_sim *sim, const char *s, int *map, int *fixed, int maxt) {
+  char buf[1024];
+  snprintf(buf, sizeof buf, "%s", s);
+  char *save = NULL;
+  for (char *tok = strtok_r(buf, " \t,", &save); tok; tok = strtok_r(NULL, " \t,", &save)) {
+    char *eq = strchr(tok, '=');
+    if (!eq) return cfg_err(c, "particles", "type_map", "expected entries TYPE=SPECIES[:fixed], got '%s'", tok);
+    *eq = 0;
+    char *e;
+    long t = strtol(tok, &e, 10);
+    if (*e || t < 1 || t >= maxt)
+      return cfg_err(c, "particles", "type_map", "type must be an integer in [1, %d], got '%s'", maxt - 1, tok);
+    char *name = eq + 1, *colon = strchr(name, ':');
+    int fx = 0;
+    if (colon) {
+      *colon = 0;
+      if (strcasecmp(colon + 1, "fixed"))
+        return cfg_err(c, "particles", "type_map", "only ':fixed' may follow a species name, got ':%s'", colon + 1);
+      fx = 1;
+    }
+    int a = species_index(sim, name);
+    if (a < 0) return cfg_err(c, "particles", "type_map", "unknown species '%s'", name);
+    map[t] = a;
+    fixed[t] = fx;
+  }
+  return SF_OK;
+}
+
+/* Jittered-free simple cubic lattice of spheres, species drawn by volume fraction. */
+static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
+  const char *sec = "particles";
+  double lo[3], hi[3], spacing = 0.0, vsig = 0.0;
+  SF_CHECK(get_vec(c, sec, "lo", 1, lo));
+  SF_CHECK(get_vec(c, sec, "hi", 1, hi));
+  SF_CHECK(need_num(c, sec, "spacing", R_POS, &spacing));
+  SF_CHECK(get_num(c, sec, "velocity", R_NONNEG, &vsig));
+  double frac[SF_MAX_SPECIES] = {0};
+  const char *fs = get(c, sec, "fraction");
+  if (!fs) {
+    frac[0] = 1.0;
+  } else {
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", fs);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, " \t,", &save); tok; tok = strtok_r(NULL, " \t,", &save)) {
+      char *eq = strchr(tok, '=');
+      double v;
+      if (!eq || !parse_nums(eq + 1, &v, 1) || v < 0)
+        return cfg_err(c, sec, "fraction", "expected entries SPECIES=VOLUME_FRACTION, got '%s'", tok);
+      *eq = 0;
+      int a = species_index(sim, tok);
+      if (a < 0) return cfg_err(c, sec, "fraction", "unknown species '%s'", tok);
+      frac[a] = v;
+    }
+  }
+  double dmax = 0.0;
+  for (int a = 0; a < sim->nspecies; a++)
+    if (frac[a] > 0) dmax = fmax(dmax, sim->species[a].diameter * (1.0 + sim->species[a].spread));
+  if (spacing < dmax)
+    return cfg_err(c, sec, "spacing", "must be at least the largest diameter %g m, got %g", dmax, spacing);
+  /* number probabilities from volume fractions */
+  double w[SF_MAX_SPECIES], wsum = 0.0;
+  for (int a = 0; a < sim->nspecies; a++) {
+    const double d = sim->species[a].diameter;
+    w[a] = frac[a] / (d * d * d);
+    wsum += w[a];
+  }
+  if (!(wsum > 0)) return cfg_err(c, sec, "fraction", "all fractions are zero");
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
+  gsl_rng_set(rng, (unsigned long)seed);
+  int n[3];
+  for (int d = 0; d < 3; d++) n[d] = (int)floor((hi[d] - lo[d]) / spacing);
+  sf_status st = SF_OK;
+  for (int ix = 0; ix < n[0] && st == SF_OK; ix++)
+    for (int iy = 0; iy < n[1] && st == SF_OK; iy++)
+      for (int iz = 0; iz < n[2] && st == SF_OK; iz++) {
+        double u = gsl_rng_uniform(rng) * wsum, acc = 0.0;
+        int a = 0;
+        for (a = 0; a < sim->nspecies - 1; a++) {
+          acc += w[a];
+          if (u < acc) break;
+        }
+        const sf_species *spc = &sim->species[a];
+        const double dia = spc->diameter * (1.0 + spc->spread * (2.0 * gsl_rng_uniform(rng) - 1.0));
+        double x[3] = {lo[0] + (ix + 0.5) * spacing, lo[1] + (iy + 0.5) * spacing, lo[2] + (iz + 0.5) * spacing};
+        double v[3] = {0, 0, 0};
+        if (vsig > 0)
+          for (int d = 0; d < 3; d++) v[d] = gsl_ran_gaussian(rng, vsig);
+        st = sf_sim_add_particle(sim, 0, a, x, v, NULL, 0.5 * dia, 0);
+      }
+  gsl_rng_free(rng);
+  return st;
+}
+
+static char ini_err[1024];
+static int ini_errback(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  size_t n = strlen(ini_err);
+  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
+  va_end(ap);
+  return 0;
+}
+
+sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
+  memset(rc, 0, sizeof *rc);
+  snprintf(rc->path, sizeof rc->path, "%s", path);
+  rc->health_every = 1000;
+  rc->max_overlap = 0.1;
+  rc->seed = 1;
+  strcpy(rc->outdir, "out");
+  strcpy(rc->dump_pattern, "dump.*.lammpstrj");
+  strcpy(rc->thermo_name, "thermo.csv");
+  rc->thermo_every = 1000;
+
+  FILE *f = fopen(path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
+  fclose(f);
+  ini_err[0] = 0;
+  iniparser_set_error_callback(ini_errback);
+  dictionary *d = iniparser_load(path);
+  iniparser_set_error_callback(NULL);
+  if (!d) {
+    size_t n = strlen(ini_err);
+    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
+    for (char *q = ini_err; *q; q++)
+      if (*q == '\n') *q = ' ';
+    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
+  }
+  cfg c = {path, d};
+  cfg *cp = &c;
+  sf_status st = SF_OK;
+#define TRY(expr)                 \
+  do {                            \
+    if ((st = (expr)) != SF_OK) { \
+      goto done;                  \
+    }                             \
+  } while (0)
+  TRY(check_schema(cp));
+
+  /* contact defaults first: walls and pairs inherit them */
+  TRY(read_contact(cp, "contact", &sim->contact));
+
+  /* species, in file order */
+  const int nsec = iniparser_getnsec(d);
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(d, s);
+    if (strncmp(sec, "species.", 8)) continue;
+    sf_species sp;
+    memset(&sp, 0, sizeof sp);
+    if (strlen(sec + 8) >= SF_NAME_LEN) {
+      st = cfg_err(cp, sec, NULL, "species name too long (at most %d characters)", SF_NAME_LEN - 1);
+      goto done;
+    }
+    snprintf(sp.name, sizeof sp.name, "%s", sec + 8);
+    TRY(need_num(cp, sec, "diameter", R_POS, &sp.diameter));
+    TRY(need_num(cp, sec, "density", R_POS, &sp.density));
+    TRY(get_num(cp, sec, "spread", R_FRAC, &sp.spread));
+    if (sim->nspecies >= SF_MAX_SPECIES) {
+      st = cfg_err(cp, sec, NULL, "too many species (at most %d)", SF_MAX_SPECIES);
+      goto done;
+    }
+    TRY(sf_sim_add_species(sim, &sp, NULL));
+  }
+  if (sim->nspecies == 0) {
+    st = SF_ERROR(SF_ECONFIG, "%s: no [species.NAME] section: at least one species is required", path);
+    goto done;
+  }
+  /* pair overrides [contact.A.B] */
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(d, s);
+    if (strncmp(sec, "contact.", 8)) continue;
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", sec + 8);
+    char *dot = strchr(buf, '.');
+    if (!dot) {
+      st = cfg_err(cp, sec, NULL, "expected [contact.SPECIES_A.SPECIES_B]");
+      goto done;
+    }
+    *dot = 0;
+    int a = species_index(sim, buf), b = species_index(sim, dot + 1);
+    if (a < 0 || b < 0) {
+      st = cfg_err(cp, sec, NULL, "unknown species '%s'", a < 0 ? buf : dot + 1);
+      goto done;
+    }
+    sf_contact_spec cs = sim->contact;
+    TRY(read_contact(cp, sec, &cs));
+    TRY(sf_sim_set_pair_contact(sim, a, b, &cs));
+  }
+
+  /* domain */
+  TRY(get_vec(cp, "domain", "lo", 0, sim->lo));
+  TRY(get_vec(cp, "domain", "hi", 0, sim->hi));
+  const int have_lo = get(cp, "domain", "lo") != NULL, have_hi = get(cp, "domain", "hi") != NULL;
+  {
+    const char *per = get(cp, "domain", "periodic");
+    if (per) {
+      for (const char *q = per; *q; q++) {
+        if (*q == ' ' || *q == ',' || *q == '\t') continue;
+        char ch = (char)tolower((unsigned char)*q);
+        if (ch < 'x' || ch > 'z') {
+          st = cfg_err(cp, "domain", "periodic", "expected a list of axes from x, y, z, got '%s'", per);
+          goto done;
+        }
+        sim->periodic[ch - 'x'] = 1;
+      }
+    }
+  }
+  {
+    const char *gs = get(cp, "gravity", "g");
+    if (gs && !parse_nums(gs, sim->g, 3)) {
+      st = cfg_err(cp, "gravity", "g", "expected three numbers 'gx gy gz' in m/s^2, got '%s'", gs);
+      goto done;
+    }
+  }
+
+  /* walls */
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(d, s);
+    if (strncmp(sec, "wall.", 5)) continue;
+    sf_wall w;
+    memset(&w, 0, sizeof w);
+    snprintf(w.name, sizeof w.name, "%s", sec + 5);
+    TRY(get_vec(cp, sec, "point", 1, w.p));
+    TRY(get_vec(cp, sec, "normal", 1, w.n));
+    if (!(fabs(w.n[0]) + fabs(w.n[1]) + fabs(w.n[2]) > 0)) {
+      st = cfg_err(cp, sec, "normal", "must be a non-zero vector");
+      goto done;
+    }
+    const int bu = get(cp, sec, "u") != NULL, bh = get(cp, sec, "half_u") != NULL, bv = get(cp, sec, "half_v") != NULL;
+    if (bu || bh || bv) {
+      if (!(bu && bh && bv)) {
+        st = cfg_err(cp, sec, !bu ? "u" : !bh ? "half_u" : "half_v",
+                     "a bounded wall needs all of u, half_u and half_v");
+        goto done;
+      }
+      w.bounded = 1;
+      TRY(get_vec(cp, sec, "u", 1, w.u));
+      TRY(need_num(cp, sec, "half_u", R_POS, &w.hu));
+      TRY(need_num(cp, sec, "half_v", R_POS, &w.hv));
+    }
+    TRY(get_bool(cp, sec, "sticking", &w.sticking));
+    w.contact = sim->contact;
+    TRY(read_contact(cp, sec, &w.contact));
+    TRY(sf_sim_add_wall(sim, &w, NULL));
+  }
+
+  /* run control */
+  {
+    double v;
+    v = 0.0;
+    TRY(get_num(cp, "run", "dt", R_POS, &v));
+    sim->dt = v;
+    v = 0.0;
+    TRY(get_num(cp, "run", "skin", R_POS, &v));
+    sim->skin = v;
+    double steps = -1, time = -1;
+    TRY(get_num(cp, "run", "steps", R_INT_NONNEG, &steps));
+    TRY(get_num(cp, "run", "time", R_NONNEG, &time));
+    if (steps >= 0 && time >= 0) {
+      st = cfg_err(cp, "run", "time", "give either steps or time, not both");
+      goto done;
+    }
+    if (steps < 0 && time < 0) {
+      st = cfg_err(cp, "run", "steps", "required key is missing (give steps or time)");
+      goto done;
+    }
+    double thr = 0, seed = 1, he = 1000, mo = 0.1;
+    TRY(get_num(cp, "run", "threads", R_INT_NONNEG, &thr));
+    TRY(get_num(cp, "run", "seed", R_INT_NONNEG, &seed));
+    TRY(get_num(cp, "run", "health_every", R_INT_POS, &he));
+    TRY(get_num(cp, "run", "max_overlap", R_POS, &mo));
+    rc->threads = (int)thr;
+    rc->seed = (uint64_t)seed;
+    rc->health_every = (int64_t)he;
+    rc->max_overlap = mo;
+    rc->steps = steps >= 0 ? (int64_t)steps : -1;
+    if (time >= 0) {
+      /* dt may still be 0 (tc/40 default); resolve with the smallest tc now */
+      double dt = sim->dt;
+      if (dt == 0.0) {
+        double tcmin = sim->contact.tc;
+        for (int a = 0; a < sim->nspecies; a++)
+          for (int b = 0; b < sim->nspecies; b++)
+            if (sim->has_pair_contact[a][b]) tcmin = fmin(tcmin, sim->pair_contact[a][b].tc);
+        for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
+        dt = tcmin / 40.0;
+      }
+      rc->steps = (int64_t)llround(time / dt);
+    }
+  }
+
+  /* output */
+  {
+    TRY(get_str(cp, "output", "dir", rc->outdir, sizeof rc->outdir));
+    TRY(get_str(cp, "output", "dump", rc->dump_pattern, sizeof rc->dump_pattern));
+    if (!strchr(rc->dump_pattern, '*')) {
+      st = cfg_err(cp, "output", "dump", "file name must contain '*' (replaced by the step number), got '%s'",
+                   rc->dump_pattern);
+      goto done;
+    }
+    TRY(get_str(cp, "output", "thermo", rc->thermo_name, sizeof rc->thermo_name));
+    double de = -1, di = -1, te = 1000;
+    TRY(get_num(cp, "output", "dump_every", R_INT_NONNEG, &de));
+    TRY(get_num(cp, "output", "dump_interval", R_NONNEG, &di));
+    TRY(get_num(cp, "output", "thermo_every", R_INT_POS, &te));
+    if (de >= 0 && di >= 0) {
+      st = cfg_err(cp, "output", "dump_interval", "give either dump_every or dump_interval, not both");
+      goto done;
+    }
+    rc->dump_every = de >= 0 ? (int64_t)de : 0;
+    if (di > 0) {
+      double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+      rc->dump_every = (int64_t)llround(di / dt);
+      if (rc->dump_every < 1) rc->dump_every = 1;
+    }
+    rc->thermo_every = (int64_t)te;
+    TRY(get_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
+  }
+
+  /* particles */
+  {
+    const char *file = get(cp, "particles", "file");
+    const char *create = get(cp, "particles", "create");
+    double mo = sim->max_initial_overlap;
+    TRY(get_num(cp, "particles", "max_overlap", R_POS, &mo));
+    sim->max_initial_overlap = mo;
+    if (file && create) {
+      st = cfg_err(cp, "particles", "create", "give either file or create, not both");
+      goto done;
+    }
+    if (!file && !create) {
+      st = cfg_err(cp, "particles", "file", "required key is missing (give file or create)");
+      goto done;
+    }
+    if (create) {
+      if (strcasecmp(create, "lattice")) {
+        st = cfg_err(cp, "particles", "create", "expected 'lattice', got '%s'", create);
+        goto done;
+      }
+      TRY(create_lattice(cp, sim, rc->seed));
+    } else {
+      /* relative to the configuration's directory */
+      char fpath[SF_PATH_LEN];
+      const char *slash = strrchr(path, '/');
+      if (file[0] != '/' && slash)
+        snprintf(fpath, sizeof fpath, "%.*s/%s", (int)(slash - path), path, file);
+      else
+        snprintf(fpath, sizeof fpath, "%s", file);
+      const char *fmt = get(cp, "particles", "format");
+      const size_t fl = strlen(file);
+      int is_csv = fl > 4 && !strcasecmp(file + fl - 4, ".csv");
+      if (fmt) {
+        if (!strcasecmp(fmt, "csv")) is_csv = 1;
+        else if (!strcasecmp(fmt, "lammps")) is_csv = 0;
+        else {
+          st = cfg_err(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
+          goto done;
+        }
+      }
+      if (is_csv) {
+        TRY(sf_read_particles_csv(fpath, sim));
+      } else {
+        int map[64], fixed[64];
+        for (int t = 0; t < 64; t++) {
+          map[t] = t - 1 < sim->nspecies ? t - 1 : -1;
+          fixed[t] = 0;
+        }
+        const char *tm = get(cp, "particles", "type_map");
+        if (tm) TRY(parse_type_map(cp, sim, tm, map, fixed, 64));
+        double blo[3], bhi[3];
+        int have_box = 0;
+        TRY(sf_read_lammps_data(fpath, sim, map, fixed, 64, blo, bhi, &have_box));
+        for (int k = 0; k < 3; k++) {
+          if (!have_lo && have_box) sim->lo[k] = blo[k];
+          if (!have_hi && have_box) sim->hi[k] = bhi[k];
+        }
+      }
+    }
+  }
+  if (!have_lo || !have_hi) {
+    if (!get(cp, "particles", "file") || strstr(get(cp, "particles", "file"), ".csv")) {
+      st = cfg_err(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
+      goto done;
+    }
+  }
+#undef TRY
+done:
+  iniparser_freedict(d);
+  return st;
+}

@@ -1,0 +1,263 @@
+/* Initial particle files: LAMMPS data files (atom_style sphere/granular: "id type diameter
+ * density x y z [ix iy iz]" in Atoms, "id vx vy vz wx wy wz" in Velocities, box from the
+ * "lo hi" header lines) and CSV with a header row naming the columns.
+ *
+ * Errors give the file and line. Image flags, when present, are applied to unwrap. */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "segflux/io.h"
+
+static char *trim(char *s) {
+  while (isspace((unsigned char)*s)) s++;
+  size_t n = strlen(s);
+  while (n > 0 && isspace((unsigned char)s[n - 1])) s[--n] = 0;
+  return s;
+}
+
+static int split_ws(char *s, char **tok, int max) {
+  int n = 0;
+  char *save = NULL;
+  for (char *t = strtok_r(s, " \t\r\n", &save); t && n < max; t = strtok_r(NULL, " \t\r\n", &save)) tok[n++] = t;
+  return n;
+}
+
+static int to_d(const char *s, double *v) {
+  char *e;
+  errno = 0;
+  *v = strtod(s, &e);
+  return e != s && *e == 0 && errno != ERANGE && isfinite(*v);
+}
+
+typedef struct vrow {
+  int64_t id;
+  double v[6];
+} vrow;
+
+sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map, const int *type_fixed,
+                              int ntypes, double box_lo[3], double box_hi[3], int *have_box) {
+  FILE *f = fopen(path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
+  char line[4096];
+  int ln = 0, section = 0; /* 0 header, 1 atoms, 2 velocities, 3 other */
+  long natoms = -1, nread = 0;
+  int nbox = 0;
+  sf_status st = SF_OK;
+  vrow *vel = NULL;
+  size_t nvel = 0, vcap = 0;
+  const size_t first = sim->p.n;
+  *have_box = 0;
+  /* the first line is a title */
+  if (!fgets(line, sizeof line, f)) {
+    fclose(f);
+    return SF_ERROR(SF_EFORMAT, "%s:1: empty file (expected a LAMMPS data file)", path);
+  }
+  ln = 1;
+  while (fgets(line, sizeof line, f)) {
+    ln++;
+    char *hash = strchr(line, '#');
+    if (hash) *hash = 0;
+    char *s = trim(line);
+    if (!*s) continue;
+    char buf[4096];
+    snprintf(buf, sizeof buf, "%s", s);
+    char *tok[16];
+    int nt = split_ws(buf, tok, 16);
+    if (isalpha((unsigned char)s[0])) {
+      if (!strcmp(tok[0], "Atoms")) section = 1;
+      else if (!strcmp(tok[0], "Velocities")) section = 2;
+      else section = 3;
+      continue;
+    }
+    if (section == 0) {
+      if (nt == 2 && !strcmp(tok[1], "atoms")) natoms = strtol(tok[0], NULL, 10);
+      if (nt == 4 && tok[2][1] == 'l' && !strncmp(tok[2] + 1, "lo", 2) && tok[3][0] == tok[2][0]) {
+        int d = tok[2][0] - 'x';
+        if (d >= 0 && d < 3 && to_d(tok[0], &box_lo[d]) && to_d(tok[1], &box_hi[d])) nbox++;
+      }
+      continue;
+    }
+    if (section == 1) {
+      if (nt != 7 && nt != 10) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: Atoms line must be 'id type diameter density x y z [ix iy iz]' (7 or 10 columns), got %d",
+                      path, ln, nt);
+        goto done;
+      }
+      double v[10];
+      for (int k = 0; k < nt; k++)
+        if (!to_d(tok[k], &v[k])) {
+          st = SF_ERROR(SF_EFORMAT, "%s:%d: column %d is not a number: '%s'", path, ln, k + 1, tok[k]);
+          goto done;
+        }
+      const int type = (int)v[1];
+      if (type < 1 || type >= ntypes || type_map[type] < 0 || type_map[type] >= sim->nspecies) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom type %d has no species (map it with [particles] type_map)", path, ln, type);
+        goto done;
+      }
+      if (!(v[2] > 0) || !(v[3] > 0)) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: diameter and density must be > 0", path, ln);
+        goto done;
+      }
+      double x[3] = {v[4], v[5], v[6]};
+      if (nt == 10 && nbox == 3)
+        for (int d = 0; d < 3; d++) x[d] += v[7 + d] * (box_hi[d] - box_lo[d]);
+      /* the data file's density wins over the species density for this particle's mass */
+      const int a = type_map[type];
+      const double rho_sp = sim->species[a].density;
+      sim->species[a].density = v[3];
+      st = sf_sim_add_particle(sim, (int64_t)v[0], a, x, NULL, NULL, 0.5 * v[2], type_fixed[type]);
+      sim->species[a].density = rho_sp;
+      if (st != SF_OK) {
+        sf_error_clear();
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: invalid atom", path, ln);
+        goto done;
+      }
+      nread++;
+    } else if (section == 2) {
+      if (nt < 7) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line must be 'id vx vy vz wx wy wz'", path, ln);
+        goto done;
+      }
+      vrow r;
+      double idd;
+      int ok = to_d(tok[0], &idd);
+      for (int k = 0; k < 6; k++) ok = ok && to_d(tok[k + 1], &r.v[k]);
+      if (!ok) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line has a non-numeric value", path, ln);
+        goto done;
+      }
+      r.id = (int64_t)idd;
+      if ((st = sf_grow((void **)&vel, &vcap, nvel + 1, sizeof(vrow))) != SF_OK) goto done;
+      vel[nvel++] = r;
+    }
+  }
+  if (natoms >= 0 && nread != natoms) {
+    st = SF_ERROR(SF_EFORMAT, "%s: header says %ld atoms, the Atoms section has %ld", path, natoms, nread);
+    goto done;
+  }
+  if (nread == 0) {
+    st = SF_ERROR(SF_EFORMAT, "%s: no Atoms section found", path);
+    goto done;
+  }
+  *have_box = nbox == 3;
+  if (nvel > 0) {
+    /* ids are usually 1..N in order; fall back to a search otherwise */
+    sf_particles *p = &sim->p;
+    for (size_t k = 0; k < nvel; k++) {
+      size_t i = first + k;
+      if (!(i < p->n && p->id[i] == vel[k].id)) {
+        long idx = -1;
+        for (size_t q = first; q < p->n; q++)
+          if (p->id[q] == vel[k].id) {
+            idx = (long)q;
+            break;
+          }
+        if (idx < 0) {
+          st = SF_ERROR(SF_EFORMAT, "%s: Velocities names atom %lld that is not in Atoms", path, (long long)vel[k].id);
+          goto done;
+        }
+        i = (size_t)idx;
+      }
+      if (p->flags[i] & SF_PFLAG_FIXED) continue;
+      p->vx[i] = vel[k].v[0];
+      p->vy[i] = vel[k].v[1];
+      p->vz[i] = vel[k].v[2];
+      p->wx[i] = vel[k].v[3];
+      p->wy[i] = vel[k].v[4];
+      p->wz[i] = vel[k].v[5];
+    }
+  }
+done:
+  sf_free(vel);
+  fclose(f);
+  return st;
+}
+
+/* CSV: header names the columns; required species (index or name), x, y, z and radius or
+ * diameter; optional id, vx, vy, vz, wx, wy, wz, fixed. */
+sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
+  FILE *f = fopen(path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
+  enum { C_ID, C_SP, C_X, C_Y, C_Z, C_VX, C_VY, C_VZ, C_WX, C_WY, C_WZ, C_R, C_D, C_FIX, C_N };
+  static const char *names[C_N] = {"id", "species", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "diameter", "fixed"};
+  int col[C_N];
+  for (int k = 0; k < C_N; k++) col[k] = -1;
+  char line[4096];
+  int ln = 0, ncol = 0;
+  sf_status st = SF_OK;
+  while (fgets(line, sizeof line, f)) {
+    ln++;
+    char *s = trim(line);
+    if (!*s || *s == '#') continue;
+    char *save = NULL;
+    for (char *t = strtok_r(s, ",", &save); t; t = strtok_r(NULL, ",", &save), ncol++) {
+      t = trim(t);
+      for (int k = 0; k < C_N; k++)
+        if (!strcasecmp(t, names[k])) col[k] = ncol;
+    }
+    break;
+  }
+  if (col[C_SP] < 0 || col[C_X] < 0 || col[C_Y] < 0 || col[C_Z] < 0 || (col[C_R] < 0 && col[C_D] < 0)) {
+    fclose(f);
+    return SF_ERROR(SF_EFORMAT, "%s:%d: header must name the columns species, x, y, z and radius (or diameter)", path, ln);
+  }
+  while (fgets(line, sizeof line, f)) {
+    ln++;
+    char *s = trim(line);
+    if (!*s || *s == '#') continue;
+    char *tok[64];
+    int nt = 0;
+    char *p = s;
+    while (nt < 64) {
+      tok[nt++] = p;
+      char *c = strchr(p, ',');
+      if (!c) break;
+      *c = 0;
+      p = c + 1;
+    }
+    if (nt != ncol) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: expected %d columns, got %d", path, ln, ncol, nt);
+      break;
+    }
+    double v[C_N] = {0};
+    int species = -1;
+    for (int k = 0; k < C_N; k++) {
+      if (col[k] < 0) continue;
+      char *t = trim(tok[col[k]]);
+      if (k == C_SP) {
+        for (int a = 0; a < sim->nspecies; a++)
+          if (!strcasecmp(sim->species[a].name, t)) species = a;
+        double dv;
+        if (species < 0 && to_d(t, &dv) && dv == floor(dv)) species = (int)dv;
+        if (species < 0 || species >= sim->nspecies) {
+          st = SF_ERROR(SF_EFORMAT, "%s:%d: unknown species '%s'", path, ln, t);
+          goto done;
+        }
+        continue;
+      }
+      if (!to_d(t, &v[k])) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: column '%s' is not a number: '%s'", path, ln, names[k], t);
+        goto done;
+      }
+    }
+    const double r = col[C_R] >= 0 ? v[C_R] : 0.5 * v[C_D];
+    double x[3] = {v[C_X], v[C_Y], v[C_Z]}, vel[3] = {v[C_VX], v[C_VY], v[C_VZ]}, w[3] = {v[C_WX], v[C_WY], v[C_WZ]};
+    if (!(r > 0)) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: radius must be > 0, got %g", path, ln, r);
+      break;
+    }
+    if ((st = sf_sim_add_particle(sim, (int64_t)v[C_ID], species, x, vel, w, r, v[C_FIX] != 0.0)) != SF_OK) {
+      sf_error_clear();
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: invalid particle", path, ln);
+      break;
+    }
+  }
+done:
+  fclose(f);
+  return st;
+}

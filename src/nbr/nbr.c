@@ -1,0 +1,684 @@
+/* Neighbour search for the DEM: linked cells, per-species stencils, a half Verlet list with a
+ * skin, contact history carried across rebuilds, and the x-slabs of the race-free force loop.
+ *
+ * Algorithm (one rebuild, called when the largest displacement since the last build exceeds
+ * skin/2, or when particles were added):
+ *  1. The tangential springs of the old list (entries with non-zero history) are compacted
+ *     into a small table indexed by old particle index.
+ *  2. Positions on periodic axes are wrapped into [lo, hi); particles outside a non-periodic
+ *     side of the box are dropped and counted.
+ *  3. One cell grid covers the box; its edge is the smallest species' self cutoff
+ *     2 r_max + skin, so wide size ratios do not fill every cell with small particles. Every
+ *     species pair (a, b) has its own stencil: the cells whose box distance is within
+ *     r_max,a + r_max,b + skin (LAMMPS' "neighbor multi" idea). Particles are counting-sorted
+ *     by (cell, species) with cells in x-major order: memory order follows space, and each
+ *     x-slab is a contiguous index range.
+ *  4. The half list keeps each pair once: same-species pairs through a half stencil (plus the
+ *     own cell with j > i), cross-species pairs from the lower species' side. Each entry packs
+ *     j and the periodic image code; the pair's own cutoff r_i + r_j + skin is tested before
+ *     listing. Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
+ *  5. History is looked up in the compacted table through the sort permutation (the pair may
+ *     have been stored under the other particle: then the spring is negated).
+ *  6. Wall candidates (particles within r + skin of a wall) get their own list and history.
+ *
+ * Slabs: x is cut into nslab slabs at least one stencil reach wide, so a pair's particles lie
+ * in the same or adjacent slabs; slabs with equal s mod 3 can then be processed concurrently
+ * without write conflicts (src/dem/forces.c). nslab depends on geometry only, never on the
+ * thread count, which makes forces bitwise independent of the number of threads.
+ *
+ * References: Allen & Tildesley, Computer Simulation of Liquids (cells, Verlet lists);
+ * LAMMPS neighbor multi (in 't Veld et al., Comput. Phys. Commun. 179, 320 (2008)). */
+#include "segflux/nbr.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Compacted contact history keyed by old particle index. */
+typedef struct sf_htab {
+  int32_t *off; /* nold + 1 */
+  int32_t *key; /* old neighbour index, or wall index */
+  double *h;    /* 3 per entry */
+} sf_htab;
+
+static void htab_free(sf_htab *t) {
+  sf_free(t->off);
+  sf_free(t->key);
+  sf_free(t->h);
+  memset(t, 0, sizeof *t);
+}
+
+static inline int htab_find(const sf_htab *t, int32_t oi, int32_t key, double *out) {
+  for (int32_t k = t->off[oi]; k < t->off[oi + 1]; k++) {
+    if (t->key[k] == key) {
+      out[0] = t->h[3 * k];
+      out[1] = t->h[3 * k + 1];
+      out[2] = t->h[3 * k + 2];
+      return 1;
+    }
+  }
+  return 0;
+}
+
+static inline int hist_nonzero(const double *h) { return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0; }
+
+/* Build the table from a list whose entries for particle i are given by owner(i) ranges:
+ * pairs use off/jl, walls use wi (sorted) / ww. */
+static sf_status htab_build(sf_htab *t, size_t nold, size_t nvalid, size_t nent, const int32_t *own_off,
+                            const int32_t *own_i, const uint32_t *keys_u32, const uint8_t *keys_u8,
+                            const double *hist) {
+  memset(t, 0, sizeof *t);
+  t->off = sf_calloc(nold + 1, sizeof(int32_t));
+  if (!t->off) return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  size_t nk = 0;
+  for (size_t k = 0; k < nent; k++)
+    if (hist_nonzero(hist + 3 * k)) nk++;
+  t->key = sf_calloc(nk, sizeof(int32_t));
+  t->h = sf_calloc(3 * nk, sizeof(double));
+  if (!t->key || !t->h) {
+    htab_free(t);
+    return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  }
+  size_t m = 0;
+  if (own_off) { /* pair list: rows exist for the nvalid particles of the last build */
+    for (size_t i = 0; i < nold; i++) {
+      t->off[i] = (int32_t)m;
+      if (i >= nvalid) continue;
+      for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) {
+        if (!hist_nonzero(hist + 3 * k)) continue;
+        t->key[m] = (int32_t)(keys_u32[k] & SF_NBR_INDEX_MASK);
+        memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
+        m++;
+      }
+    }
+    t->off[nold] = (int32_t)m;
+  } else { /* wall list, sorted by particle */
+    size_t k = 0;
+    for (size_t i = 0; i < nold; i++) {
+      t->off[i] = (int32_t)m;
+      while (k < nent && (size_t)own_i[k] == i) {
+        if (hist_nonzero(hist + 3 * k)) {
+          t->key[m] = keys_u8[k];
+          memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
+          m++;
+        }
+        k++;
+      }
+    }
+    t->off[nold] = (int32_t)m;
+  }
+  return SF_OK;
+}
+
+sf_status sf_nbr_create(sf_nbr **out, double skin) {
+  sf_nbr *nb = calloc(1, sizeof *nb);
+  if (!nb) return SF_ERROR(SF_ENOMEM, "out of memory");
+  nb->skin = skin;
+  nb->nslab = 1;
+  *out = nb;
+  return SF_OK;
+}
+
+void sf_nbr_destroy(sf_nbr **pnb) {
+  if (!pnb || !*pnb) return;
+  sf_nbr *nb = *pnb;
+  sf_free(nb->cell_start);
+  sf_free(nb->key);
+  sf_free(nb->perm);
+  sf_free(nb->scratch);
+  for (int a = 0; a < SF_MAX_SPECIES; a++)
+    for (int b = 0; b < SF_MAX_SPECIES; b++) free(nb->st[a][b]);
+  sf_free(nb->off);
+  sf_free(nb->jl);
+  sf_free(nb->hist);
+  sf_free(nb->slab_start);
+  sf_free(nb->wslab_start);
+  sf_free(nb->slab_contacts);
+  sf_free(nb->slab_wcontacts);
+  sf_free(nb->slab_wallf);
+  sf_free(nb->wi);
+  sf_free(nb->ww);
+  sf_free(nb->wh);
+  sf_free(nb->sidx);
+  for (int a = 0; a < SF_MAX_SPECIES; a++) sf_free(nb->sg[a].start);
+  free(nb);
+  *pnb = NULL;
+}
+
+size_t sf_nbr_bytes(const sf_nbr *nb) {
+  if (!nb) return 0;
+  size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
+  for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
+  b += nb->entcap * (4 + 24) + nb->wcap * (4 + 1 + 24);
+  b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
+  return b;
+}
+
+static sf_status grow_raw(void **p, size_t *cap, size_t n, size_t size) {
+  if (n <= *cap && *p) return SF_OK;
+  size_t nc = n + n / 8 + 64;
+  void *q = sf_calloc(nc, size);
+  if (!q) return SF_ERROR(SF_ENOMEM, "out of memory (neighbour arrays, %zu elements)", nc);
+  sf_free(*p);
+  *p = q;
+  *cap = nc;
+  return SF_OK;
+}
+
+/* Apply the permutation perm (new -> old) to the first nnew elements of every array. */
+static void permute_d(double *a, const int32_t *perm, size_t nnew, double *tmp) {
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < nnew; i++) tmp[i] = a[perm[i]];
+  memcpy(a, tmp, nnew * sizeof(double));
+}
+
+static void permute_particles(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch) {
+  double *td = scratch;
+  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,  p->wz,
+                    p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI, p->fx, p->fy,
+                    p->fz, p->tx, p->ty, p->tz};
+  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++) permute_d(arrs[k], perm, nnew, td);
+  int64_t *ti = scratch;
+  for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
+  memcpy(p->id, ti, nnew * sizeof(int64_t));
+  uint8_t *tb = scratch;
+  for (size_t i = 0; i < nnew; i++) tb[i] = p->species[perm[i]];
+  memcpy(p->species, tb, nnew);
+  for (size_t i = 0; i < nnew; i++) tb[i] = p->flags[perm[i]];
+  memcpy(p->flags, tb, nnew);
+}
+
+static int cell_of(double x, double lo, double invh, int nc) {
+  int c = (int)floor((x - lo) * invh);
+  if (c < 0) c = 0;
+  if (c >= nc) c = nc - 1;
+  return c;
+}
+
+/* Stencil of cell offsets for a species pair: cells whose box distance from the home cell is
+ * within cut. half: keep only offsets lexicographically after (0,0,0). */
+static sf_status make_stencil(sf_nbr *nb, int a, int b, double cut, const double h[3], int half) {
+  int R[3];
+  for (int d = 0; d < 3; d++) R[d] = (int)ceil(cut / h[d]);
+  free(nb->st[a][b]);
+  size_t maxn = (size_t)(2 * R[0] + 1) * (2 * R[1] + 1) * (2 * R[2] + 1);
+  int16_t *st = malloc(3 * maxn * sizeof(int16_t));
+  if (!st) return SF_ERROR(SF_ENOMEM, "out of memory (stencil)");
+  int n = 0;
+  for (int ox = -R[0]; ox <= R[0]; ox++)
+    for (int oy = -R[1]; oy <= R[1]; oy++)
+      for (int oz = -R[2]; oz <= R[2]; oz++) {
+        if (half && !(ox > 0 || (ox == 0 && (oy > 0 || (oy == 0 && oz > 0))))) continue;
+        double gx = (abs(ox) > 0 ? abs(ox) - 1 : 0) * h[0];
+        double gy = (abs(oy) > 0 ? abs(oy) - 1 : 0) * h[1];
+        double gz = (abs(oz) > 0 ? abs(oz) - 1 : 0) * h[2];
+        if (gx * gx + gy * gy + gz * gz > cut * cut) continue;
+        st[3 * n] = (int16_t)ox;
+        st[3 * n + 1] = (int16_t)oy;
+        st[3 * n + 2] = (int16_t)oz;
+        n++;
+      }
+  nb->st[a][b] = st;
+  nb->nst[a][b] = n;
+  nb->reach[a][b] = R[0];
+  return SF_OK;
+}
+
+/* Geometry shared by the list passes. */
+typedef struct sf_grid {
+  int nc[3];
+  double lo[3], h[3], invh[3], L[3];
+  int per[3];
+  int nspec;
+} sf_grid;
+
+/* List the neighbours of particle i; out == NULL counts only. With out, history is looked up
+ * in the old table through perm. Returns the number of entries. Particle i (species a)
+ * searches the grid of every species b with search[a][b] set: its own (half stencil plus its
+ * own cell with j > i) and, for a cross-species pair, the grid with the larger cells. */
+static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, size_t i,
+                        uint32_t *out, double *hout, const sf_htab *ht, int have_ht) {
+  const sf_particles *p = &sim->p;
+  const double skin = nb->skin;
+  const int a = p->species[i];
+  const double xi = p->x[i], yi = p->y[i], zi = p->z[i], ri = p->r[i];
+  const int fixi = p->flags[i] & SF_PFLAG_FIXED;
+  const int ns = g->nspec;
+  const double *restrict px = p->x, *restrict py = p->y, *restrict pz = p->z, *restrict pr = p->r;
+  const uint8_t *restrict pf = p->flags;
+  int32_t cnt = 0;
+  for (int b = 0; b < ns; b++) {
+    if (!nb->search[a][b]) continue;
+    const sf_sgrid *sg = &nb->sg[b];
+    const int cx = cell_of(xi, g->lo[0], sg->invh[0], sg->nc[0]);
+    const int cy = cell_of(yi, g->lo[1], sg->invh[1], sg->nc[1]);
+    const int cz = cell_of(zi, g->lo[2], sg->invh[2], sg->nc[2]);
+    const int16_t *st = nb->st[a][b];
+    const int nst = nb->nst[a][b];
+    /* own cell first for same species (j > i), then the stencil */
+    for (int s = (b == a ? -1 : 0); s < nst; s++) {
+      int ox = 0, oy = 0, oz = 0;
+      if (s >= 0) {
+        ox = st[3 * s];
+        oy = st[3 * s + 1];
+        oz = st[3 * s + 2];
+      }
+      int c[3] = {cx + ox, cy + oy, cz + oz}, w[3] = {0, 0, 0}, skip = 0;
+      for (int d = 0; d < 3; d++) {
+        if (c[d] < 0) {
+          if (!g->per[d]) skip = 1;
+          c[d] += sg->nc[d];
+          w[d] = -1;
+        } else if (c[d] >= sg->nc[d]) {
+          if (!g->per[d]) skip = 1;
+          c[d] -= sg->nc[d];
+          w[d] = 1;
+        }
+      }
+      if (skip) continue;
+      const size_t key = ((size_t)c[0] * sg->nc[1] + c[1]) * sg->nc[2] + c[2];
+      const int32_t k0 = sg->start[key], k1 = sg->start[key + 1];
+      if (k0 == k1) continue;
+      const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
+      const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin;
+      const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
+      for (int32_t q = k0; q < k1; q++) {
+        const int32_t j = sg->idx[q];
+        if (s < 0 && j <= (int32_t)i) continue;
+        const double dx = xs - px[j], dy = ys - py[j], dz = zs - pz[j];
+        const double cut = rs + pr[j];
+        if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+        if (fixi && (pf[j] & SF_PFLAG_FIXED)) continue;
+        if (out) {
+          out[cnt] = (uint32_t)j | (code << SF_NBR_CODE_SHIFT);
+          double *h = hout + 3 * cnt;
+          h[0] = h[1] = h[2] = 0.0;
+          if (have_ht) {
+            const int32_t oi = nb->perm[i], oj = nb->perm[j];
+            if (!htab_find(ht, oi, oj, h) && htab_find(ht, oj, oi, h)) {
+              h[0] = -h[0];
+              h[1] = -h[1];
+              h[2] = -h[2];
+            }
+          }
+        }
+        cnt++;
+      }
+    }
+  }
+  return cnt;
+}
+
+static int wall_candidate(const sf_sim *sim, const sf_particles *p, size_t i, int w) {
+  const sf_wall *wl = &sim->walls[w];
+  const double sx = p->x[i] - wl->p[0], sy = p->y[i] - wl->p[1], sz = p->z[i] - wl->p[2];
+  const double d = sx * wl->n[0] + sy * wl->n[1] + sz * wl->n[2];
+  const double ri = p->r[i], skin = sim->nbr->skin;
+  if (d >= ri + skin || d <= -ri) return 0;
+  if (wl->bounded) {
+    const double su = sx * wl->u[0] + sy * wl->u[1] + sz * wl->u[2];
+    const double sv = sx * wl->v[0] + sy * wl->v[1] + sz * wl->v[2];
+    if (fabs(su) > wl->hu + skin || fabs(sv) > wl->hv + skin) return 0;
+  }
+  return 1;
+}
+
+sf_status sf_nbr_build(sf_sim *sim) {
+  sf_nbr *nb = sim->nbr;
+  sf_particles *p = &sim->p;
+  const size_t nold = p->n;
+  const int ns = sim->nspecies;
+  sf_status st = SF_OK;
+  if (nold > SF_NBR_MAX_PARTICLES)
+    return SF_ERROR(SF_EINVAL, "too many particles (%zu, at most %zu)", nold, SF_NBR_MAX_PARTICLES);
+
+  /* 1. compact the old history; particles added since the last build have no rows */
+  sf_htab ht = {0}, wt = {0};
+  int have_ht = 0;
+  const size_t nb_old = nb->nbuilt < nold ? nb->nbuilt : nold;
+  if (nb->nent > 0 || nb->nw > 0) {
+    st = htab_build(&ht, nold, nb_old, nb->nent, nb->off, NULL, nb->jl, NULL, nb->hist);
+    if (st == SF_OK) st = htab_build(&wt, nold, nb_old, nb->nw, NULL, nb->wi, NULL, nb->ww, nb->wh);
+    if (st != SF_OK) goto done;
+    have_ht = 1;
+  }
+
+  /* 2. wrap periodic axes, find particles outside the box */
+  double L[3];
+  for (int d = 0; d < 3; d++) L[d] = sim->hi[d] - sim->lo[d];
+  double *pos[3] = {p->x, p->y, p->z};
+  for (int d = 0; d < 3; d++) {
+    double *q = pos[d];
+    const double lo = sim->lo[d], hi = sim->hi[d], Ld = L[d];
+    if (sim->periodic[d]) {
+#pragma omp parallel for schedule(static)
+      for (size_t i = 0; i < nold; i++) {
+        double v = q[i];
+        if (v < lo || v >= hi) {
+          v -= Ld * floor((v - lo) / Ld);
+          if (v >= hi) v = lo;
+          q[i] = v;
+        }
+      }
+    }
+  }
+
+  /* 3. grid from the largest radius of each species present */
+  for (int a = 0; a < SF_MAX_SPECIES; a++) nb->rmax[a] = 0.0;
+  for (size_t i = 0; i < nold; i++)
+    if (p->r[i] > nb->rmax[p->species[i]]) nb->rmax[p->species[i]] = p->r[i];
+  double hmin = INFINITY;
+  for (int a = 0; a < ns; a++)
+    if (nb->rmax[a] > 0.0) hmin = fmin(hmin, 2.0 * nb->rmax[a] + nb->skin);
+  if (!isfinite(hmin)) hmin = fmax(L[0], fmax(L[1], L[2]));
+  sf_grid g;
+  memset(&g, 0, sizeof g);
+  g.nspec = ns;
+  for (;;) {
+    size_t ncell = 1;
+    for (int d = 0; d < 3; d++) {
+      int nc = (int)floor(L[d] / hmin);
+      if (nc < 1) nc = 1;
+      if (nc > 1 << 20) nc = 1 << 20;
+      g.nc[d] = nc;
+      ncell *= (size_t)nc;
+    }
+    if (ncell <= 8 * nold + 4096 && ncell * (size_t)ns < (1u << 30)) break;
+    hmin *= 1.25;
+  }
+  for (int d = 0; d < 3; d++) {
+    g.lo[d] = sim->lo[d];
+    g.L[d] = L[d];
+    g.h[d] = L[d] / g.nc[d];
+    g.invh[d] = 1.0 / g.h[d];
+    g.per[d] = sim->periodic[d];
+    nb->nc[d] = g.nc[d];
+    nb->glo[d] = g.lo[d];
+  }
+  nb->h = g.h[0];
+  nb->inv_h = g.invh[0];
+  nb->nspec = ns;
+  const size_t ncell = (size_t)g.nc[0] * g.nc[1] * g.nc[2];
+  const size_t nkeys = ncell * (size_t)ns;
+  nb->nkeys = nkeys;
+
+  /* per-species grids: cell edge 2 r_max + skin of that species */
+  for (int b = 0; b < ns; b++) {
+    sf_sgrid *sg = &nb->sg[b];
+    double hb = nb->rmax[b] > 0.0 ? 2.0 * nb->rmax[b] + nb->skin : fmax(L[0], fmax(L[1], L[2]));
+    for (;;) {
+      size_t nc = 1;
+      for (int d = 0; d < 3; d++) {
+        int m = (int)floor(L[d] / hb);
+        if (m < 1) m = 1;
+        if (m > 1 << 20) m = 1 << 20;
+        sg->nc[d] = m;
+        nc *= (size_t)m;
+      }
+      if (nc <= 8 * nold + 4096) break;
+      hb *= 1.25;
+    }
+    for (int d = 0; d < 3; d++) {
+      sg->h[d] = L[d] / sg->nc[d];
+      sg->invh[d] = 1.0 / sg->h[d];
+    }
+  }
+  /* who searches whom, stencils and their reach */
+  int reachx = 1;
+  double cutmax = 0.0;
+  for (int a = 0; a < ns; a++)
+    for (int b = 0; b < ns; b++) {
+      nb->search[a][b] = 0;
+      nb->nst[a][b] = 0;
+      if (nb->rmax[a] <= 0.0 || nb->rmax[b] <= 0.0) continue;
+      if (a != b) {
+        /* search from the species with the smaller cells into the grid with the larger */
+        const double ha = nb->sg[a].h[0], hb = nb->sg[b].h[0];
+        if (ha > hb || (ha == hb && a > b)) continue;
+      }
+      nb->search[a][b] = 1;
+      const double cut = nb->rmax[a] + nb->rmax[b] + nb->skin;
+      cutmax = fmax(cutmax, cut);
+      st = make_stencil(nb, a, b, cut, nb->sg[b].h, a == b);
+      if (st != SF_OK) goto done;
+      for (int d = 0; d < 3; d++) {
+        const int R = (int)ceil(cut / nb->sg[b].h[d]);
+        if (g.per[d] && nb->sg[b].nc[d] < 2 * R + 1) {
+          st = SF_ERROR(SF_EINVAL,
+                        "periodic box too short along %c: %.6g m, need at least %.6g m for particles of "
+                        "radius %.6g and %.6g m with skin %.6g m",
+                        "xyz"[d], L[d], (2 * R + 1) * nb->sg[b].h[d], nb->rmax[a], nb->rmax[b], nb->skin);
+          goto done;
+        }
+      }
+    }
+  /* slab width in sort-grid cells: at least the largest pair cutoff */
+  reachx = (int)ceil(cutmax / g.h[0]);
+  if (reachx < 1) reachx = 1;
+
+  /* sort keys: x-major cells, species minor; lost particles get key nkeys */
+  {
+    const size_t oldcap = nb->pcap;
+    if ((st = grow_raw((void **)&nb->key, &nb->pcap, nold, sizeof(uint32_t))) != SF_OK) goto done;
+    if (nb->pcap != oldcap || !nb->perm) {
+      sf_free(nb->perm);
+      sf_free(nb->scratch);
+      nb->perm = sf_calloc(nb->pcap, sizeof(int32_t));
+      nb->scratch = sf_calloc(nb->pcap, 8);
+      if (!nb->perm || !nb->scratch) {
+        nb->pcap = 0;
+        st = SF_ERROR(SF_ENOMEM, "out of memory (sort arrays)");
+        goto done;
+      }
+    }
+  }
+  if ((st = grow_raw((void **)&nb->cell_start, &nb->keycap, nkeys + 1, sizeof(int32_t))) != SF_OK)
+    goto done;
+  {
+    int32_t *cs = nb->cell_start;
+    memset(cs, 0, (nkeys + 1) * sizeof(int32_t));
+    size_t nlost = 0;
+    for (size_t i = 0; i < nold; i++) {
+      int out = 0;
+      for (int d = 0; d < 3; d++) {
+        const double v = pos[d][i];
+        if (!g.per[d] && (v < sim->lo[d] || v > sim->hi[d] || !isfinite(v))) out = 1;
+      }
+      uint32_t k;
+      if (out) {
+        k = (uint32_t)nkeys;
+        nlost++;
+        sim->nlost++;
+        sim->nlost_species[p->species[i]]++;
+      } else {
+        const int cx = cell_of(p->x[i], g.lo[0], g.invh[0], g.nc[0]);
+        const int cy = cell_of(p->y[i], g.lo[1], g.invh[1], g.nc[1]);
+        const int cz = cell_of(p->z[i], g.lo[2], g.invh[2], g.nc[2]);
+        k = (uint32_t)((((size_t)cx * g.nc[1] + cy) * g.nc[2] + cz) * ns + p->species[i]);
+        cs[k + 1]++;
+      }
+      nb->key[i] = k;
+    }
+    for (size_t k = 0; k < nkeys; k++) cs[k + 1] += cs[k];
+    /* stable scatter; cs[k] then holds the end of bucket k, shifted back afterwards */
+    for (size_t i = 0; i < nold; i++) {
+      const uint32_t k = nb->key[i];
+      if (k == nkeys) continue;
+      nb->perm[cs[k]++] = (int32_t)i;
+    }
+    for (size_t k = nkeys; k > 0; k--) cs[k] = cs[k - 1];
+    cs[0] = 0;
+    const size_t nnew = nold - nlost;
+    if (nlost > 0)
+      sf_log(SF_LOG_WARN, "step %lld: %zu particle(s) left the box and were removed (%lld in all)",
+             (long long)sim->step, nlost, (long long)sim->nlost);
+    permute_particles(p, nb->perm, nnew, nb->scratch);
+    p->n = nnew;
+  }
+  const size_t n = p->n;
+
+  /* per-species cell lists (indices sorted by cell of the species' own grid) */
+  for (int b = 0; b < ns; b++) {
+    sf_sgrid *sg = &nb->sg[b];
+    const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
+    if ((st = grow_raw((void **)&sg->start, &sg->startcap, nc + 1, sizeof(int32_t))) != SF_OK) goto done;
+    memset(sg->start, 0, (nc + 1) * sizeof(int32_t));
+  }
+  if ((st = grow_raw((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
+  {
+    uint32_t *ck = nb->key; /* reuse: cell of particle i in its own species grid */
+    size_t count[SF_MAX_SPECIES] = {0};
+    for (size_t i = 0; i < n; i++) {
+      const int b = p->species[i];
+      const sf_sgrid *sg = &nb->sg[b];
+      const int cx = cell_of(p->x[i], g.lo[0], sg->invh[0], sg->nc[0]);
+      const int cy = cell_of(p->y[i], g.lo[1], sg->invh[1], sg->nc[1]);
+      const int cz = cell_of(p->z[i], g.lo[2], sg->invh[2], sg->nc[2]);
+      ck[i] = (uint32_t)(((size_t)cx * sg->nc[1] + cy) * sg->nc[2] + cz);
+      sg->start[ck[i] + 1]++;
+      count[b]++;
+    }
+    size_t base = 0;
+    for (int b = 0; b < ns; b++) {
+      sf_sgrid *sg = &nb->sg[b];
+      const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
+      for (size_t k = 0; k < nc; k++) sg->start[k + 1] += sg->start[k];
+      sg->idx = nb->sidx + base;
+      base += count[b];
+    }
+    for (size_t i = 0; i < n; i++) {
+      sf_sgrid *sg = &nb->sg[p->species[i]];
+      sg->idx[sg->start[ck[i]]++] = (int32_t)i;
+    }
+    for (int b = 0; b < ns; b++) {
+      sf_sgrid *sg = &nb->sg[b];
+      const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
+      for (size_t k = nc; k > 0; k--) sg->start[k] = sg->start[k - 1];
+      sg->start[0] = 0;
+    }
+  }
+
+  /* slabs along x, each at least one stencil reach wide */
+  {
+    int nslab = g.nc[0] / reachx;
+    if (nslab < 1) nslab = 1;
+    if (g.per[0]) nslab = nslab >= 3 ? nslab - nslab % 3 : 1;
+    if (nslab + 1 > nb->slabcap) {
+      sf_free(nb->slab_start);
+      sf_free(nb->wslab_start);
+      sf_free(nb->slab_contacts);
+      sf_free(nb->slab_wcontacts);
+      sf_free(nb->slab_wallf);
+      nb->slabcap = nslab + 1;
+      nb->slab_start = sf_calloc(nb->slabcap, sizeof(int32_t));
+      nb->wslab_start = sf_calloc(nb->slabcap, sizeof(int32_t));
+      nb->slab_contacts = sf_calloc(nb->slabcap, sizeof(int64_t));
+      nb->slab_wcontacts = sf_calloc(nb->slabcap, sizeof(int64_t));
+      nb->slab_wallf = sf_calloc((size_t)nb->slabcap * SF_MAX_WALLS * 3, sizeof(double));
+      if (!nb->slab_start || !nb->wslab_start || !nb->slab_contacts || !nb->slab_wcontacts ||
+          !nb->slab_wallf) {
+        nb->slabcap = 0;
+        st = SF_ERROR(SF_ENOMEM, "out of memory (slabs)");
+        goto done;
+      }
+    }
+    nb->nslab = nslab;
+    const size_t cells_per_x = (size_t)g.nc[1] * g.nc[2] * ns;
+    for (int s = 0; s < nslab; s++) {
+      /* first cell column of slab s: smallest ix with ix * nslab / ncx == s */
+      const long ix = ((long)s * g.nc[0] + nslab - 1) / nslab;
+      nb->slab_start[s] = nb->cell_start[(size_t)ix * cells_per_x];
+    }
+    nb->slab_start[nslab] = (int32_t)n;
+  }
+
+  /* 4-5. half list: count, prefix, fill with history */
+  if ((st = grow_raw((void **)&nb->off, &nb->offcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
+  {
+    int32_t *off = nb->off;
+    off[0] = 0;
+#pragma omp parallel for schedule(dynamic, 256)
+    for (size_t i = 0; i < n; i++) off[i + 1] = list_one(sim, nb, &g, i, NULL, NULL, NULL, 0);
+    for (size_t i = 0; i < n; i++) off[i + 1] += off[i];
+    const size_t nent = (size_t)off[n];
+    if (nent > nb->entcap) {
+      size_t cap = nent + nent / 8 + 256;
+      sf_free(nb->jl);
+      sf_free(nb->hist);
+      nb->jl = sf_calloc(cap, sizeof(uint32_t));
+      nb->hist = sf_calloc(3 * cap, sizeof(double));
+      if (!nb->jl || !nb->hist) {
+        nb->entcap = 0;
+        nb->nent = 0;
+        st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
+        goto done;
+      }
+      nb->entcap = cap;
+    }
+    nb->nent = nent;
+#pragma omp parallel for schedule(dynamic, 256)
+    for (size_t i = 0; i < n; i++)
+      list_one(sim, nb, &g, i, nb->jl + off[i], nb->hist + 3 * (size_t)off[i], &ht, have_ht);
+  }
+  for (int d = 0; d < 27; d++) {
+    const int w[3] = {d / 9 - 1, (d / 3) % 3 - 1, d % 3 - 1};
+    for (int e = 0; e < 3; e++) nb->shift[d][e] = w[e] * L[e];
+  }
+
+  /* 6. wall candidates */
+  {
+    size_t nw = 0;
+    for (size_t i = 0; i < n; i++) {
+      if (p->flags[i] & SF_PFLAG_FIXED) continue;
+      for (int w = 0; w < sim->nwalls; w++) nw += (size_t)wall_candidate(sim, p, i, w);
+    }
+    if (nw > nb->wcap || !nb->wi) {
+      size_t cap = nw + nw / 4 + 64;
+      sf_free(nb->wi);
+      sf_free(nb->ww);
+      sf_free(nb->wh);
+      nb->wi = sf_calloc(cap, sizeof(int32_t));
+      nb->ww = sf_calloc(cap, 1);
+      nb->wh = sf_calloc(3 * cap, sizeof(double));
+      if (!nb->wi || !nb->ww || !nb->wh) {
+        nb->wcap = 0;
+        nb->nw = 0;
+        st = SF_ERROR(SF_ENOMEM, "out of memory (wall list)");
+        goto done;
+      }
+      nb->wcap = cap;
+    }
+    size_t k = 0;
+    int s = 0;
+    for (size_t i = 0; i < n; i++) {
+      while (s < nb->nslab && (size_t)nb->slab_start[s] <= i) nb->wslab_start[s++] = (int32_t)k;
+      if (p->flags[i] & SF_PFLAG_FIXED) continue;
+      for (int w = 0; w < sim->nwalls; w++) {
+        if (!wall_candidate(sim, p, i, w)) continue;
+        nb->wi[k] = (int32_t)i;
+        nb->ww[k] = (uint8_t)w;
+        double *h = nb->wh + 3 * k;
+        h[0] = h[1] = h[2] = 0.0;
+        if (have_ht) htab_find(&wt, nb->perm[i], w, h);
+        k++;
+      }
+    }
+    while (s <= nb->nslab) nb->wslab_start[s++] = (int32_t)k;
+    nb->nw = k;
+  }
+
+  /* reference positions for the displacement criterion */
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < n; i++) {
+    p->x0[i] = (float)p->x[i];
+    p->y0[i] = (float)p->y[i];
+    p->z0[i] = (float)p->z[i];
+  }
+  nb->max_disp2 = 0.0;
+  nb->nbuilt = n;
+  sim->nrebuild++;
+done:
+  htab_free(&ht);
+  htab_free(&wt);
+  return st;
+}
