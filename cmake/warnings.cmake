@@ -5,6 +5,8 @@ function(segflux_warnings tgt)
     target_compile_options(${tgt} PRIVATE -Werror)
   endif()
 endfunction()
+# segflux never reads errno after a math call; without this GCC cannot vectorise sqrt.
+add_compile_options(-fno-math-errno)
 if(SEGFLUX_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

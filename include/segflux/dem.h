@@ -37,6 +37,7 @@ typedef struct sf_particles {
   int64_t *id;          /* global id, unique, > 0 */
   uint8_t *species;     /* species index */
   uint8_t *flags;       /* SF_PFLAG_* */
+  void *block;          /* the single allocation holding every array above */
 } sf_particles;
 
 typedef struct sf_species {
@@ -134,6 +135,8 @@ sf_status sf_sim_add_wall(sf_sim *sim, const sf_wall *w, int *idx);
  * setup the particle enters the neighbour lists at the next step. */
 sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double x[3],
                               const double v[3], const double w[3], double radius, int fixed);
+/* Reserve room for n particles in all (so a known count is allocated exactly once). */
+sf_status sf_sim_reserve(sf_sim *sim, size_t n);
 /* Validate everything, resolve contact parameters, choose dt and skin, check initial
  * overlaps, build neighbour lists and compute the initial forces. */
 sf_status sf_sim_setup(sf_sim *sim);

@@ -21,6 +21,13 @@ typedef struct sf_sgrid {
   int32_t *idx;   /* particle indices sorted by cell (points into sf_nbr.sidx) */
 } sf_sgrid;
 
+/* Per-chunk list buffer of the one-pass build (SF_NBR_CHUNK particles per chunk). */
+#define SF_NBR_CHUNK 2048
+typedef struct sf_nbr_chunk {
+  uint32_t *j;
+  size_t n, cap;
+} sf_nbr_chunk;
+
 struct sf_nbr {
   double skin;
   double h, inv_h;     /* cell edge, m */
@@ -48,6 +55,8 @@ struct sf_nbr {
   size_t offcap;
   uint32_t *jl;
   double *hist;
+  uint8_t *tflag; /* 1 when the pair touched at the last force evaluation; 0 implies hist = 0,
+                   * so the force loop clears a spring only when a contact ends */
   size_t nent, entcap;
   double shift[27][3]; /* image offsets: d = x_i - x_j - shift[code] */
   /* slabs along x: particles [slab_start[s], slab_start[s+1]) */
@@ -61,6 +70,8 @@ struct sf_nbr {
   uint8_t *ww;
   double *wh;
   size_t nw, wcap;
+  sf_nbr_chunk *chunks;
+  size_t nchunkcap;
   /* statistics */
   size_t nbuilt;    /* particles covered by off[] since the last build */
   double max_disp2; /* largest squared displacement since the build (updated by integrate) */

@@ -21,6 +21,7 @@
 #ifndef SEGFLUX_CONTACT_KERNEL_H
 #define SEGFLUX_CONTACT_KERNEL_H
 
+#include <float.h>
 #include <math.h>
 
 #include "segflux/dem.h"
@@ -68,7 +69,7 @@ static inline double sf_contact_eval(const sf_kin *restrict k, double nx, double
   /* Coulomb limit, branch-free (sliding is common and unpredictable in dense flows): the
    * scale is 1 when sticking; when sliding ft2 > fmax^2 >= 0 so the division is safe. */
   const int slide = ft2 > fmax * fmax;
-  const double scale = slide ? fmax / sqrt(ft2) : 1.0;
+  const double scale = slide ? fmax / sqrt(ft2 + DBL_MIN) : 1.0; /* DBL_MIN: no 0/0 in unused lanes */
   ftx *= scale;
   fty *= scale;
   ftz *= scale;

@@ -10,6 +10,7 @@
 #endif
 
 sf_status sf_particles_reserve(sf_particles *p, size_t n);
+sf_status sf_particles_reserve_exact(sf_particles *p, size_t cap);
 void sf_particles_free(sf_particles *p);
 size_t sf_particles_bytes_per(void);
 void sf_particle_set_fixed(sf_particles *p, size_t i);

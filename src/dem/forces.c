@@ -15,7 +15,135 @@
 #include "contact_kernel.h"
 #include "dem_internal.h"
 
-#define SF_TOUCH_CHUNK 32
+/* Touching contacts are evaluated in batches: a scan over the list entries finds the touching
+ * pairs (branch-free; the springs of the others are cleared), a gather copies their
+ * kinematics into struct-of-arrays buffers, one straight-line loop evaluates the contact law
+ * for the whole batch (which the compiler vectorises), and a scatter adds the forces and
+ * torques in list order. The order of every addition is fixed, so results stay independent of
+ * the thread count. */
+#define SF_BATCH 64
+
+typedef struct sf_cbatch {
+  double dx[SF_BATCH], dy[SF_BATCH], dz[SF_BATCH], r2[SF_BATCH], rsum[SF_BATCH], invm[SF_BATCH];
+  double vx[SF_BATCH], vy[SF_BATCH], vz[SF_BATCH], px[SF_BATCH], py[SF_BATCH], pz[SF_BATCH];
+  double sx[SF_BATCH], sy[SF_BATCH], sz[SF_BATCH], hx[SF_BATCH], hy[SF_BATCH], hz[SF_BATCH];
+  double kfac[SF_BATCH], gfac[SF_BATCH], kt[SF_BATCH], gt[SF_BATCH], mu[SF_BATCH], ikt[SF_BATCH];
+  double fx[SF_BATCH], fy[SF_BATCH], fz[SF_BATCH], qx[SF_BATCH], qy[SF_BATCH], qz[SF_BATCH];
+  int32_t i[SF_BATCH], k[SF_BATCH];
+  uint32_t j[SF_BATCH];
+  int n;
+} sf_cbatch;
+
+/* The contact law over a batch: every lane runs sf_contact_eval on its own data. */
+static void batch_eval(sf_cbatch *restrict b, double dt) {
+  const int n = b->n;
+
+  for (int c = 0; c < n; c++) {
+    sf_kin kin;
+    kin.dx = b->dx[c];
+    kin.dy = b->dy[c];
+    kin.dz = b->dz[c];
+    kin.vx = b->vx[c];
+    kin.vy = b->vy[c];
+    kin.vz = b->vz[c];
+    kin.px = b->px[c];
+    kin.py = b->py[c];
+    kin.pz = b->pz[c];
+    kin.sx = b->sx[c];
+    kin.sy = b->sy[c];
+    kin.sz = b->sz[c];
+    kin.rsum = b->rsum[c];
+    kin.invm = b->invm[c];
+    sf_pairp pp;
+    pp.kfac = b->kfac[c];
+    pp.gfac = b->gfac[c];
+    pp.kt = b->kt[c];
+    pp.gt = b->gt[c];
+    pp.mu = b->mu[c];
+    pp.ikt = b->ikt[c];
+    const double rinv = 1.0 / sqrt(b->r2[c]);
+    const double rr = b->r2[c] * rinv;
+    double h[3] = {b->hx[c], b->hy[c], b->hz[c]}, f[3], tq[3];
+    sf_contact_eval(&kin, kin.dx * rinv, kin.dy * rinv, kin.dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
+    b->hx[c] = h[0];
+    b->hy[c] = h[1];
+    b->hz[c] = h[2];
+    b->fx[c] = f[0];
+    b->fy[c] = f[1];
+    b->fz[c] = f[2];
+    b->qx[c] = tq[0];
+    b->qy[c] = tq[1];
+    b->qz[c] = tq[2];
+  }
+}
+
+/* Gather, evaluate and scatter the batch. */
+static void batch_flush(sf_sim *sim, sf_cbatch *restrict b) {
+  sf_particles *p = &sim->p;
+  sf_nbr *nb = sim->nbr;
+  const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
+  const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
+  const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
+  const double *restrict r = p->r, *restrict invm = p->invm;
+  const uint8_t *restrict sp = p->species;
+  double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+  double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+  double *restrict hist = nb->hist;
+  const int m = b->n;
+  for (int c = 0; c < m; c++) {
+    const int32_t i = b->i[c], k = b->k[c];
+    const uint32_t j = b->j[c];
+    const double im = invm[i] + invm[j];
+    const double ri = r[i], rj = r[j];
+    b->rsum[c] = ri + rj;
+    b->vx[c] = vx[i] - vx[j];
+    b->vy[c] = vy[i] - vy[j];
+    b->vz[c] = vz[i] - vz[j];
+    b->px[c] = px[i] - px[j];
+    b->py[c] = py[i] - py[j];
+    b->pz[c] = pz[i] - pz[j];
+    b->sx[c] = ri * wx[i] + rj * wx[j];
+    b->sy[c] = ri * wy[i] + rj * wy[j];
+    b->sz[c] = ri * wz[i] + rj * wz[j];
+    const double *h = hist + 3 * (size_t)k;
+    b->hx[c] = h[0];
+    b->hy[c] = h[1];
+    b->hz[c] = h[2];
+    const sf_pairp *pp = &sim->pairp[sp[i]][sp[j]];
+    /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
+    const int ok = im > 0.0;
+    b->invm[c] = ok ? im : 1.0;
+    b->kfac[c] = ok ? pp->kfac : 0.0;
+    b->gfac[c] = ok ? pp->gfac : 0.0;
+    b->kt[c] = pp->kt;
+    b->gt[c] = pp->gt;
+    b->mu[c] = ok ? pp->mu : 0.0;
+    b->ikt[c] = pp->ikt;
+  }
+  batch_eval(b, sim->dt);
+  for (int c = 0; c < m; c++) {
+    const int32_t i = b->i[c];
+    const uint32_t j = b->j[c];
+    const double ri = r[i], rj = r[j];
+    fx[i] += b->fx[c];
+    fy[i] += b->fy[c];
+    fz[i] += b->fz[c];
+    fx[j] -= b->fx[c];
+    fy[j] -= b->fy[c];
+    fz[j] -= b->fz[c];
+    tx[i] += ri * b->qx[c];
+    ty[i] += ri * b->qy[c];
+    tz[i] += ri * b->qz[c];
+    tx[j] += rj * b->qx[c];
+    ty[j] += rj * b->qy[c];
+    tz[j] += rj * b->qz[c];
+    double *h = hist + 3 * (size_t)b->k[c];
+    h[0] = b->hx[c];
+    h[1] = b->hy[c];
+    h[2] = b->hz[c];
+  }
+  b->n = 0;
+}
 
 static void slab_forces(sf_sim *sim, int s) {
   sf_particles *p = &sim->p;
@@ -26,100 +154,48 @@ static void slab_forces(sf_sim *sim, int s) {
   const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
   const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
   const double *restrict r = p->r, *restrict invm = p->invm;
-  const uint8_t *restrict sp = p->species;
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   const int32_t *restrict off = nb->off;
   const uint32_t *restrict jl = nb->jl;
   double *restrict hist = nb->hist;
-  const int nspec = sim->nspecies;
+  uint8_t *restrict tflag = nb->tflag;
   int64_t ncontact = 0;
+  sf_cbatch batch;
+  sf_cbatch *b = &batch;
+  b->n = 0;
 
   const int32_t i0 = nb->slab_start[s], i1 = nb->slab_start[s + 1];
   for (int32_t i = i0; i < i1; i++) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = r[i];
-    const double vxi = vx[i], vyi = vy[i], vzi = vz[i];
-    const double pxi = px[i], pyi = py[i], pzi = pz[i];
-    const double swx = ri * wx[i], swy = ri * wy[i], swz = ri * wz[i];
-    const double imi = invm[i];
-    const sf_pairp *pprow = sim->pairp[sp[i]];
-    double fxi = 0.0, fyi = 0.0, fzi = 0.0, txi = 0.0, tyi = 0.0, tzi = 0.0;
-    /* Pass 1 over the entries: which pairs touch. Most listed pairs do not, and whether one
-     * does is unpredictable, so the test is branch-free: touching entries are compacted into
-     * a small buffer, the springs of the others are cleared. Pass 2 evaluates the contacts. */
-    for (int32_t kb = off[i]; kb < off[i + 1]; kb += SF_TOUCH_CHUNK) {
-      const int32_t ke = kb + SF_TOUCH_CHUNK < off[i + 1] ? kb + SF_TOUCH_CHUNK : off[i + 1];
-      int32_t tk[SF_TOUCH_CHUNK];
-      double tr2[SF_TOUCH_CHUNK];
-      int nt = 0;
-      for (int32_t k = kb; k < ke; k++) {
-        const uint32_t e = jl[k];
-        const uint32_t j = e & SF_NBR_INDEX_MASK;
-        const double *sh = nb->shift[e >> SF_NBR_CODE_SHIFT];
-        const double dx = xi - x[j] - sh[0], dy = yi - y[j] - sh[1], dz = zi - z[j] - sh[2];
-        const double rs = ri + r[j];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        const int touch = r2 < rs * rs;
-        const double keep = touch ? 1.0 : 0.0;
+    for (int32_t k = off[i]; k < off[i + 1]; k++) {
+      const uint32_t e = jl[k];
+      const uint32_t j = e & SF_NBR_INDEX_MASK;
+      const double *sh = nb->shift[e >> SF_NBR_CODE_SHIFT];
+      const double dx = xi - x[j] - sh[0], dy = yi - y[j] - sh[1], dz = zi - z[j] - sh[2];
+      const double rs = ri + r[j];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      const int touch = r2 < rs * rs;
+      if (tflag[k] & !touch) { /* the contact ended: clear its spring (rare, predictable) */
         double *h = hist + 3 * (size_t)k;
-        h[0] *= keep;
-        h[1] *= keep;
-        h[2] *= keep;
-        tk[nt] = k;
-        tr2[nt] = r2;
-        nt += touch;
+        h[0] = h[1] = h[2] = 0.0;
       }
-      for (int t = 0; t < nt; t++) {
-        const int32_t k = tk[t];
-        const uint32_t e = jl[k];
-        const uint32_t j = e & SF_NBR_INDEX_MASK;
-        const double *sh = nb->shift[e >> SF_NBR_CODE_SHIFT];
-        sf_kin kin;
-        kin.invm = imi + invm[j];
-        if (kin.invm == 0.0) continue; /* two fixed particles */
-        kin.dx = xi - x[j] - sh[0];
-        kin.dy = yi - y[j] - sh[1];
-        kin.dz = zi - z[j] - sh[2];
-        const double rj = r[j];
-        kin.rsum = ri + rj;
-        kin.vx = vxi - vx[j];
-        kin.vy = vyi - vy[j];
-        kin.vz = vzi - vz[j];
-        kin.px = pxi - px[j];
-        kin.py = pyi - py[j];
-        kin.pz = pzi - pz[j];
-        kin.sx = swx + rj * wx[j];
-        kin.sy = swy + rj * wy[j];
-        kin.sz = swz + rj * wz[j];
-        const double rinv = 1.0 / sqrt(tr2[t]);
-        const double rr = tr2[t] * rinv;
-        double f[3], tq[3];
-        sf_contact_eval(&kin, kin.dx * rinv, kin.dy * rinv, kin.dz * rinv, kin.rsum - rr, &pprow[sp[j]], dt,
-                        hist + 3 * (size_t)k, f, tq);
-        fxi += f[0];
-        fyi += f[1];
-        fzi += f[2];
-        txi += ri * tq[0];
-        tyi += ri * tq[1];
-        tzi += ri * tq[2];
-        fx[j] -= f[0];
-        fy[j] -= f[1];
-        fz[j] -= f[2];
-        tx[j] += rj * tq[0];
-        ty[j] += rj * tq[1];
-        tz[j] += rj * tq[2];
-      }
-      ncontact += nt;
+      tflag[k] = (uint8_t)touch;
+      const int c = b->n;
+      b->i[c] = i;
+      b->j[c] = j;
+      b->k[c] = k;
+      b->dx[c] = dx;
+      b->dy[c] = dy;
+      b->dz[c] = dz;
+      b->r2[c] = r2;
+      b->n = c + touch;
+      ncontact += touch;
+      if (b->n == SF_BATCH) batch_flush(sim, b);
     }
-    fx[i] += fxi;
-    fy[i] += fyi;
-    fz[i] += fzi;
-    tx[i] += txi;
-    ty[i] += tyi;
-    tz[i] += tzi;
   }
+  if (b->n > 0) batch_flush(sim, b);
   nb->slab_contacts[s] = ncontact;
-  (void)nspec;
 
   /* walls: candidates of this slab's particles, in particle order */
   double *wf = nb->slab_wallf + (size_t)s * SF_MAX_WALLS * 3;

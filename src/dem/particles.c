@@ -4,6 +4,7 @@
  * through exactly the fields they use (CoMD, LAMMPS). Arrays grow by 1.5x, keeping contents.
  * A later MPI slab decomposition adds ghost particles at the end of the same arrays and
  * migrates particles by global id; the kernels only ever see index ranges. */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,35 +23,59 @@ size_t sf_particles_bytes_per(void) {
   return SF_P_DOUBLES * sizeof(double) + 3 * sizeof(float) + sizeof(int64_t) + 2;
 }
 
+sf_status sf_sim_reserve(sf_sim *sim, size_t n) { return sf_particles_reserve_exact(&sim->p, n); }
+
 sf_status sf_particles_reserve(sf_particles *p, size_t n) {
   if (n <= p->cap && p->x) return SF_OK;
   size_t cap = p->cap ? p->cap : 64;
   while (cap < n) cap += cap / 2;
+  return sf_particles_reserve_exact(p, cap);
+}
+
+/* All arrays live in one block. Each array starts at its own offset modulo 4 KiB (a stagger
+ * of 128 bytes per array): with ~25 arrays streamed together, page-aligned starts would map
+ * element i of every array to the same L1 set and thrash it (4K aliasing). */
+sf_status sf_particles_reserve_exact(sf_particles *p, size_t cap) {
+  if (cap <= p->cap && p->x) return SF_OK;
   double **arr[SF_P_DOUBLES];
   p_doubles(p, arr);
-  sf_status st = SF_OK;
-  for (int k = 0; k < SF_P_DOUBLES; k++)
-    if ((st = sf_grow((void **)arr[k], &(size_t){p->cap}, cap, sizeof(double))) != SF_OK) return st;
-  float **fa[3] = {&p->x0, &p->y0, &p->z0};
-  for (int k = 0; k < 3; k++)
-    if ((st = sf_grow((void **)fa[k], &(size_t){p->cap}, cap, sizeof(float))) != SF_OK) return st;
-  if ((st = sf_grow((void **)&p->id, &(size_t){p->cap}, cap, sizeof(int64_t))) != SF_OK) return st;
-  if ((st = sf_grow((void **)&p->species, &(size_t){p->cap}, cap, 1)) != SF_OK) return st;
-  if ((st = sf_grow((void **)&p->flags, &(size_t){p->cap}, cap, 1)) != SF_OK) return st;
+  void **ptrs[SF_P_DOUBLES + 6];
+  size_t esz[SF_P_DOUBLES + 6];
+  int na = 0;
+  for (int k = 0; k < SF_P_DOUBLES; k++) {
+    ptrs[na] = (void **)arr[k];
+    esz[na++] = sizeof(double);
+  }
+  void **others[6] = {(void **)&p->x0, (void **)&p->y0, (void **)&p->z0,
+                      (void **)&p->id, (void **)&p->species, (void **)&p->flags};
+  const size_t osz[6] = {sizeof(float), sizeof(float), sizeof(float), sizeof(int64_t), 1, 1};
+  for (int k = 0; k < 6; k++) {
+    ptrs[na] = others[k];
+    esz[na++] = osz[k];
+  }
+  size_t offs[SF_P_DOUBLES + 6], total = 0;
+  for (int k = 0; k < na; k++) {
+    offs[k] = total + (size_t)(k % 32) * 128;
+    const size_t bytes = offs[k] - total + cap * esz[k];
+    total += (bytes + 4095) & ~(size_t)4095;
+  }
+  char *blk = NULL;
+  if (posix_memalign((void **)&blk, 4096, total) != 0 || !blk)
+    return SF_ERROR(SF_ENOMEM, "out of memory for %zu particles (%zu bytes)", cap, total);
+  memset(blk, 0, total);
+  for (int k = 0; k < na; k++) {
+    void *dst = blk + offs[k];
+    if (*ptrs[k] && p->n) memcpy(dst, *ptrs[k], p->n * esz[k]);
+    *ptrs[k] = dst;
+  }
+  free(p->block);
+  p->block = blk;
   p->cap = cap;
   return SF_OK;
 }
 
 void sf_particles_free(sf_particles *p) {
-  double **arr[SF_P_DOUBLES];
-  p_doubles(p, arr);
-  for (int k = 0; k < SF_P_DOUBLES; k++) sf_free(*arr[k]);
-  sf_free(p->x0);
-  sf_free(p->y0);
-  sf_free(p->z0);
-  sf_free(p->id);
-  sf_free(p->species);
-  sf_free(p->flags);
+  free(p->block);
   memset(p, 0, sizeof *p);
 }
 

@@ -69,7 +69,10 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
     char *tok[16];
     int nt = split_ws(buf, tok, 16);
     if (isalpha((unsigned char)s[0])) {
-      if (!strcmp(tok[0], "Atoms")) section = 1;
+      if (!strcmp(tok[0], "Atoms")) {
+        section = 1;
+        if (natoms > 0 && (st = sf_sim_reserve(sim, sim->p.n + (size_t)natoms)) != SF_OK) goto done;
+      }
       else if (!strcmp(tok[0], "Velocities")) section = 2;
       else section = 3;
       continue;

@@ -131,6 +131,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->off);
   sf_free(nb->jl);
   sf_free(nb->hist);
+  sf_free(nb->tflag);
   sf_free(nb->slab_start);
   sf_free(nb->wslab_start);
   sf_free(nb->slab_contacts);
@@ -140,6 +141,8 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->ww);
   sf_free(nb->wh);
   sf_free(nb->sidx);
+  for (size_t c = 0; c < nb->nchunkcap; c++) free(nb->chunks[c].j);
+  free(nb->chunks);
   for (int a = 0; a < SF_MAX_SPECIES; a++) sf_free(nb->sg[a].start);
   free(nb);
   *pnb = NULL;
@@ -149,7 +152,8 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
   size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
-  b += nb->entcap * (4 + 24) + nb->wcap * (4 + 1 + 24);
+  b += nb->entcap * (4 + 24 + 1) + nb->wcap * (4 + 1 + 24);
+  for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   return b;
 }
@@ -232,12 +236,12 @@ typedef struct sf_grid {
   int nspec;
 } sf_grid;
 
-/* List the neighbours of particle i; out == NULL counts only. With out, history is looked up
- * in the old table through perm. Returns the number of entries. Particle i (species a)
+/* List the neighbours of particle i into out (at most cap entries written); returns the
+ * number of neighbours, so a caller whose buffer was too small can grow it and call again. Particle i (species a)
  * searches the grid of every species b with search[a][b] set: its own (half stencil plus its
  * own cell with j > i) and, for a cross-species pair, the grid with the larger cells. */
 static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, size_t i,
-                        uint32_t *out, double *hout, const sf_htab *ht, int have_ht) {
+                        uint32_t *restrict out, int32_t cap) {
   const sf_particles *p = &sim->p;
   const double skin = nb->skin;
   const int a = p->species[i];
@@ -289,19 +293,7 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
         const double cut = rs + pr[j];
         if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
         if (fixi && (pf[j] & SF_PFLAG_FIXED)) continue;
-        if (out) {
-          out[cnt] = (uint32_t)j | (code << SF_NBR_CODE_SHIFT);
-          double *h = hout + 3 * cnt;
-          h[0] = h[1] = h[2] = 0.0;
-          if (have_ht) {
-            const int32_t oi = nb->perm[i], oj = nb->perm[j];
-            if (!htab_find(ht, oi, oj, h) && htab_find(ht, oj, oi, h)) {
-              h[0] = -h[0];
-              h[1] = -h[1];
-              h[2] = -h[2];
-            }
-          }
-        }
+        if (cnt < cap) out[cnt] = (uint32_t)j | (code << SF_NBR_CODE_SHIFT);
         cnt++;
       }
     }
@@ -592,22 +584,66 @@ sf_status sf_nbr_build(sf_sim *sim) {
     nb->slab_start[nslab] = (int32_t)n;
   }
 
-  /* 4-5. half list: count, prefix, fill with history */
+  /* 4-5. half list in one pass: fixed chunks of particles (independent of the thread count)
+   * list into their own buffers, then a prefix sum places them and the springs are looked up
+   * in the compacted table through the sort permutation. */
   if ((st = grow_raw((void **)&nb->off, &nb->offcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
   {
     int32_t *off = nb->off;
     off[0] = 0;
-#pragma omp parallel for schedule(dynamic, 256)
-    for (size_t i = 0; i < n; i++) off[i + 1] = list_one(sim, nb, &g, i, NULL, NULL, NULL, 0);
+    const size_t nchunk = (n + SF_NBR_CHUNK - 1) / SF_NBR_CHUNK;
+    if (nchunk > nb->nchunkcap) {
+      sf_nbr_chunk *c = realloc(nb->chunks, nchunk * sizeof *c);
+      if (!c) {
+        st = SF_ERROR(SF_ENOMEM, "out of memory (list chunks)");
+        goto done;
+      }
+      memset(c + nb->nchunkcap, 0, (nchunk - nb->nchunkcap) * sizeof *c);
+      nb->chunks = c;
+      nb->nchunkcap = nchunk;
+    }
+    int failed = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(| : failed)
+    for (size_t ch = 0; ch < nchunk; ch++) {
+      sf_nbr_chunk *c = &nb->chunks[ch];
+      const size_t ia = ch * SF_NBR_CHUNK, ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
+      size_t used = 0;
+      for (size_t i = ia; i < ib && !failed; i++) {
+        for (;;) {
+          const int32_t room = (int32_t)(c->cap - used);
+          const int32_t m = list_one(sim, nb, &g, i, c->j + used, room);
+          if (m <= room) {
+            off[i + 1] = m;
+            used += (size_t)m;
+            break;
+          }
+          size_t nc = (c->cap + (size_t)m) * 3 / 2 + 1024;
+          uint32_t *q = realloc(c->j, nc * sizeof(uint32_t));
+          if (!q) {
+            failed = 1;
+            break;
+          }
+          c->j = q;
+          c->cap = nc;
+        }
+      }
+      c->n = used;
+    }
+    if (failed) {
+      st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list chunks)");
+      goto done;
+    }
     for (size_t i = 0; i < n; i++) off[i + 1] += off[i];
     const size_t nent = (size_t)off[n];
     if (nent > nb->entcap) {
       size_t cap = nent + nent / 8 + 256;
       sf_free(nb->jl);
       sf_free(nb->hist);
+      sf_free(nb->tflag);
       nb->jl = sf_calloc(cap, sizeof(uint32_t));
       nb->hist = sf_calloc(3 * cap, sizeof(double));
-      if (!nb->jl || !nb->hist) {
+      nb->tflag = sf_calloc(cap, 1);
+      if (!nb->jl || !nb->hist || !nb->tflag) {
         nb->entcap = 0;
         nb->nent = 0;
         st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
@@ -616,9 +652,46 @@ sf_status sf_nbr_build(sf_sim *sim) {
       nb->entcap = cap;
     }
     nb->nent = nent;
-#pragma omp parallel for schedule(dynamic, 256)
-    for (size_t i = 0; i < n; i++)
-      list_one(sim, nb, &g, i, nb->jl + off[i], nb->hist + 3 * (size_t)off[i], &ht, have_ht);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (size_t ch = 0; ch < nchunk; ch++) {
+      const sf_nbr_chunk *c = &nb->chunks[ch];
+      const size_t ia = ch * SF_NBR_CHUNK;
+      const size_t k0 = (size_t)off[ia];
+      memcpy(nb->jl + k0, c->j, c->n * sizeof(uint32_t));
+      double *restrict hh = nb->hist + 3 * k0;
+      memset(hh, 0, 3 * c->n * sizeof(double));
+      memset(nb->tflag + k0, 0, c->n);
+      if (!have_ht) continue;
+      const size_t ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
+      for (size_t i = ia; i < ib; i++) {
+        const int32_t oi = nb->perm[i];
+        if (ht.off[oi] == ht.off[oi + 1]) {
+          /* i had no springs; a pair can still have been stored under j */
+          for (int32_t k = off[i]; k < off[i + 1]; k++) {
+            const int32_t oj = nb->perm[nb->jl[k] & SF_NBR_INDEX_MASK];
+            double *h = nb->hist + 3 * (size_t)k;
+            if (ht.off[oj] != ht.off[oj + 1] && htab_find(&ht, oj, oi, h)) {
+              h[0] = -h[0];
+              h[1] = -h[1];
+              h[2] = -h[2];
+              nb->tflag[k] = 1;
+            }
+          }
+          continue;
+        }
+        for (int32_t k = off[i]; k < off[i + 1]; k++) {
+          const int32_t oj = nb->perm[nb->jl[k] & SF_NBR_INDEX_MASK];
+          double *h = nb->hist + 3 * (size_t)k;
+          if (!htab_find(&ht, oi, oj, h) && htab_find(&ht, oj, oi, h)) {
+            h[0] = -h[0];
+            h[1] = -h[1];
+            h[2] = -h[2];
+          }
+        }
+      }
+      /* a spring implies a contact at the last evaluation (see tflag in nbr.h) */
+      for (size_t k = k0; k < k0 + c->n; k++) nb->tflag[k] = (uint8_t)hist_nonzero(nb->hist + 3 * k);
+    }
   }
   for (int d = 0; d < 27; d++) {
     const int w[3] = {d / 9 - 1, (d / 3) % 3 - 1, d % 3 - 1};
