@@ -1,16 +1,30 @@
-/* `segflux run CONFIG`: load the configuration, set up the DEM, run it with thermo output,
- * dumps and periodic health checks, and print a summary with the particle-timesteps per
- * second (PTPS). */
+/* `segflux run CONFIG [--resume]`: load the configuration, set up the DEM (or the bounded
+ * heap), run it with thermo output, dumps, surface tracking and steady-state detection,
+ * periodic health checks, checkpoints and a progress line, and print a summary with the
+ * particle-timesteps per second (PTPS).
+ *
+ * Events are scheduled by step number (thermo, dumps, health, surface samples) or by wall
+ * clock (checkpoints, progress). None of them changes the dynamics, so a run that is stopped
+ * (SIGINT/SIGTERM write a checkpoint) and resumed is bitwise identical to one that was not. */
 #define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "commands.h"
+#include "segflux/checkpoint.h"
 #include "segflux/dem.h"
+#include "segflux/heap.h"
 #include "segflux/io.h"
 #include "segflux/nbr.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 
 static volatile sig_atomic_t stop_requested = 0;
 static void on_signal(int sig) {
@@ -20,12 +34,20 @@ static void on_signal(int sig) {
 
 static void run_usage(FILE *out) {
   fprintf(out,
-          "usage: segflux run CONFIG [--threads N] [--steps N] [--quiet]\n\n"
+          "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n\n"
           "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n"
+          "  --resume     continue from the checkpoint in the output directory\n"
           "  --threads N  OpenMP threads (default: [run] threads, else OMP_NUM_THREADS)\n"
           "  --steps N    override [run] steps/time\n"
-          "  --quiet      no thermo lines on the terminal\n");
+          "  --quiet      no progress or thermo lines on the terminal\n"
+          "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n");
 }
+
+/* Loop state stored in checkpoints. */
+typedef struct run_state {
+  int64_t start_step;
+  double wall_used; /* wall seconds of earlier sessions */
+} run_state;
 
 static sf_status write_dump(const sf_sim *sim, const sf_run_config *rc) {
   char name[SF_PATH_LEN], path[2 * SF_PATH_LEN];
@@ -36,9 +58,32 @@ static sf_status write_dump(const sf_sim *sim, const sf_run_config *rc) {
   return sf_dump_write(sim, path, rc->dump_gzip);
 }
 
+/* Copy the thermo log written so far to its final name (atomically). */
+static sf_status publish_file(FILE *src, const char *dst) {
+  if (fflush(src) != 0) return SF_ERROR(SF_EIO, "write error on the thermo log");
+  long pos = ftell(src);
+  sf_afile af;
+  SF_CHECK(sf_afile_open(&af, dst, "w"));
+  if (fseek(src, 0, SEEK_SET) != 0) {
+    sf_afile_abort(&af);
+    return SF_ERROR(SF_EIO, "cannot read back the thermo log");
+  }
+  char buf[65536];
+  size_t n;
+  long left = pos;
+  while (left > 0 && (n = fread(buf, 1, (size_t)(left < (long)sizeof buf ? left : (long)sizeof buf), src)) > 0) {
+    fwrite(buf, 1, n, af.fp);
+    left -= (long)n;
+  }
+  fseek(src, pos, SEEK_SET);
+  return sf_afile_commit(&af);
+}
+
+static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
+
 int sf_cmd_run(int argc, char **argv) {
   const char *config = NULL;
-  int threads = -1, quiet = 0;
+  int threads = -1, quiet = 0, resume = 0;
   long long steps_override = -1;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -50,6 +95,8 @@ int sf_cmd_run(int argc, char **argv) {
       steps_override = atoll(argv[++i]);
     } else if (!strcmp(argv[i], "--quiet")) {
       quiet = 1;
+    } else if (!strcmp(argv[i], "--resume")) {
+      resume = 1;
     } else if (argv[i][0] == '-') {
       fprintf(stderr, "segflux run: error: unknown option '%s'\n", argv[i]);
       run_usage(stderr);
@@ -66,81 +113,209 @@ int sf_cmd_run(int argc, char **argv) {
     return 2;
   }
   sf_sim *sim = NULL;
+  sf_surface *surf = NULL;
   sf_run_config rc;
+  run_state rs = {0, 0.0};
   FILE *th = NULL;
   sf_afile thf = {0};
   int rcode = 1;
+  char ckpath[2 * SF_PATH_LEN], thpath[2 * SF_PATH_LEN];
   if (sf_sim_create(&sim) != SF_OK) return sf_app_fail();
   if (sf_config_load(config, sim, &rc) != SF_OK) goto fail;
   if (steps_override >= 0) rc.steps = steps_override;
   if (threads > 0) rc.threads = threads;
   if (rc.threads > 0) sf_threads_set(rc.threads);
-  if (sf_sim_setup(sim) != SF_OK) goto fail;
-  if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
-  char thpath[2 * SF_PATH_LEN];
+  snprintf(ckpath, sizeof ckpath, "%s/%s", rc.outdir, rc.checkpoint_name);
   snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
-  if (sf_afile_open(&thf, thpath, "w") != SF_OK) goto fail;
+  if (rc.is_heap) {
+    if (sf_surface_create(&surf, 0.0, rc.heap_W, rc.surface_bin, 0.5 * rc.heap_dref, 0.0, rc.heap_T) != SF_OK) goto fail;
+    /* v_r statistics between the feed zone and the end wall */
+    surf->kmin = (int)ceil(sim->feed->x1 / rc.surface_bin) + 1;
+    surf->kmax = surf->nbins - 2;
+    surf->tol_x = rc.steady_tol_x;
+    surf->tol_t = rc.steady_tol_t;
+    surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
+  }
+  if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
+  if (resume) {
+    if (sf_sim_setup_params(sim) != SF_OK) goto fail;
+    if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+  } else {
+    if (sf_sim_setup(sim) != SF_OK) goto fail;
+    rs.start_step = sim->step;
+  }
+  if (sf_afile_open(&thf, thpath, "w+") != SF_OK) goto fail;
   th = thf.fp;
-  fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,ptps\n");
-  if (!quiet)
-    printf("segflux run: %zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s), %lld steps\n",
-           sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin, sf_threads_get(), (long long)rc.steps);
-  signal(SIGINT, on_signal);
-  signal(SIGTERM, on_signal);
-  if (rc.dump_every > 0 && write_dump(sim, &rc) != SF_OK) goto fail;
-  const int64_t start = sim->step, end = sim->step + rc.steps;
-  double t_start = sf_time_now(), t_last = t_start;
+  if (resume) {
+    /* keep the log up to the checkpoint */
+    FILE *old = fopen(thpath, "r");
+    char line[4096];
+    int first = 1;
+    while (old && fgets(line, sizeof line, old)) {
+      if (!first && atoll(line) > sim->step) break;
+      fputs(line, th);
+      first = 0;
+    }
+    if (old) fclose(old);
+    if (first) fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,requested_volume,ptps\n");
+  } else {
+    fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,requested_volume,ptps\n");
+  }
+  const int tty = isatty(STDOUT_FILENO);
+  /* the end: steps, or for the heap a time and/or steady state plus an averaging time */
+  int64_t end = rc.steps >= 0 ? rs.start_step + rc.steps : INT64_MAX;
+  if (resume && rc.steps >= 0) end = rs.start_step + rc.steps;
+  if (rc.is_heap && rc.steps < 0 && rc.t_end > 0) end = (int64_t)llround(rc.t_end / sim->dt);
+  if (!quiet) {
+    printf("segflux run: %s%zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s)",
+           resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin, sf_threads_get());
+    if (resume) printf(" (step %lld, t = %.4g s)", (long long)sim->step, sim->time);
+    if (end != INT64_MAX) printf(", until step %lld (t = %.4g s)", (long long)end, (double)end * sim->dt);
+    printf("\n");
+  }
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+  const int64_t surf_every = rc.is_heap ? (int64_t)fmax(1.0, llround(rc.surface_interval / sim->dt)) : 0;
+  if (!resume && rc.dump_every > 0 && !rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
+  const double t_start = sf_time_now();
+  double t_last = t_start, t_ck = t_start, t_prog = t_start;
   int64_t s_last = sim->step;
-  if (!quiet) printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
+  const int64_t s_session = sim->step;
+  int printed_header = 0;
   while (sim->step < end && !stop_requested) {
     int64_t next = end;
-    const int64_t ev[3] = {rc.thermo_every, rc.dump_every, rc.health_every};
-    for (int k = 0; k < 3; k++)
+    const int64_t ev[4] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every};
+    for (int k = 0; k < 4; k++)
       if (ev[k] > 0) {
         int64_t t = (sim->step / ev[k] + 1) * ev[k];
         if (t < next) next = t;
       }
+    /* keep progress and signals responsive: at most ~0.25 s of work per call */
+    const int64_t chunk = (int64_t)fmax(1.0, 2.5e6 / fmax(1.0, (double)sim->p.n));
+    if (next - sim->step > chunk) next = sim->step + chunk;
     if (sf_sim_run(sim, next - sim->step) != SF_OK) goto fail;
-    if (rc.health_every > 0 && sim->step % rc.health_every == 0 && sf_sim_health(sim, rc.max_overlap) != SF_OK) goto fail;
+    if (rc.health_every > 0 && sim->step % rc.health_every == 0 && sf_sim_health(sim, rc.max_overlap) != SF_OK) {
+      sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
+      goto fail;
+    }
+    if (surf && sim->step % surf_every == 0) {
+      const int was_steady = surf->steady;
+      if (sf_surface_sample(surf, sim) != SF_OK) goto fail;
+      /* the surface under the feed: highest heap height in and just after the zone */
+      double zs = -INFINITY;
+      for (int k = 0; k <= surf->kmin && k < surf->nbins; k++) {
+        const double h = surf->h[(surf->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW][k];
+        if (isfinite(h) && h > zs) zs = h;
+      }
+      sim->feed->z_surface = isfinite(zs) ? fmax(zs, base_height(&rc, sim->feed->x1)) : base_height(&rc, sim->feed->x1);
+      if (surf->steady && !was_steady) {
+        if (!quiet) {
+          if (tty) printf("\n");
+          printf("segflux run: steady state at t = %.3f s: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg\n",
+                 sim->time, surf->vr_mean, surf->vr_cv, surf->alpha * 180.0 / M_PI);
+        }
+        if (rc.t_after_steady >= 0) {
+          int64_t e2 = sim->step + (int64_t)llround(rc.t_after_steady / sim->dt);
+          if (e2 < end) end = e2;
+        }
+        if (rc.dump_every > 0 && rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
+      }
+    }
+    const double now = sf_time_now();
     if (sim->step % rc.thermo_every == 0 || sim->step == end) {
-      double now = sf_time_now(), ket, ker;
+      double ket, ker;
       sf_sim_energy(sim, &ket, &ker);
       const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
-      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.6g\n", (long long)sim->step, sim->time, sim->p.n, ket,
-              ker, (long long)sim->contacts, (long long)sim->wall_contacts, (long long)sim->nrebuild,
-              (long long)sim->nlost, ptps);
-      if (!quiet)
+      const double fed = sim->feed ? sim->feed->vol_fed : 0.0;
+      const double req = sim->feed ? sf_feed_target(sim->feed, sim->time) : 0.0;
+      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.6g\n", (long long)sim->step, sim->time,
+              sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts, (long long)sim->nrebuild,
+              (long long)sim->nlost, fed, req, ptps);
+      if (!quiet && !tty) {
+        if (!printed_header) {
+          printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
+          printed_header = 1;
+        }
         printf("%10lld %12.6g %9zu %13.6g %9lld %11.4g\n", (long long)sim->step, sim->time, sim->p.n, ket + ker,
                (long long)sim->contacts, ptps);
-      fflush(stdout);
+        fflush(stdout);
+      }
       t_last = now;
       s_last = sim->step;
     }
-    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && write_dump(sim, &rc) != SF_OK) goto fail;
+    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
+        write_dump(sim, &rc) != SF_OK)
+      goto fail;
+    if (!quiet && tty && now - t_prog > 0.5) {
+      /* one updating line: simulated time, % of the end, ETA, N, PTPS */
+      const double el = now - t_start;
+      const double rate = el > 0 ? (double)(sim->step - s_session) / el : 0.0;
+      const double frac = end != INT64_MAX ? (double)sim->step / (double)end : NAN;
+      const double eta = (end != INT64_MAX && rate > 0) ? (double)(end - sim->step) / rate : NAN;
+      char extra[160] = "";
+      if (surf && sim->feed)
+        snprintf(extra, sizeof extra, " fed %.3g/%.3g m^3%s", sim->feed->vol_fed, sf_feed_target(sim->feed, sim->time),
+                 surf->steady ? " steady" : "");
+      printf("\r t = %.4f s  %5.1f%%  ETA %6.0f s  N = %zu  %.3g PTPS%s   ", sim->time, 100.0 * frac, eta, sim->p.n,
+             el > 0 ? (double)sim->p.n * rate : 0.0, extra);
+      fflush(stdout);
+      t_prog = now;
+    }
+    if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
+      rs.wall_used += now - t_ck;
+      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (publish_file(th, thpath) != SF_OK) goto fail;
+      t_ck = now;
+    }
   }
+  if (!quiet && tty) printf("\n");
   {
     const double wall = sf_time_now() - t_start;
-    const double ptps = wall > 0 ? (double)sim->p.n * (double)(sim->step - start) / wall : 0.0;
-    if (stop_requested) fprintf(stderr, "segflux run: stopped by signal at step %lld\n", (long long)sim->step);
+    const double ptps = wall > 0 ? (double)sim->p.n * (double)(sim->step - s_session) / wall : 0.0;
+    if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
+      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    }
+    if (stop_requested)
+      fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
+              (long long)sim->step, sim->time, ckpath);
     if (!quiet) {
       printf("segflux run: %lld steps in %.3f s, %.4g PTPS (force %.2f s, integrate %.2f s, rebuild %.2f s, %lld rebuilds)\n",
-             (long long)(sim->step - start), wall, ptps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
-             (long long)sim->nrebuild);
+             (long long)(sim->step - s_session), wall, ptps, sim->timers.force, sim->timers.integrate,
+             sim->timers.rebuild, (long long)sim->nrebuild);
       printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
              sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
-      printf("segflux run: %lld particle(s) lost, outputs in %s\n", (long long)sim->nlost, rc.outdir);
+      if (sim->feed) {
+        const sf_feed *f = sim->feed;
+        const double req = sf_feed_target(f, sim->time);
+        printf("segflux run: fed %lld particles, %.6g m^3 of %.6g m^3 requested (%+.3g particle volumes), "
+               "c_inlet fed %.4f (requested %.4f), %lld placements retried\n",
+               (long long)f->n_fed, f->vol_fed, req, (f->vol_fed - req) / (M_PI / 6 * pow(sim->species[0].diameter, 3)),
+               f->vol_fed > 0 ? f->vol_sp[0] / f->vol_fed : 0.0, f->c_inlet, (long long)f->blocked);
+      }
+      if (surf)
+        printf("segflux run: surface: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg, %s\n", surf->vr_mean, surf->vr_cv,
+               surf->alpha * 180.0 / M_PI, surf->steady ? "steady" : "not steady");
+      printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc.outdir);
     }
   }
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
   rcode = stop_requested ? 130 : 0;
+  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;
 fail:
   rcode = sf_app_fail();
-  if (th) sf_afile_abort(&thf);
+  if (th) {
+    publish_file(th, thpath);
+    sf_afile_abort(&thf);
+  }
+  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;
 }

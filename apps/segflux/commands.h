@@ -10,6 +10,7 @@ typedef struct sf_command {
 } sf_command;
 
 int sf_cmd_run(int argc, char **argv);
+int sf_cmd_continuum(int argc, char **argv);
 
 /* Print the library's last error as "segflux: error: ..." and return exit status 1 (2 for
  * usage errors). */

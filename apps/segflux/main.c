@@ -10,6 +10,7 @@
 
 static const sf_command commands[] = {
     {"run", "run a DEM simulation from an INI configuration", sf_cmd_run},
+    {"continuum", "continuum advection-diffusion-segregation model of the bounded heap", sf_cmd_continuum},
 };
 static const int ncommands = (int)(sizeof commands / sizeof commands[0]);
 

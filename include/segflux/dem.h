@@ -13,6 +13,10 @@
 #define SF_MAX_SPECIES 8
 #define SF_MAX_WALLS 32
 #define SF_NAME_LEN 32
+/* Below this many particles the loops run on one thread: fork/join and barriers would cost
+ * more than they save. Results do not depend on it (the force loop is bitwise
+ * thread-count independent). */
+#define SF_PAR_MIN 4096
 
 /* Particle flags. */
 #define SF_PFLAG_FIXED 1u /* not integrated (frozen or stuck to a sticking wall) */
@@ -119,6 +123,7 @@ typedef struct sf_sim {
   int half_pending;    /* velocities lag by half a kick (fused kick-drift in progress) */
   int need_rebuild;
   sf_nbr *nbr;
+  struct sf_feed *feed; /* optional (bounded heap); owned, destroyed with the simulation */
   sf_timers timers;
 } sf_sim;
 
@@ -135,11 +140,18 @@ sf_status sf_sim_add_wall(sf_sim *sim, const sf_wall *w, int *idx);
  * setup the particle enters the neighbour lists at the next step. */
 sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double x[3],
                               const double v[3], const double w[3], double radius, int fixed);
+/* Insert a particle during a run without forcing a neighbour rebuild: the caller guarantees
+ * a gap of at least the skin to every particle and wall (see sf_nbr_is_free), so it cannot
+ * touch anything before it joins the lists at the next regular rebuild. */
+sf_status sf_sim_insert_particle(sf_sim *sim, int species, const double x[3], const double v[3], double radius);
 /* Reserve room for n particles in all (so a known count is allocated exactly once). */
 sf_status sf_sim_reserve(sf_sim *sim, size_t n);
 /* Validate everything, resolve contact parameters, choose dt and skin, check initial
  * overlaps, build neighbour lists and compute the initial forces. */
 sf_status sf_sim_setup(sf_sim *sim);
+/* The validation and parameter resolution part of sf_sim_setup (no neighbour build, no
+ * forces): used when the state comes from a checkpoint. */
+sf_status sf_sim_setup_params(sf_sim *sim);
 /* Advance nsteps steps (velocities are synchronised on return). */
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps);
 /* Check finiteness and overlaps (beyond max_overlap x smaller diameter). */

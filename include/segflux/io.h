@@ -25,6 +25,17 @@ typedef struct sf_run_config {
   int dump_gzip;
   int64_t thermo_every;         /* steps */
   char thermo_name[256];
+  char checkpoint_name[256];    /* in outdir */
+  double checkpoint_every;      /* wall-clock seconds between checkpoints; < 0: only on a signal */
+  int dump_start_steady;        /* dumps begin once the heap is steady */
+  /* bounded heap ([heap]) */
+  int is_heap;
+  double heap_W, heap_T, heap_slope, heap_dref;
+  double t_end;                 /* s, < 0: none */
+  double t_after_steady;        /* s after steady state, < 0: none */
+  double surface_interval;      /* s */
+  double surface_bin;           /* m */
+  double steady_tol_x, steady_tol_t;
 } sf_run_config;
 
 /* Load CONFIG into a created (not yet set up) simulation. Errors name the file, the line

@@ -83,5 +83,8 @@ void sf_nbr_destroy(sf_nbr **nb);
  * and carry the contact history over. */
 sf_status sf_nbr_build(sf_sim *sim);
 size_t sf_nbr_bytes(const sf_nbr *nb);
+/* 1 when a sphere of radius r at x keeps at least `clearance` from every particle and wall
+ * (current positions; uses the cell grids of the last build plus the particles added since). */
+int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance);
 
 #endif

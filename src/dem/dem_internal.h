@@ -17,9 +17,9 @@ void sf_particle_set_fixed(sf_particles *p, size_t i);
 
 /* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out. */
 void sf_forces_compute(sf_sim *sim);
-/* integrate.c: velocity Verlet pieces. kick is the velocity update factor (dt/2, or dt when
- * the previous step's second half-kick is fused in). */
-void sf_integrate_kick_drift(sf_sim *sim, double kick);
-void sf_integrate_kick(sf_sim *sim, double kick);
+/* integrate.c: velocity Verlet pieces: a half-kick (two when the previous step's closing
+ * half-kick is fused in) plus the drift, and a closing half-kick. */
+void sf_integrate_kick_drift(sf_sim *sim, int two_halves);
+void sf_integrate_kick(sf_sim *sim);
 
 #endif

@@ -247,7 +247,7 @@ void sf_forces_compute(sf_sim *sim) {
   sf_nbr *nb = sim->nbr;
   const int nslab = nb->nslab;
   for (int phase = 0; phase < 3; phase++) {
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (sim->p.n >= SF_PAR_MIN)
     for (int s = phase; s < nslab; s += 3) slab_forces(sim, s);
   }
   int64_t nc = 0, nwc = 0;

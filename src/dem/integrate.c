@@ -1,9 +1,10 @@
 /* Velocity Verlet for translation and rotation (spheres: no gyroscopic term).
  *
  * One step is kick(dt/2) - drift(dt) - forces - kick(dt/2). Consecutive steps fuse the second
- * half-kick of one step with the first of the next (a single kick of dt) so each step streams
- * through the particle arrays once; sf_sim_run applies the final half-kick before returning,
- * so velocities seen outside are always synchronous with positions.
+ * half-kick of one step with the first of the next into one pass over the arrays (applied as
+ * two separate additions, so a run split into several sf_sim_run calls is bitwise the same
+ * as one call); sf_sim_run applies the final half-kick before returning, so velocities seen
+ * outside are always synchronous with positions.
  *
  * The drift also stores the predictor increment p = dt/2 a(t) used by the normal damping
  * (contact_kernel.h), zeroes the force accumulators and tracks the largest displacement since
@@ -13,7 +14,7 @@
 
 #include "dem_internal.h"
 
-void sf_integrate_kick_drift(sf_sim *sim, double kick) {
+void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   sf_particles *p = &sim->p;
   const size_t n = p->n;
   const double dt = sim->dt, hdt = 0.5 * sim->dt;
@@ -28,23 +29,34 @@ void sf_integrate_kick_drift(sf_sim *sim, double kick) {
   const float *restrict x0 = p->x0, *restrict y0 = p->y0, *restrict z0 = p->z0;
   const uint8_t *restrict fl = p->flags;
   double dmax = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : dmax)
+#pragma omp parallel for schedule(static) reduction(max : dmax) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (!(fl[i] & SF_PFLAG_FIXED)) {
       const double im = invm[i], iI = invI[i];
       const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
-      vx[i] += kick * ax;
-      vy[i] += kick * ay;
-      vz[i] += kick * az;
+      const double ux = hdt * ax, uy = hdt * ay, uz = hdt * az;
+      const double qx = hdt * tx[i] * iI, qy = hdt * ty[i] * iI, qz = hdt * tz[i] * iI;
+      /* two separate half-kicks when fused: bitwise the same as stopping between steps */
+      if (two_halves) {
+        vx[i] += ux;
+        vy[i] += uy;
+        vz[i] += uz;
+        wx[i] += qx;
+        wy[i] += qy;
+        wz[i] += qz;
+      }
+      vx[i] += ux;
+      vy[i] += uy;
+      vz[i] += uz;
+      wx[i] += qx;
+      wy[i] += qy;
+      wz[i] += qz;
       x[i] += dt * vx[i];
       y[i] += dt * vy[i];
       z[i] += dt * vz[i];
-      px[i] = hdt * ax;
-      py[i] = hdt * ay;
-      pz[i] = hdt * az;
-      wx[i] += kick * tx[i] * iI;
-      wy[i] += kick * ty[i] * iI;
-      wz[i] += kick * tz[i] * iI;
+      px[i] = ux;
+      py[i] = uy;
+      pz[i] = uz;
       const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
       const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
       if (d2 > dmax) dmax = d2;
@@ -55,7 +67,8 @@ void sf_integrate_kick_drift(sf_sim *sim, double kick) {
   if (dmax > sim->nbr->max_disp2) sim->nbr->max_disp2 = dmax;
 }
 
-void sf_integrate_kick(sf_sim *sim, double kick) {
+void sf_integrate_kick(sf_sim *sim) {
+  const double kick = 0.5 * sim->dt;
   sf_particles *p = &sim->p;
   const size_t n = p->n;
   const double gx = sim->g[0], gy = sim->g[1], gz = sim->g[2];
@@ -65,7 +78,7 @@ void sf_integrate_kick(sf_sim *sim, double kick) {
   const double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   const double *restrict invm = p->invm, *restrict invI = p->invI;
   const uint8_t *restrict fl = p->flags;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (fl[i] & SF_PFLAG_FIXED) continue;
     const double im = invm[i], iI = invI[i];

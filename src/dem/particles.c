@@ -132,3 +132,10 @@ sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double
   sim->need_rebuild = 1;
   return SF_OK;
 }
+
+sf_status sf_sim_insert_particle(sf_sim *sim, int species, const double x[3], const double v[3], double radius) {
+  const int had = sim->need_rebuild;
+  sf_status st = sf_sim_add_particle(sim, 0, species, x, v, NULL, radius, 0);
+  if (sim->is_setup) sim->need_rebuild = had;
+  return st;
+}

@@ -14,6 +14,7 @@
 
 #include "contact_kernel.h"
 #include "dem_internal.h"
+#include "segflux/heap.h"
 
 sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out) {
   if (!(c->tc > 0.0) || !isfinite(c->tc))
@@ -60,6 +61,7 @@ void sf_sim_destroy(sf_sim **psim) {
   sf_sim *sim = *psim;
   sf_particles_free(&sim->p);
   sf_nbr_destroy(&sim->nbr);
+  sf_feed_destroy(&sim->feed);
   free(sim);
   *psim = NULL;
 }
@@ -171,6 +173,22 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
 }
 
 sf_status sf_sim_setup(sf_sim *sim) {
+  SF_CHECK(sf_sim_setup_params(sim));
+  SF_CHECK(sf_nbr_build(sim));
+  sim->need_rebuild = 0;
+  SF_CHECK(check_overlaps(sim, sim->max_initial_overlap, "initial state"));
+  for (size_t i = 0; i < sim->p.n; i++) {
+    sim->p.fx[i] = sim->p.fy[i] = sim->p.fz[i] = 0.0;
+    sim->p.tx[i] = sim->p.ty[i] = sim->p.tz[i] = 0.0;
+    sim->p.px[i] = sim->p.py[i] = sim->p.pz[i] = 0.0;
+  }
+  sf_forces_compute(sim);
+  sim->half_pending = 0;
+  sim->is_setup = 1;
+  return SF_OK;
+}
+
+sf_status sf_sim_setup_params(sf_sim *sim) {
   if (sim->nspecies == 0) return SF_ERROR(SF_EINVAL, "no species defined");
   for (int d = 0; d < 3; d++)
     if (!(sim->hi[d] > sim->lo[d]))
@@ -202,32 +220,21 @@ sf_status sf_sim_setup(sf_sim *sim) {
   if (!(sim->skin > 0.0)) return SF_ERROR(SF_EINVAL, "neighbour skin must be > 0, got %g", sim->skin);
   if (!sim->nbr) SF_CHECK(sf_nbr_create(&sim->nbr, sim->skin));
   sim->nbr->skin = sim->skin;
-  SF_CHECK(sf_nbr_build(sim));
-  sim->need_rebuild = 0;
-  SF_CHECK(check_overlaps(sim, sim->max_initial_overlap, "initial state"));
-  for (size_t i = 0; i < sim->p.n; i++) {
-    sim->p.fx[i] = sim->p.fy[i] = sim->p.fz[i] = 0.0;
-    sim->p.tx[i] = sim->p.ty[i] = sim->p.tz[i] = 0.0;
-    sim->p.px[i] = sim->p.py[i] = sim->p.pz[i] = 0.0;
-  }
-  sf_forces_compute(sim);
-  sim->half_pending = 0;
-  sim->is_setup = 1;
   return SF_OK;
 }
 
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
-  const double hdt = 0.5 * sim->dt;
   const double trigger = 0.25 * sim->skin * sim->skin; /* (skin/2)^2 */
   for (int64_t k = 0; k < nsteps; k++) {
     double t0 = sf_time_now();
     if (sim->need_rebuild && sim->half_pending) {
       /* particles were added: bring velocities in step before they join */
-      sf_integrate_kick(sim, hdt);
+      sf_integrate_kick(sim);
       sim->half_pending = 0;
     }
-    sf_integrate_kick_drift(sim, sim->half_pending ? sim->dt : hdt);
+    if (sim->feed) SF_CHECK(sf_feed_step(sim, sim->feed, sim->time + sim->dt));
+    sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
     if (sim->need_rebuild || sim->nbr->max_disp2 > trigger) {
@@ -244,7 +251,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   }
   if (sim->half_pending) {
     double t0 = sf_time_now();
-    sf_integrate_kick(sim, hdt);
+    sf_integrate_kick(sim);
     sim->half_pending = 0;
     sim->timers.integrate += sf_time_now() - t0;
   }

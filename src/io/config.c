@@ -21,7 +21,12 @@
 #include <gsl/gsl_rng.h>
 #include <iniparser.h>
 
+#include "segflux/heap.h"
 #include "segflux/io.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 
 typedef struct cfg {
   const char *path;
@@ -190,10 +195,17 @@ static const char *keys_particles[] = {"file", "format", "type_map", "create", "
                                        "fraction", "velocity", "max_overlap", NULL};
 static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
                                  "max_overlap", NULL};
-static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip",
+static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
+                                    "checkpoint", "checkpoint_every",
                                     "thermo", "thermo_every", NULL};
 
+static const char *keys_heap[] = {"mode", "w", "t", "h", "slope", "q", "c_inlet", "d_s", "d_l", "rho", "d", "rho_l",
+                                  "rho_h", "spread", "feed_x", "feed_width", "drop", "band", "feed_velocity",
+                                  "t_end", "t_after_steady", "surface_interval", "surface_bin", "steady_tol_x",
+                                  "steady_tol_t", "seed", NULL};
+
 static const char **schema_for(const char *sec) {
+  if (!strcmp(sec, "heap")) return keys_heap;
   if (!strcmp(sec, "domain")) return keys_domain;
   if (!strcmp(sec, "gravity")) return keys_gravity;
   if (!strcmp(sec, "contact") || !strncmp(sec, "contact.", 8)) return keys_contact;
@@ -213,7 +225,7 @@ static sf_status check_schema(const cfg *c) {
     if (!schema)
       return cfg_err(c, sec, NULL,
                      "unknown section (expected domain, gravity, contact, contact.A.B, species.NAME, "
-                     "wall.NAME, particles, run or output)");
+                     "wall.NAME, particles, heap, run or output)");
     const int nk = iniparser_getsecnkeys(c->d, sec);
     const char **keys = calloc((size_t)nk + 1, sizeof *keys);
     if (!keys) return SF_ERROR(SF_ENOMEM, "out of memory");
@@ -352,6 +364,268 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   return st;
 }
 
+/* A length with an optional unit: m, cm, mm, or dl / d (multiples of the reference diameter). */
+static sf_status get_len(const cfg *c, const char *sec, const char *key, double dref, int required, double *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return required ? cfg_err(c, sec, key, "required key is missing (a length, e.g. '200 dl' or '0.88 m')") : SF_OK;
+  char *e;
+  errno = 0;
+  double v = strtod(s, &e);
+  if (e == s || errno == ERANGE || !isfinite(v)) return cfg_err(c, sec, key, "expected a length like '200 dl' or '0.88 m', got '%s'", s);
+  while (*e == ' ') e++;
+  double f = 1.0;
+  if (!*e || !strcmp(e, "m")) f = 1.0;
+  else if (!strcmp(e, "cm")) f = 1e-2;
+  else if (!strcmp(e, "mm")) f = 1e-3;
+  else if (!strcasecmp(e, "dl") || !strcasecmp(e, "d")) f = dref;
+  else return cfg_err(c, sec, key, "unknown length unit '%s' (use m, cm, mm or dl)", e);
+  if (!(v > 0)) return cfg_err(c, sec, key, "expected a length > 0, got '%s'", s);
+  *out = v * f;
+  return SF_OK;
+}
+
+/* A 2D flow rate: m2/s (default), cm2/s or mm2/s. */
+static sf_status get_rate(const cfg *c, const char *sec, const char *key, double *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return cfg_err(c, sec, key, "required key is missing (a 2D flow rate, e.g. '40 cm2/s')");
+  char *e;
+  errno = 0;
+  double v = strtod(s, &e);
+  if (e == s || errno == ERANGE || !isfinite(v)) return cfg_err(c, sec, key, "expected a flow rate like '40 cm2/s', got '%s'", s);
+  while (*e == ' ') e++;
+  double f = 1.0;
+  if (!*e || !strcmp(e, "m2/s")) f = 1.0;
+  else if (!strcmp(e, "cm2/s")) f = 1e-4;
+  else if (!strcmp(e, "mm2/s")) f = 1e-6;
+  else return cfg_err(c, sec, key, "unknown flow-rate unit '%s' (use m2/s, cm2/s or mm2/s)", e);
+  if (!(v > 0)) return cfg_err(c, sec, key, "expected a flow rate > 0, got '%s'", s);
+  *out = v * f;
+  return SF_OK;
+}
+
+/* [heap]: the bounded heap of the paper's Fig. 1 (docs/heap.md). Builds species, box, walls
+ * and the feed; the surface tracker's parameters go to rc. */
+static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
+  const char *sec = "heap";
+  const char *mode = get(c, sec, "mode");
+  int density = 0;
+  if (mode && !strcasecmp(mode, "density")) density = 1;
+  else if (mode && strcasecmp(mode, "size")) return cfg_err(c, sec, "mode", "expected size or density, got '%s'", mode);
+  double spread = 0.1;
+  SF_CHECK(get_num(c, sec, "spread", R_FRAC, &spread));
+  sf_species s0, s1;
+  memset(&s0, 0, sizeof s0);
+  memset(&s1, 0, sizeof s1);
+  s0.spread = s1.spread = spread;
+  double dref;
+  if (!density) {
+    double ds = 2e-3, dl = 4.4e-3, rho = 2500;
+    SF_CHECK(get_len(c, sec, "d_s", 1.0, 0, &ds));
+    SF_CHECK(get_len(c, sec, "d_l", 1.0, 0, &dl));
+    SF_CHECK(get_num(c, sec, "rho", R_POS, &rho));
+    if (!(dl >= ds)) return cfg_err(c, sec, "d_l", "expected d_l >= d_s (%g m), got %g m", ds, dl);
+    snprintf(s0.name, sizeof s0.name, "small");
+    snprintf(s1.name, sizeof s1.name, "large");
+    s0.diameter = ds;
+    s1.diameter = dl;
+    s0.density = s1.density = rho;
+    dref = dl;
+  } else {
+    double d = 3e-3, rl = 2500, rh = 7500;
+    SF_CHECK(get_len(c, sec, "d", 1.0, 0, &d));
+    SF_CHECK(get_num(c, sec, "rho_l", R_POS, &rl));
+    SF_CHECK(get_num(c, sec, "rho_h", R_POS, &rh));
+    if (!(rh >= rl)) return cfg_err(c, sec, "rho_h", "expected rho_h >= rho_l (%g kg/m^3), got %g", rl, rh);
+    snprintf(s0.name, sizeof s0.name, "heavy");
+    snprintf(s1.name, sizeof s1.name, "light");
+    s0.diameter = s1.diameter = d;
+    s0.density = rh;
+    s1.density = rl;
+    dref = d;
+  }
+  SF_CHECK(sf_sim_add_species(sim, &s0, NULL));
+  SF_CHECK(sf_sim_add_species(sim, &s1, NULL));
+  /* the fast feed stream would trigger list rebuilds every few steps with the usual
+   * 0.2 d_s skin; 0.4 d_s halves the rebuilds for a few more list entries ([run] skin) */
+  sim->skin = 0.4 * fmin(s0.diameter, s1.diameter);
+  double W = 200 * dref, T = 6 * dref, slope = 20.0;
+  SF_CHECK(get_len(c, sec, "w", dref, 0, &W));
+  SF_CHECK(get_len(c, sec, "t", dref, 0, &T));
+  SF_CHECK(get_num(c, sec, "slope", R_NONNEG, &slope));
+  if (slope >= 60.0) return cfg_err(c, sec, "slope", "expected a base slope in [0, 60) degrees, got %g", slope);
+  const double th = slope * M_PI / 180.0;
+  const double zbase_left = W * tan(th);
+  double H = zbase_left + 0.5 * W * tan(th) + 40 * dref + 0.1;
+  SF_CHECK(get_len(c, sec, "h", dref, 0, &H));
+  double q = 0, cin = 0.5;
+  SF_CHECK(get_rate(c, sec, "q", &q));
+  SF_CHECK(get_num(c, sec, "c_inlet", R_NONNEG, &cin));
+  if (cin > 1.0) return cfg_err(c, sec, "c_inlet", "expected a volume concentration in [0, 1], got %g", cin);
+  /* Feed defaults (the paper gives none): particles start at 0.5 m/s downwards (models.md),
+   * 1 cm above the surface, in a band 2 d_l high. The zone is wide enough that the inlet
+   * stream's solid fraction q / (width v_in) stays at or below 0.15, so random placement with
+   * clearance keeps up with q; at least 4 d_l. */
+  double fx = 0.0, drop = 0.01, band = 2 * dref, vin = 0.5;
+  SF_CHECK(get_num(c, sec, "feed_velocity", R_POS, &vin));
+  double fw = fmax(4 * dref, q / (0.15 * vin));
+  {
+    const char *fxs = get(c, sec, "feed_x");
+    if (fxs) {
+      double v;
+      if (!parse_nums(fxs, &v, 1) || v < 0) SF_CHECK(get_len(c, sec, "feed_x", dref, 0, &fx));
+      else fx = v;
+    }
+  }
+  SF_CHECK(get_len(c, sec, "feed_width", dref, 0, &fw));
+  SF_CHECK(get_len(c, sec, "drop", dref, 0, &drop));
+  SF_CHECK(get_len(c, sec, "band", dref, 0, &band));
+  if (fx + fw > W) return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw, W);
+  double seed = (double)rc->seed;
+  SF_CHECK(get_num(c, sec, "seed", R_INT_NONNEG, &seed));
+  rc->seed = (uint64_t)seed;
+  /* box and walls */
+  sim->lo[0] = sim->lo[1] = sim->lo[2] = 0.0;
+  sim->hi[0] = W;
+  sim->hi[1] = T;
+  sim->hi[2] = H;
+  sim->periodic[0] = sim->periodic[1] = sim->periodic[2] = 0;
+  const struct {
+    const char *name;
+    double p[3], n[3];
+    int sticking;
+  } walls[5] = {
+      {"front", {0, 0, 0}, {0, 1, 0}, 0},
+      {"back", {0, T, 0}, {0, -1, 0}, 0},
+      {"left", {0, 0, 0}, {1, 0, 0}, 0},
+      {"right", {W, 0, 0}, {-1, 0, 0}, 0},
+      {"base", {W, 0, 0}, {sin(th), 0, cos(th)}, 1},
+  };
+  for (int k = 0; k < 5; k++) {
+    sf_wall w;
+    memset(&w, 0, sizeof w);
+    snprintf(w.name, sizeof w.name, "%s", walls[k].name);
+    memcpy(w.p, walls[k].p, sizeof w.p);
+    memcpy(w.n, walls[k].n, sizeof w.n);
+    w.sticking = walls[k].sticking;
+    w.contact = sim->contact;
+    SF_CHECK(sf_sim_add_wall(sim, &w, NULL));
+  }
+  /* feed */
+  sf_feed *f = NULL;
+  SF_CHECK(sf_feed_create(&f, rc->seed));
+  f->q = q;
+  f->T = T;
+  f->c_inlet = cin;
+  f->x0 = fx;
+  f->x1 = fx + fw;
+  f->y0 = 0.0;
+  f->y1 = T;
+  f->drop = drop;
+  f->band = band;
+  f->vin = vin;
+  f->species[0] = 0;
+  f->species[1] = 1;
+  f->z_surface = (W - f->x1) * tan(th);
+  sf_feed_destroy(&sim->feed);
+  sim->feed = f;
+  /* run length and surface tracking */
+  rc->is_heap = 1;
+  rc->heap_W = W;
+  rc->heap_T = T;
+  rc->heap_slope = th;
+  rc->heap_dref = dref;
+  rc->t_end = -1;
+  rc->t_after_steady = -1;
+  SF_CHECK(get_num(c, sec, "t_end", R_POS, &rc->t_end));
+  SF_CHECK(get_num(c, sec, "t_after_steady", R_NONNEG, &rc->t_after_steady));
+  rc->surface_interval = 0.05;
+  rc->surface_bin = 2 * dref;
+  rc->steady_tol_x = 0.2;
+  rc->steady_tol_t = 0.1;
+  SF_CHECK(get_num(c, sec, "surface_interval", R_POS, &rc->surface_interval));
+  SF_CHECK(get_len(c, sec, "surface_bin", dref, 0, &rc->surface_bin));
+  SF_CHECK(get_num(c, sec, "steady_tol_x", R_POS, &rc->steady_tol_x));
+  SF_CHECK(get_num(c, sec, "steady_tol_t", R_POS, &rc->steady_tol_t));
+  if (rc->t_end < 0 && rc->t_after_steady < 0)
+    return cfg_err(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
+  return SF_OK;
+}
+
+/* iniparser silently drops keys given before any [section] and lets a repeated key
+ * overwrite the first: scan the file the way iniparser splits it (comments '#'/';', "\"
+ * continuation lines, sections and keys lower-cased) and refuse both, with line numbers. */
+static sf_status check_lines(const cfg *c) {
+  FILE *f = fopen(c->path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", c->path, strerror(errno));
+  typedef struct seen {
+    char key[320];
+    int line;
+  } seen;
+  seen *tab = NULL;
+  size_t n = 0, cap = 0;
+  char line[4096], sec[256] = "";
+  int ln = 0, cont = 0, insec = 0;
+  sf_status st = SF_OK;
+  while (st == SF_OK && fgets(line, sizeof line, f)) {
+    ln++;
+    size_t len = strlen(line);
+    while (len > 0 && isspace((unsigned char)line[len - 1])) line[--len] = 0;
+    const int was_cont = cont;
+    cont = len > 0 && line[len - 1] == '\\';
+    if (was_cont) continue; /* the rest of a value continued from the previous line */
+    char *s = line;
+    while (isspace((unsigned char)*s)) s++;
+    if (!*s || *s == '#' || *s == ';') continue;
+    if (*s == '[') {
+      char *e = strrchr(s, ']');
+      if (!e) continue; /* iniparser reports the syntax error */
+      *e = 0;
+      s++;
+      while (isspace((unsigned char)*s)) s++;
+      size_t k = strlen(s);
+      while (k > 0 && isspace((unsigned char)s[k - 1])) s[--k] = 0;
+      snprintf(sec, sizeof sec, "%s", s);
+      for (char *q = sec; *q; q++) *q = (char)tolower((unsigned char)*q);
+      insec = 1;
+      continue;
+    }
+    char *eq = strchr(s, '=');
+    if (!eq) continue; /* iniparser reports the syntax error */
+    *eq = 0;
+    size_t k = strlen(s);
+    while (k > 0 && isspace((unsigned char)s[k - 1])) s[--k] = 0;
+    for (char *q = s; *q; q++) *q = (char)tolower((unsigned char)*q);
+    if (!insec) {
+      st = SF_ERROR(SF_ECONFIG, "%s:%d: %s: key outside any section (put it under its [section] header)", c->path, ln, s);
+      break;
+    }
+    char full[320];
+    snprintf(full, sizeof full, "%.200s:%.100s", sec, s);
+    for (size_t q = 0; q < n; q++)
+      if (!strcmp(tab[q].key, full)) {
+        st = SF_ERROR(SF_ECONFIG, "%s:%d: [%s] %s: duplicate key (first given at line %d)", c->path, ln, sec, s,
+                      tab[q].line);
+        break;
+      }
+    if (st != SF_OK) break;
+    if (n == cap) {
+      cap = cap ? 2 * cap : 64;
+      seen *t = realloc(tab, cap * sizeof *tab);
+      if (!t) {
+        st = SF_ERROR(SF_ENOMEM, "out of memory");
+        break;
+      }
+      tab = t;
+    }
+    snprintf(tab[n].key, sizeof tab[n].key, "%s", full);
+    tab[n].line = ln;
+    n++;
+  }
+  free(tab);
+  fclose(f);
+  return st;
+}
+
 static char ini_err[1024];
 static int ini_errback(const char *fmt, ...) {
   va_list ap;
@@ -366,11 +640,13 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   memset(rc, 0, sizeof *rc);
   snprintf(rc->path, sizeof rc->path, "%s", path);
   rc->health_every = 1000;
-  rc->max_overlap = 0.1;
+  rc->max_overlap = 0.2;
   rc->seed = 1;
   strcpy(rc->outdir, "out");
   strcpy(rc->dump_pattern, "dump.*.lammpstrj");
   strcpy(rc->thermo_name, "thermo.csv");
+  strcpy(rc->checkpoint_name, "checkpoint.sfck");
+  rc->checkpoint_every = 600.0;
   rc->thermo_every = 1000;
 
   FILE *f = fopen(path, "r");
@@ -396,14 +672,27 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       goto done;                  \
     }                             \
   } while (0)
+  TRY(check_lines(cp));
   TRY(check_schema(cp));
 
   /* contact defaults first: walls and pairs inherit them */
   TRY(read_contact(cp, "contact", &sim->contact));
 
-  /* species, in file order */
   const int nsec = iniparser_getnsec(d);
-  for (int s = 0; s < nsec; s++) {
+  const int is_heap = iniparser_find_entry(d, "heap");
+  if (is_heap) {
+    for (int s = 0; s < nsec; s++) {
+      const char *sec = iniparser_getsecname(d, s);
+      if (!strncmp(sec, "species.", 8) || !strncmp(sec, "wall.", 5) || !strcmp(sec, "particles") ||
+          !strcmp(sec, "domain") || !strncmp(sec, "contact.", 8)) {
+        st = cfg_err(cp, sec, NULL, "not allowed together with [heap] (the heap defines its own species, box and walls)");
+        goto done;
+      }
+    }
+    TRY(load_heap(cp, sim, rc));
+  }
+  /* species, in file order */
+  for (int s = 0; s < nsec && !is_heap; s++) {
     const char *sec = iniparser_getsecname(d, s);
     if (strncmp(sec, "species.", 8)) continue;
     sf_species sp;
@@ -421,10 +710,6 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       goto done;
     }
     TRY(sf_sim_add_species(sim, &sp, NULL));
-  }
-  if (sim->nspecies == 0) {
-    st = SF_ERROR(SF_ECONFIG, "%s: no [species.NAME] section: at least one species is required", path);
-    goto done;
   }
   /* pair overrides [contact.A.B] */
   for (int s = 0; s < nsec; s++) {
@@ -448,10 +733,14 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     TRY(sf_sim_set_pair_contact(sim, a, b, &cs));
   }
 
+  if (!is_heap && sim->nspecies == 0) {
+    st = SF_ERROR(SF_ECONFIG, "%s: no [species.NAME] section: at least one species is required", path);
+    goto done;
+  }
   /* domain */
   TRY(get_vec(cp, "domain", "lo", 0, sim->lo));
   TRY(get_vec(cp, "domain", "hi", 0, sim->hi));
-  const int have_lo = get(cp, "domain", "lo") != NULL, have_hi = get(cp, "domain", "hi") != NULL;
+  const int have_lo = is_heap || get(cp, "domain", "lo") != NULL, have_hi = is_heap || get(cp, "domain", "hi") != NULL;
   {
     const char *per = get(cp, "domain", "periodic");
     if (per) {
@@ -511,9 +800,22 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     v = 0.0;
     TRY(get_num(cp, "run", "dt", R_POS, &v));
     sim->dt = v;
-    v = 0.0;
-    TRY(get_num(cp, "run", "skin", R_POS, &v));
-    sim->skin = v;
+    if (sim->dt > 0.0) {
+      /* the same limit sf_sim_setup applies, reported at the key */
+      double tcmin = INFINITY;
+      for (int a = 0; a < sim->nspecies; a++)
+        for (int b = 0; b < sim->nspecies; b++)
+          tcmin = fmin(tcmin, sim->has_pair_contact[a][b] ? sim->pair_contact[a][b].tc : sim->contact.tc);
+      for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
+      if (sim->dt > tcmin / 10.0) {
+        st = cfg_err(cp, "run", "dt",
+                     "expected at most tc/10 = %g s (smallest collision time %g s; the contact would be "
+                     "under-resolved), got %g",
+                     tcmin / 10.0, tcmin, sim->dt);
+        goto done;
+      }
+    }
+    TRY(get_num(cp, "run", "skin", R_POS, &sim->skin));
     double steps = -1, time = -1;
     TRY(get_num(cp, "run", "steps", R_INT_NONNEG, &steps));
     TRY(get_num(cp, "run", "time", R_NONNEG, &time));
@@ -521,11 +823,11 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       st = cfg_err(cp, "run", "time", "give either steps or time, not both");
       goto done;
     }
-    if (steps < 0 && time < 0) {
+    if (steps < 0 && time < 0 && !is_heap) {
       st = cfg_err(cp, "run", "steps", "required key is missing (give steps or time)");
       goto done;
     }
-    double thr = 0, seed = 1, he = 1000, mo = 0.1;
+    double thr = 0, seed = 1, he = 1000, mo = 0.2;
     TRY(get_num(cp, "run", "threads", R_INT_NONNEG, &thr));
     TRY(get_num(cp, "run", "seed", R_INT_NONNEG, &seed));
     TRY(get_num(cp, "run", "health_every", R_INT_POS, &he));
@@ -576,10 +878,20 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     }
     rc->thermo_every = (int64_t)te;
     TRY(get_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
+    TRY(get_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
+    TRY(get_num(cp, "output", "checkpoint_every", R_ANY, &rc->checkpoint_every));
+    const char *ds = get(cp, "output", "dump_start");
+    if (ds) {
+      if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
+      else if (strcmp(ds, "0")) {
+        st = cfg_err(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
+        goto done;
+      }
+    }
   }
 
   /* particles */
-  {
+  if (!is_heap) {
     const char *file = get(cp, "particles", "file");
     const char *create = get(cp, "particles", "create");
     double mo = sim->max_initial_overlap;
@@ -638,7 +950,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       }
     }
   }
-  if (!have_lo || !have_hi) {
+  if (!is_heap && (!have_lo || !have_hi)) {
     if (!get(cp, "particles", "file") || strstr(get(cp, "particles", "file"), ".csv")) {
       st = cfg_err(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
       goto done;

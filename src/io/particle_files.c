@@ -97,8 +97,19 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
           st = SF_ERROR(SF_EFORMAT, "%s:%d: column %d is not a number: '%s'", path, ln, k + 1, tok[k]);
           goto done;
         }
+      if (!(v[0] >= 1 && v[0] == floor(v[0]) && v[0] < 9e18)) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom id must be a positive integer, got '%s'", path, ln, tok[0]);
+        goto done;
+      }
+      if (!(v[1] >= 1 && v[1] == floor(v[1]) && v[1] < 1e9)) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom type must be a positive integer, got '%s'", path, ln, tok[1]);
+        goto done;
+      }
       const int type = (int)v[1];
-      if (type < 1 || type >= ntypes || type_map[type] < 0 || type_map[type] >= sim->nspecies) {
+      /* type_map == NULL maps type t to species t - 1 (io.h) */
+      const int a = type_map ? (type < ntypes ? type_map[type] : -1) : type - 1;
+      const int fixed = type_fixed && type < ntypes ? type_fixed[type] : 0;
+      if (a < 0 || a >= sim->nspecies) {
         st = SF_ERROR(SF_EFORMAT, "%s:%d: atom type %d has no species (map it with [particles] type_map)", path, ln, type);
         goto done;
       }
@@ -110,10 +121,9 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
       if (nt == 10 && nbox == 3)
         for (int d = 0; d < 3; d++) x[d] += v[7 + d] * (box_hi[d] - box_lo[d]);
       /* the data file's density wins over the species density for this particle's mass */
-      const int a = type_map[type];
       const double rho_sp = sim->species[a].density;
       sim->species[a].density = v[3];
-      st = sf_sim_add_particle(sim, (int64_t)v[0], a, x, NULL, NULL, 0.5 * v[2], type_fixed[type]);
+      st = sf_sim_add_particle(sim, (int64_t)v[0], a, x, NULL, NULL, 0.5 * v[2], fixed);
       sim->species[a].density = rho_sp;
       if (st != SF_OK) {
         sf_error_clear();

@@ -171,7 +171,7 @@ static sf_status grow_raw(void **p, size_t *cap, size_t n, size_t size) {
 
 /* Apply the permutation perm (new -> old) to the first nnew elements of every array. */
 static void permute_d(double *a, const int32_t *perm, size_t nnew, double *tmp) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (nnew >= SF_PAR_MIN)
   for (size_t i = 0; i < nnew; i++) tmp[i] = a[perm[i]];
   memcpy(a, tmp, nnew * sizeof(double));
 }
@@ -343,7 +343,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
     double *q = pos[d];
     const double lo = sim->lo[d], hi = sim->hi[d], Ld = L[d];
     if (sim->periodic[d]) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN)
       for (size_t i = 0; i < nold; i++) {
         double v = q[i];
         if (v < lo || v >= hi) {
@@ -603,7 +603,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
       nb->nchunkcap = nchunk;
     }
     int failed = 0;
-#pragma omp parallel for schedule(dynamic, 1) reduction(| : failed)
+#pragma omp parallel for schedule(dynamic, 1) reduction(| : failed) if (n >= SF_PAR_MIN)
     for (size_t ch = 0; ch < nchunk; ch++) {
       sf_nbr_chunk *c = &nb->chunks[ch];
       const size_t ia = ch * SF_NBR_CHUNK, ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
@@ -652,11 +652,12 @@ sf_status sf_nbr_build(sf_sim *sim) {
       nb->entcap = cap;
     }
     nb->nent = nent;
-#pragma omp parallel for schedule(dynamic, 1)
+#pragma omp parallel for schedule(dynamic, 1) if (n >= SF_PAR_MIN)
     for (size_t ch = 0; ch < nchunk; ch++) {
       const sf_nbr_chunk *c = &nb->chunks[ch];
       const size_t ia = ch * SF_NBR_CHUNK;
       const size_t k0 = (size_t)off[ia];
+      if (c->n == 0) continue; /* nothing listed (nb->jl may still be NULL: memcpy(NULL, ..., 0) is UB) */
       memcpy(nb->jl + k0, c->j, c->n * sizeof(uint32_t));
       double *restrict hh = nb->hist + 3 * k0;
       memset(hh, 0, 3 * c->n * sizeof(double));
@@ -741,7 +742,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
   }
 
   /* reference positions for the displacement criterion */
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     p->x0[i] = (float)p->x[i];
     p->y0[i] = (float)p->y[i];
@@ -754,4 +755,80 @@ done:
   htab_free(&ht);
   htab_free(&wt);
   return st;
+}
+
+/* Minimum-image difference along an axis. */
+static inline double min_image(double d, int per, double L) { return per ? d - L * nearbyint(d / L) : d; }
+
+int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance) {
+  const sf_particles *p = &sim->p;
+  const sf_nbr *nb = sim->nbr;
+  double L[3];
+  for (int d = 0; d < 3; d++) L[d] = sim->hi[d] - sim->lo[d];
+  for (int w = 0; w < sim->nwalls; w++) {
+    const sf_wall *wl = &sim->walls[w];
+    const double sx = x[0] - wl->p[0], sy = x[1] - wl->p[1], sz = x[2] - wl->p[2];
+    const double dist = sx * wl->n[0] + sy * wl->n[1] + sz * wl->n[2];
+    if (wl->bounded) {
+      const double su = sx * wl->u[0] + sy * wl->u[1] + sz * wl->u[2];
+      const double sv = sx * wl->v[0] + sy * wl->v[1] + sz * wl->v[2];
+      if (fabs(su) > wl->hu + r + clearance || fabs(sv) > wl->hv + r + clearance) continue;
+      if (dist < -r) continue; /* behind a finite wall */
+    }
+    if (dist < r + clearance) return 0;
+  }
+  /* particles added since the last build are not in the grids */
+  for (size_t j = nb ? nb->nbuilt : 0; j < p->n; j++) {
+    const double dx = min_image(x[0] - p->x[j], sim->periodic[0], L[0]);
+    const double dy = min_image(x[1] - p->y[j], sim->periodic[1], L[1]);
+    const double dz = min_image(x[2] - p->z[j], sim->periodic[2], L[2]);
+    const double c = r + p->r[j] + clearance;
+    if (dx * dx + dy * dy + dz * dz < c * c) return 0;
+  }
+  if (!nb || nb->nbuilt == 0) {
+    if (!nb)
+      for (size_t j = 0; j < p->n; j++) {
+        const double dx = x[0] - p->x[j], dy = x[1] - p->y[j], dz = x[2] - p->z[j];
+        const double c = r + p->r[j] + clearance;
+        if (dx * dx + dy * dy + dz * dz < c * c) return 0;
+      }
+    return 1;
+  }
+  for (int b = 0; b < nb->nspec; b++) {
+    if (nb->rmax[b] <= 0.0) continue;
+    const sf_sgrid *sg = &nb->sg[b];
+    /* grid cells were assigned at the last build; particles have moved up to skin/2 since */
+    const double reach = r + nb->rmax[b] + clearance + nb->skin;
+    int c0[3], c1[3];
+    for (int d = 0; d < 3; d++) {
+      c0[d] = (int)floor((x[d] - reach - sim->lo[d]) * sg->invh[d]);
+      c1[d] = (int)floor((x[d] + reach - sim->lo[d]) * sg->invh[d]);
+      if (sim->periodic[d]) {
+        if (c1[d] - c0[d] + 1 >= sg->nc[d]) {
+          c0[d] = 0;
+          c1[d] = sg->nc[d] - 1;
+        }
+      } else {
+        if (c0[d] < 0) c0[d] = 0;
+        if (c1[d] >= sg->nc[d]) c1[d] = sg->nc[d] - 1;
+      }
+    }
+    for (int cx = c0[0]; cx <= c1[0]; cx++)
+      for (int cy = c0[1]; cy <= c1[1]; cy++)
+        for (int cz = c0[2]; cz <= c1[2]; cz++) {
+          const int ux = ((cx % sg->nc[0]) + sg->nc[0]) % sg->nc[0];
+          const int uy = ((cy % sg->nc[1]) + sg->nc[1]) % sg->nc[1];
+          const int uz = ((cz % sg->nc[2]) + sg->nc[2]) % sg->nc[2];
+          const size_t key = ((size_t)ux * sg->nc[1] + uy) * sg->nc[2] + uz;
+          for (int32_t q = sg->start[key]; q < sg->start[key + 1]; q++) {
+            const int32_t j = sg->idx[q];
+            const double dx = min_image(x[0] - p->x[j], sim->periodic[0], L[0]);
+            const double dy = min_image(x[1] - p->y[j], sim->periodic[1], L[1]);
+            const double dz = min_image(x[2] - p->z[j], sim->periodic[2], L[2]);
+            const double c = r + p->r[j] + clearance;
+            if (dx * dx + dy * dy + dz * dz < c * c) return 0;
+          }
+        }
+  }
+  return 1;
 }

@@ -1,0 +1,267 @@
+/* `segflux continuum CONFIG --out DIR`: the advection-diffusion-segregation model of the
+ * bounded heap (docs/continuum.md). Loads the INI configuration, solves steady (marching in
+ * x) or transient, and writes the field (CSV, VTK, PNG), the deposition profile (CSV, PNG)
+ * and a summary; --compare runs the paper's c_inlet = 0.2, 0.5, 0.8 comparison of the linear
+ * and quadratic segregation velocities, --convergence a grid-convergence study in x and z. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "commands.h"
+#include "segflux/continuum.h"
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: segflux continuum CONFIG --out DIR [options]\n\n"
+          "Solves the continuum advection-diffusion-segregation model of the bounded heap described by the\n"
+          "INI file CONFIG (docs/continuum.md) and writes field.csv, field.vtk, field.png, deposition.csv,\n"
+          "deposition.png and summary.json (history.csv in transient mode) in DIR.\n\n"
+          "  --out DIR          output directory (created)\n"
+          "  --compare          run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\n"
+          "                     velocity (steady; needs A_l and B_l or fit in [segregation])\n"
+          "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H) to overlay and\n"
+          "                     compare; with --compare give it per inlet as --dem 0.2=FILE (repeatable)\n"
+          "  --convergence      grid-convergence study along x (nz fixed) and z (nx fixed), from the\n"
+          "                     configured grid: writes convergence_x.csv and convergence_z.csv\n"
+          "  --levels N         refinement levels for --convergence (default 4, at most 8)\n"
+          "  --nx N, --nz N     override [grid] nx and nz\n"
+          "  --no-plot          do not run gnuplot (the .gp scripts are still written)\n"
+          "  --quiet            print errors and warnings only\n");
+}
+
+typedef struct hist_ctx {
+  FILE *f;
+  long every;
+} hist_ctx;
+
+static sf_status on_step(const sf_ads *a, void *ctx) {
+  hist_ctx *h = ctx;
+  if (h->f && (a->steps % h->every == 0 || a->t >= a->par.t_end * (1 - 1e-12)))
+    fprintf(h->f, "%.10g,%.12g,%.12g,%.12g,%.6e,%.3e\n", a->t, a->inventory, a->fed, a->deposited, a->last_change,
+            a->mass_rel_err);
+  return SF_OK;
+}
+
+static int parse_int(const char *s, int lo, int hi, int *out) {
+  char *e;
+  errno = 0;
+  const long v = strtol(s, &e, 10);
+  if (e == s || *e || errno || v < lo || v > hi) return 0;
+  *out = (int)v;
+  return 1;
+}
+
+static const char *model_text(const sf_ads *a, char *buf, size_t n) {
+  const sf_ads_params *p = &a->par;
+  if (p->seg == SF_ADS_SEG_LINEAR) snprintf(buf, n, "linear w_p (S = %.4g mm)", a->Ssc * 1e3);
+  else if (p->seg == SF_ADS_SEG_QUADRATIC) snprintf(buf, n, "quadratic w_p (A_l = %.4g, B_l = %.4g)", p->A_l, p->B_l);
+  else snprintf(buf, n, "no segregation");
+  return buf;
+}
+
+int sf_cmd_continuum(int argc, char **argv) {
+  const char *config = NULL, *out = NULL;
+  int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4;
+  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL};
+  for (int i = 1; i < argc; i++) {
+    const char *o = argv[i];
+    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!strcmp(o, "--out") && i + 1 < argc) {
+      out = argv[++i];
+    } else if (!strcmp(o, "--compare")) {
+      compare = 1;
+    } else if (!strcmp(o, "--convergence")) {
+      convergence = 1;
+    } else if (!strcmp(o, "--no-plot")) {
+      plot = 0;
+    } else if (!strcmp(o, "--quiet")) {
+      quiet = 1;
+    } else if ((!strcmp(o, "--nx") || !strcmp(o, "--nz")) && i + 1 < argc) {
+      if (!parse_int(argv[i + 1], 2, o[3] == 'x' ? 1000000 : 100000, o[3] == 'x' ? &nx : &nz)) {
+        fprintf(stderr, "segflux continuum: error: %s expects an integer in [2, %d], got '%s'\n", o,
+                o[3] == 'x' ? 1000000 : 100000, argv[i + 1]);
+        return 2;
+      }
+      i++;
+    } else if (!strcmp(o, "--levels") && i + 1 < argc) {
+      if (!parse_int(argv[++i], 2, SF_ADS_CONV_MAX, &levels)) {
+        fprintf(stderr, "segflux continuum: error: --levels expects an integer in [2, %d]\n", SF_ADS_CONV_MAX);
+        return 2;
+      }
+    } else if (!strcmp(o, "--dem") && i + 1 < argc) {
+      const char *v = argv[++i], *eq = strchr(v, '=');
+      int k = -1;
+      if (eq) {
+        static const char *keys[3] = {"0.2", "0.5", "0.8"};
+        for (int m = 0; m < 3; m++)
+          if ((size_t)(eq - v) == strlen(keys[m]) && !strncmp(v, keys[m], (size_t)(eq - v))) k = m;
+        if (k < 0) {
+          fprintf(stderr, "segflux continuum: error: --dem CIN=FILE needs CIN = 0.2, 0.5 or 0.8, got '%.*s'\n",
+                  (int)(eq - v), v);
+          return 2;
+        }
+        dem_by[k] = eq + 1;
+      } else {
+        dem_single = v;
+      }
+    } else if (o[0] == '-') {
+      fprintf(stderr, "segflux continuum: error: unknown option '%s'\n", o);
+      usage(stderr);
+      return 2;
+    } else if (!config) {
+      config = o;
+    } else {
+      fprintf(stderr, "segflux continuum: error: more than one CONFIG given\n");
+      return 2;
+    }
+  }
+  if (!config || !out) {
+    if (config && !out) fprintf(stderr, "segflux continuum: error: --out DIR is required\n");
+    usage(stderr);
+    return 2;
+  }
+  if (compare && convergence) {
+    fprintf(stderr, "segflux continuum: error: give --compare or --convergence, not both\n");
+    return 2;
+  }
+  if (compare && dem_single) {
+    fprintf(stderr, "segflux continuum: error: with --compare give the DEM profiles per inlet: --dem 0.2=FILE\n");
+    return 2;
+  }
+  if (!compare && (dem_by[0] || dem_by[1] || dem_by[2])) {
+    fprintf(stderr, "segflux continuum: error: --dem CIN=FILE is for --compare; give --dem FILE for one run\n");
+    return 2;
+  }
+  if (quiet) sf_log_set_level(SF_LOG_WARN);
+
+  sf_ads_params par;
+  sf_ads *a = NULL;
+  sf_ads_profile dem[3], one;
+  memset(dem, 0, sizeof dem);
+  memset(&one, 0, sizeof one);
+  sf_afile hf = {0};
+  hist_ctx hc = {NULL, 1};
+  int rc = 1;
+  if (sf_ads_config_load(config, &par) != SF_OK) return sf_app_fail();
+  if (nx) par.nx = nx;
+  if (nz) par.nz = nz;
+
+  if (compare) {
+    const sf_ads_profile *dp[3] = {NULL, NULL, NULL};
+    for (int k = 0; k < 3; k++)
+      if (dem_by[k]) {
+        if (sf_ads_profile_read(dem_by[k], &dem[k]) != SF_OK) goto fail;
+        dp[k] = &dem[k];
+      }
+    sf_ads_compare_row rows[6];
+    const double t0 = sf_time_now();
+    if (sf_ads_compare(&par, out, dp, plot, rows) != SF_OK) goto fail;
+    if (!quiet) {
+      printf("segflux continuum: comparison, grid %d x %d, %.3f s\n", par.nx, par.nz, sf_time_now() - t0);
+      printf("%8s %10s %12s %10s %10s %10s %10s %10s\n", "c_inlet", "model", "mass_err", "dep_mean", "l1_other",
+             "max_other", "l1_dem", "max_dem");
+      for (int r = 0; r < 6; r++) {
+        printf("%8.1f %10s %12.3e %10.4f %10.4f %10.4f", rows[r].c_inlet,
+               rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "linear", rows[r].mass_rel_err, rows[r].c_dep_mean,
+               rows[r].l1_vs_other, rows[r].linf_vs_other);
+        if (isfinite(rows[r].l1_vs_dem)) printf(" %10.4f %10.4f\n", rows[r].l1_vs_dem, rows[r].linf_vs_dem);
+        else printf(" %10s %10s\n", "-", "-");
+      }
+      printf("segflux continuum: outputs in %s (compare_summary.csv, compare_deposition.csv, compare.png, one "
+             "directory per run)\n",
+             out);
+    }
+    rc = 0;
+    goto done;
+  }
+
+  if (convergence) {
+    if (sf_mkdir_p(out) != SF_OK) goto fail;
+    for (int ax = 0; ax < 2; ax++) {
+      const char axis = ax ? 'z' : 'x';
+      sf_ads_conv cv;
+      if (sf_ads_convergence(&par, axis, levels, 2, &cv) != SF_OK) goto fail;
+      char path[SF_ADS_PATH_LEN + 64];
+      snprintf(path, sizeof path, "%s/convergence_%c.csv", out, axis);
+      if (sf_ads_write_convergence_csv(&cv, &par, path) != SF_OK) goto fail;
+      if (!quiet) {
+        printf("segflux continuum: convergence along %c (%s in x, %s in z; reference %d cells)\n", axis,
+               par.xscheme == SF_ADS_X_TVD ? "tvd" : "upwind", par.zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind",
+               cv.ref_n);
+        printf("%8s %12s %8s %12s %8s %10s\n", axis == 'x' ? "nx" : "nz", "err_field", "order", "err_dep", "order",
+               "mass_err");
+        for (int l = 0; l < cv.levels; l++)
+          printf("%8d %12.4e %8.3f %12.4e %8.3f %10.2e\n", cv.n[l], cv.err_field[l], cv.order_field[l], cv.err_dep[l],
+                 cv.order_dep[l], cv.mass_rel_err[l]);
+      }
+    }
+    if (!quiet) printf("segflux continuum: outputs in %s (convergence_x.csv, convergence_z.csv)\n", out);
+    rc = 0;
+    goto done;
+  }
+
+  if (dem_single && sf_ads_profile_read(dem_single, &one) != SF_OK) goto fail;
+  if (sf_ads_create(&a) != SF_OK) goto fail;
+  a->par = par;
+  if (sf_ads_setup(a) != SF_OK) goto fail;
+  if (sf_mkdir_p(out) != SF_OK) goto fail;
+  if (par.mode == SF_ADS_TRANSIENT) {
+    char hpath[SF_ADS_PATH_LEN + 64];
+    snprintf(hpath, sizeof hpath, "%s/history.csv", out);
+    if (sf_afile_open(&hf, hpath, "w") != SF_OK) goto fail;
+    hc.f = hf.fp;
+    const double nsteps = ceil(par.t_end / par.dt);
+    hc.every = nsteps > 10000 ? (long)(nsteps / 10000) : 1;
+    fprintf(hc.f, "# segflux continuum transient history; inventory in m2 (per unit span), fluxes in m2/s\n");
+    fprintf(hc.f, "t,inventory,fed,deposited,max_change,mass_rel_err\n");
+  }
+  if (sf_ads_solve(a, on_step, &hc) != SF_OK) goto fail;
+  if (hc.f) {
+    hc.f = NULL;
+    if (sf_afile_commit(&hf) != SF_OK) goto fail;
+  }
+  if (sf_ads_write_outputs(a, out, plot, dem_single ? &one : NULL) != SF_OK) goto fail;
+  if (!quiet) {
+    char mt[128];
+    if (par.kind == SF_ADS_SIZE)
+      printf("segflux continuum: size-bidisperse, R = %.4g, c_s,inlet = %.4g, %s, %s\n", a->R, par.c_inlet,
+             model_text(a, mt, sizeof mt), par.D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
+    else
+      printf("segflux continuum: density-bidisperse, R_D = %.4g, c_H,inlet = %.4g, %s, %s\n", a->R, par.c_inlet,
+             model_text(a, mt, sizeof mt), par.D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
+    printf("segflux continuum: grid %d x %d (%s in x, %s in z), ", par.nx, par.nz,
+           par.xscheme == SF_ADS_X_TVD ? (par.limiter == SF_ADS_LIM_VANALBADA ? "tvd/vanalbada" : "tvd/vanleer")
+                                       : "upwind",
+           par.zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind");
+    if (par.mode == SF_ADS_TRANSIENT)
+      printf("transient to t = %.4g s: %ld steps, last max change %.3g, %ld Newton iterations, %.3f s\n", a->t,
+             a->steps, a->last_change, a->newton_its, a->solve_seconds);
+    else
+      printf("steady: %d sweep(s), %ld Newton iterations, %.3f s\n", a->sweeps, a->newton_its, a->solve_seconds);
+    printf("segflux continuum: Lambda = %.4g, Pe = %.4g; c in [%.4g, %.4g]; fed %.6g m2/s, deposited %.6g m2/s, "
+           "relative balance error %.2e\n",
+           a->Lambda, a->Pe, a->c_min, a->c_max, a->fed, a->deposited, a->mass_rel_err);
+    if (dem_single) {
+      double l1, linf;
+      int used;
+      if (sf_ads_profile_diff(a, &one, &l1, &linf, &used) != SF_OK) goto fail;
+      printf("segflux continuum: against the DEM deposition (%d points): mean |diff| %.4f, max %.4f\n", used, l1, linf);
+    }
+    printf("segflux continuum: outputs in %s\n", out);
+  }
+  rc = 0;
+  goto done;
+fail:
+  rc = sf_app_fail();
+  if (hf.fp) sf_afile_abort(&hf);
+done:
+  sf_ads_destroy(&a);
+  for (int k = 0; k < 3; k++) sf_ads_profile_free(&dem[k]);
+  sf_ads_profile_free(&one);
+  return rc;
+}

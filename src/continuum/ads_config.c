@@ -1,0 +1,469 @@
+/* INI configuration of `segflux continuum` (docs/continuum.md lists every key, its unit, range
+ * and default), parsed with iniparser like src/io/config.c.
+ *
+ * Sections [heap] [species] [segregation] [diffusion] [grid]. Every key is checked against a
+ * schema; unknown sections and keys, missing required keys, malformed numbers, unknown units
+ * and out-of-range values are refused with "FILE:LINE: [section] key: message". iniparser
+ * keeps no line numbers, so the line is found by scanning the file for the section header
+ * and the "key =" line inside it (the approach of src/io/config.c). iniparser lowercases
+ * keys; messages use the documented spelling (rho_L, A_l, C_D).
+ *
+ * Quantities may carry a unit after the number: lengths m, cm, mm, um; the feed rate and D
+ * m2/s, cm2/s, mm2/s (also written m^2/s); angles deg (default) or rad; times s or ms;
+ * densities kg/m3 or g/cm3. A bare number is in the SI unit (degrees for angles). */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include <iniparser.h>
+
+#include "segflux/continuum.h"
+
+typedef struct acfg {
+  const char *path;
+  dictionary *d;
+} acfg;
+
+/* Line of "key" inside "[section]" (case-insensitive), 0 when not found. */
+static int locate(const char *path, const char *sec, const char *key) {
+  FILE *f = fopen(path, "r");
+  if (!f) return 0;
+  char line[4096];
+  int ln = 0, in = 0, found = 0;
+  const size_t klen = key ? strlen(key) : 0;
+  while (fgets(line, sizeof line, f)) {
+    ln++;
+    char *s = line;
+    while (isspace((unsigned char)*s)) s++;
+    if (*s == '[') {
+      char *e = strchr(s, ']');
+      if (!e) continue;
+      *e = 0;
+      char *name = s + 1;
+      while (isspace((unsigned char)*name)) name++;
+      size_t nl = strlen(name);
+      while (nl > 0 && isspace((unsigned char)name[nl - 1])) name[--nl] = 0;
+      in = strcasecmp(name, sec) == 0;
+      if (in && !key) {
+        found = ln;
+        break;
+      }
+      continue;
+    }
+    if (!in || !key) continue;
+    if (strncasecmp(s, key, klen) == 0) {
+      const char *t = s + klen;
+      while (*t == ' ' || *t == '\t') t++;
+      if (*t == '=' || *t == ':') {
+        found = ln;
+        break;
+      }
+    }
+  }
+  fclose(f);
+  return found;
+}
+
+static sf_status cerr(const acfg *c, const char *sec, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static sf_status cerr(const acfg *c, const char *sec, const char *key, const char *fmt, ...) {
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  int ln = locate(c->path, sec, key);
+  if (!ln && key) ln = locate(c->path, sec, NULL);
+  char where[32] = "";
+  if (ln) snprintf(where, sizeof where, ":%d", ln);
+  if (key) return SF_ERROR(SF_ECONFIG, "%s%s: [%s] %s: %s", c->path, where, sec, key, msg);
+  return SF_ERROR(SF_ECONFIG, "%s%s: [%s]: %s", c->path, where, sec, msg);
+}
+
+static const char *get(const acfg *c, const char *sec, const char *key) {
+  char full[256], low[128];
+  size_t n = strlen(key);
+  if (n >= sizeof low) n = sizeof low - 1;
+  for (size_t i = 0; i < n; i++) low[i] = (char)tolower((unsigned char)key[i]);
+  low[n] = 0;
+  snprintf(full, sizeof full, "%s:%s", sec, low);
+  const char *v = iniparser_getstring(c->d, full, NULL);
+  return v;
+}
+
+/* ---- quantities with units ---- */
+
+typedef enum { Q_NONE, Q_LENGTH, Q_AREARATE, Q_ANGLE, Q_TIME, Q_DENSITY, Q_INT } qkind;
+
+typedef struct unit {
+  const char *name;
+  double factor;
+} unit;
+static const unit u_length[] = {{"m", 1.0}, {"cm", 1e-2}, {"mm", 1e-3}, {"um", 1e-6}, {NULL, 0}};
+static const unit u_arearate[] = {{"m2/s", 1.0},   {"m^2/s", 1.0},  {"cm2/s", 1e-4}, {"cm^2/s", 1e-4},
+                                  {"mm2/s", 1e-6}, {"mm^2/s", 1e-6}, {NULL, 0}};
+static const unit u_angle[] = {{"deg", 3.14159265358979323846 / 180.0}, {"rad", 1.0}, {NULL, 0}};
+static const unit u_time[] = {{"s", 1.0}, {"ms", 1e-3}, {NULL, 0}};
+static const unit u_density[] = {{"kg/m3", 1.0}, {"kg/m^3", 1.0}, {"g/cm3", 1e3}, {"g/cm^3", 1e3}, {NULL, 0}};
+
+static const unit *units_of(qkind k) {
+  switch (k) {
+    case Q_LENGTH: return u_length;
+    case Q_AREARATE: return u_arearate;
+    case Q_ANGLE: return u_angle;
+    case Q_TIME: return u_time;
+    case Q_DENSITY: return u_density;
+    default: return NULL;
+  }
+}
+
+static const char *unit_list(qkind k) {
+  switch (k) {
+    case Q_LENGTH: return "m, cm, mm or um";
+    case Q_AREARATE: return "m2/s, cm2/s or mm2/s";
+    case Q_ANGLE: return "deg or rad";
+    case Q_TIME: return "s or ms";
+    case Q_DENSITY: return "kg/m3 or g/cm3";
+    default: return "";
+  }
+}
+
+/* Parse "number [unit]" into SI; 0 on a malformed number, -1 on an unknown unit. */
+static int parse_quantity(const char *s, qkind k, double *out) {
+  char *e;
+  errno = 0;
+  double v = strtod(s, &e);
+  if (e == s || errno == ERANGE || !isfinite(v)) return 0;
+  while (*e == ' ' || *e == '\t') e++;
+  const unit *us = units_of(k);
+  if (!*e) {
+    *out = k == Q_ANGLE ? v * u_angle[0].factor : v;
+    return 1;
+  }
+  if (!us) return 0;
+  char u[32];
+  size_t n = strlen(e);
+  while (n > 0 && isspace((unsigned char)e[n - 1])) n--;
+  if (n >= sizeof u) return -1;
+  memcpy(u, e, n);
+  u[n] = 0;
+  for (const unit *x = us; x->name; x++)
+    if (!strcmp(u, x->name)) {
+      *out = v * x->factor;
+      return 1;
+    }
+  return -1;
+}
+
+/* Range codes. */
+enum { R_ANY, R_POS, R_NONNEG, R_UNIT, R_ANGLE, R_KPROF };
+
+static int in_range(double v, int r) {
+  switch (r) {
+    case R_POS: return v > 0.0;
+    case R_NONNEG: return v >= 0.0;
+    case R_UNIT: return v >= 0.0 && v <= 1.0;
+    case R_ANGLE: return v >= 0.0 && v < 0.5 * 3.14159265358979323846;
+    case R_KPROF: return v > 0.0 && v <= 50.0;
+    default: return 1;
+  }
+}
+
+static const char *qname(qkind k) {
+  switch (k) {
+    case Q_LENGTH: return "a length";
+    case Q_AREARATE: return "a flow rate per unit width (area per time)";
+    case Q_ANGLE: return "an angle";
+    case Q_TIME: return "a time";
+    case Q_DENSITY: return "a density";
+    default: return "a number";
+  }
+}
+
+static void range_text(qkind k, int r, char *buf, size_t n) {
+  const char *rt = "";
+  switch (r) {
+    case R_POS: rt = " > 0"; break;
+    case R_NONNEG: rt = " >= 0"; break;
+    case R_UNIT: rt = " in [0, 1]"; break;
+    case R_ANGLE: rt = " in [0, 90) deg"; break;
+    case R_KPROF: rt = " in (0, 50]"; break;
+    default: break;
+  }
+  if (units_of(k))
+    snprintf(buf, n, "%s%s (unit %s; a bare number is in %s)", qname(k), rt, unit_list(k),
+             k == Q_ANGLE ? "deg" : units_of(k)[0].name);
+  else
+    snprintf(buf, n, "%s%s", qname(k), rt);
+}
+
+/* Optional quantity: *out keeps its value when the key is absent; *given set when present. */
+static sf_status get_q(const acfg *c, const char *sec, const char *key, qkind k, int r, double *out, int *given) {
+  const char *s = get(c, sec, key);
+  if (given) *given = s != NULL;
+  if (!s) return SF_OK;
+  char rt[256];
+  range_text(k, r, rt, sizeof rt);
+  double v;
+  const int ok = parse_quantity(s, k, &v);
+  if (ok == -1) return cerr(c, sec, key, "unknown unit in '%s' (expected %s)", s, rt);
+  if (ok == 0) return cerr(c, sec, key, "expected %s, got '%s'", rt, s);
+  if (!in_range(v, r)) return cerr(c, sec, key, "expected %s, got '%s'", rt, s);
+  *out = v;
+  return SF_OK;
+}
+
+static sf_status need_q(const acfg *c, const char *sec, const char *key, qkind k, int r, double *out) {
+  int given = 0;
+  SF_CHECK(get_q(c, sec, key, k, r, out, &given));
+  if (!given) {
+    char rt[256];
+    range_text(k, r, rt, sizeof rt);
+    return cerr(c, sec, key, "required key is missing (%s)", rt);
+  }
+  return SF_OK;
+}
+
+static sf_status get_int(const acfg *c, const char *sec, const char *key, long lo, long hi, int *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return SF_OK;
+  char *e;
+  errno = 0;
+  const long v = strtol(s, &e, 10);
+  while (*e == ' ' || *e == '\t') e++;
+  if (e == s || *e || errno == ERANGE || v < lo || v > hi)
+    return cerr(c, sec, key, "expected an integer in [%ld, %ld], got '%s'", lo, hi, s);
+  *out = (int)v;
+  return SF_OK;
+}
+
+/* One of a list of words; *out = index. */
+static sf_status get_word(const acfg *c, const char *sec, const char *key, const char *const *words, int *out) {
+  const char *s = get(c, sec, key);
+  if (!s) return SF_OK;
+  for (int i = 0; words[i]; i++)
+    if (!strcasecmp(s, words[i])) {
+      *out = i;
+      return SF_OK;
+    }
+  char list[256] = "";
+  for (int i = 0; words[i]; i++) {
+    if (i) strncat(list, words[i + 1] ? ", " : " or ", sizeof list - strlen(list) - 1);
+    strncat(list, words[i], sizeof list - strlen(list) - 1);
+  }
+  return cerr(c, sec, key, "expected %s, got '%s'", list, s);
+}
+
+/* ---- schema ---- */
+
+static const char *keys_heap[] = {"L", "delta", "q", "alpha", "k", NULL};
+static const char *keys_species[] = {"kind", "d_s", "d_l", "d", "rho_L", "rho_H", "c_inlet", NULL};
+static const char *keys_seg[] = {"model", "C", "S", "A_l", "B_l", "fit", NULL};
+static const char *keys_diff[] = {"C_D", "D", NULL};
+static const char *keys_grid[] = {"nx",  "nz", "scheme", "limiter",    "zscheme", "mode",
+                                  "dt",  "t_end", "tol", "max_sweeps", NULL};
+
+static const char **schema_for(const char *sec) {
+  if (!strcmp(sec, "heap")) return keys_heap;
+  if (!strcmp(sec, "species")) return keys_species;
+  if (!strcmp(sec, "segregation")) return keys_seg;
+  if (!strcmp(sec, "diffusion")) return keys_diff;
+  if (!strcmp(sec, "grid")) return keys_grid;
+  return NULL;
+}
+
+static sf_status check_schema(const acfg *c) {
+  const int nsec = iniparser_getnsec(c->d);
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(c->d, s);
+    const char **schema = schema_for(sec);
+    if (!schema) return cerr(c, sec, NULL, "unknown section (expected heap, species, segregation, diffusion or grid)");
+    const int nk = iniparser_getsecnkeys(c->d, sec);
+    const char **keys = calloc((size_t)nk + 1, sizeof *keys);
+    if (!keys) return SF_ERROR(SF_ENOMEM, "out of memory");
+    iniparser_getseckeys(c->d, sec, keys);
+    for (int k = 0; k < nk; k++) {
+      const char *key = strchr(keys[k], ':');
+      key = key ? key + 1 : keys[k];
+      int ok = 0;
+      for (const char **q = schema; *q; q++)
+        if (!strcasecmp(*q, key)) ok = 1;
+      if (!ok) {
+        char known[512] = "";
+        for (const char **q = schema; *q; q++) {
+          strncat(known, *q, sizeof known - strlen(known) - 3);
+          if (q[1]) strncat(known, ", ", sizeof known - strlen(known) - 1);
+        }
+        char kc[128];
+        snprintf(kc, sizeof kc, "%s", key);
+        free(keys);
+        return cerr(c, sec, kc, "unknown key (this section accepts: %s)", known);
+      }
+    }
+    free(keys);
+  }
+  return SF_OK;
+}
+
+static char ini_err[1024];
+static int ini_errback(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  const size_t n = strlen(ini_err);
+  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
+  va_end(ap);
+  return 0;
+}
+
+/* The path of a file named in the configuration, relative to the configuration's directory. */
+static void relative_path(const char *cfg, const char *file, char *out, size_t n) {
+  const char *slash = strrchr(cfg, '/');
+  if (file[0] != '/' && slash) snprintf(out, n, "%.*s/%s", (int)(slash - cfg), cfg, file);
+  else snprintf(out, n, "%s", file);
+}
+
+static sf_status load(const acfg *c, sf_ads_params *p) {
+  /* [heap] */
+  SF_CHECK(need_q(c, "heap", "L", Q_LENGTH, R_POS, &p->L));
+  SF_CHECK(need_q(c, "heap", "delta", Q_LENGTH, R_POS, &p->delta));
+  if (!(p->delta < p->L))
+    return cerr(c, "heap", "delta", "the layer depth must be smaller than its length L = %g m, got %g m", p->L,
+                p->delta);
+  SF_CHECK(need_q(c, "heap", "q", Q_AREARATE, R_POS, &p->q));
+  SF_CHECK(get_q(c, "heap", "alpha", Q_ANGLE, R_ANGLE, &p->alpha, NULL));
+  SF_CHECK(get_q(c, "heap", "k", Q_NONE, R_KPROF, &p->k, NULL));
+
+  /* [species] */
+  static const char *kinds[] = {"size", "density", NULL};
+  int kind = 0;
+  SF_CHECK(get_word(c, "species", "kind", kinds, &kind));
+  p->kind = kind ? SF_ADS_DENSITY : SF_ADS_SIZE;
+  if (p->kind == SF_ADS_SIZE) {
+    static const char *other[] = {"d", "rho_L", "rho_H", NULL};
+    for (const char **o = other; *o; o++)
+      if (get(c, "species", *o)) return cerr(c, "species", *o, "only used with kind = density");
+    SF_CHECK(need_q(c, "species", "d_s", Q_LENGTH, R_POS, &p->d_s));
+    SF_CHECK(need_q(c, "species", "d_l", Q_LENGTH, R_POS, &p->d_l));
+    if (!(p->d_l > p->d_s))
+      return cerr(c, "species", "d_l", "the large diameter must exceed d_s = %g m, got %g m", p->d_s, p->d_l);
+  } else {
+    static const char *other[] = {"d_s", "d_l", NULL};
+    for (const char **o = other; *o; o++)
+      if (get(c, "species", *o)) return cerr(c, "species", *o, "only used with kind = size (give d for kind = density)");
+    SF_CHECK(need_q(c, "species", "d", Q_LENGTH, R_POS, &p->d));
+    SF_CHECK(need_q(c, "species", "rho_L", Q_DENSITY, R_POS, &p->rho_L));
+    SF_CHECK(need_q(c, "species", "rho_H", Q_DENSITY, R_POS, &p->rho_H));
+    if (!(p->rho_H > p->rho_L))
+      return cerr(c, "species", "rho_H", "the heavy density must exceed rho_L = %g kg/m3, got %g kg/m3", p->rho_L,
+                  p->rho_H);
+  }
+  SF_CHECK(need_q(c, "species", "c_inlet", Q_NONE, R_UNIT, &p->c_inlet));
+
+  /* [segregation] */
+  static const char *models[] = {"none", "linear", "quadratic", NULL};
+  int model = 1;
+  SF_CHECK(get_word(c, "segregation", "model", models, &model));
+  p->seg = model == 0 ? SF_ADS_SEG_NONE : model == 1 ? SF_ADS_SEG_LINEAR : SF_ADS_SEG_QUADRATIC;
+  int hc = 0, hs = 0, ha = 0, hb = 0;
+  SF_CHECK(get_q(c, "segregation", "C", Q_NONE, R_POS, &p->C, &hc));
+  SF_CHECK(get_q(c, "segregation", "S", Q_LENGTH, R_POS, &p->S, &hs));
+  if (hc && hs) return cerr(c, "segregation", "S", "give either C or S, not both");
+  double A = NAN, B = NAN;
+  SF_CHECK(get_q(c, "segregation", "A_l", Q_NONE, R_ANY, &A, &ha));
+  SF_CHECK(get_q(c, "segregation", "B_l", Q_NONE, R_ANY, &B, &hb));
+  const char *fit = get(c, "segregation", "fit");
+  if (fit && (ha || hb)) return cerr(c, "segregation", "fit", "give either fit or A_l and B_l, not both");
+  if (ha != hb) return cerr(c, "segregation", ha ? "B_l" : "A_l", "A_l and B_l must be given together");
+  if (fit) {
+    if (!*fit) return cerr(c, "segregation", "fit", "expected the path of a fit.json file");
+    char fpath[SF_ADS_PATH_LEN + 64];
+    relative_path(c->path, fit, fpath, sizeof fpath);
+    SF_CHECK(sf_ads_fit_load(fpath, &A, &B));
+    ha = hb = 1;
+  }
+  if (ha) {
+    if (!(A >= 0.0)) return cerr(c, "segregation", fit ? "fit" : "A_l", "A_l must be >= 0, got %g", A);
+    if (!(A + B >= 0.0))
+      return cerr(c, "segregation", fit ? "fit" : "B_l",
+                  "need A_l + B_l >= 0 (A_s = A_l + B_l, the sinking species must not rise), got A_l = %g, B_l = %g", A,
+                  B);
+    p->A_l = A;
+    p->B_l = B;
+  }
+  if (p->seg == SF_ADS_SEG_QUADRATIC && !ha)
+    return cerr(c, "segregation", "A_l", "required key is missing (model = quadratic needs A_l and B_l, or fit)");
+
+  /* [diffusion] */
+  int hcd = 0, hd = 0;
+  SF_CHECK(get_q(c, "diffusion", "C_D", Q_NONE, R_POS, &p->C_D, &hcd));
+  SF_CHECK(get_q(c, "diffusion", "D", Q_AREARATE, R_POS, &p->D, &hd));
+  if (hcd && hd) return cerr(c, "diffusion", "D", "give either C_D or D, not both");
+
+  /* [grid] */
+  SF_CHECK(get_int(c, "grid", "nx", 2, 1000000, &p->nx));
+  SF_CHECK(get_int(c, "grid", "nz", 2, 100000, &p->nz));
+  if ((double)p->nx * (double)p->nz > 5e7)
+    return cerr(c, "grid", "nz", "nx * nz = %.0f cells is more than 5e7", (double)p->nx * (double)p->nz);
+  static const char *schemes[] = {"upwind", "tvd", NULL};
+  static const char *limiters[] = {"vanleer", "vanalbada", NULL};
+  static const char *zschemes[] = {"upwind", "hybrid", NULL};
+  static const char *modes[] = {"steady", "transient", NULL};
+  int v = p->xscheme;
+  SF_CHECK(get_word(c, "grid", "scheme", schemes, &v));
+  p->xscheme = v ? SF_ADS_X_TVD : SF_ADS_X_UPWIND;
+  v = p->limiter;
+  SF_CHECK(get_word(c, "grid", "limiter", limiters, &v));
+  p->limiter = v ? SF_ADS_LIM_VANALBADA : SF_ADS_LIM_VANLEER;
+  if (get(c, "grid", "limiter") && p->xscheme != SF_ADS_X_TVD)
+    return cerr(c, "grid", "limiter", "only used with scheme = tvd");
+  v = p->zscheme;
+  SF_CHECK(get_word(c, "grid", "zscheme", zschemes, &v));
+  p->zscheme = v ? SF_ADS_Z_HYBRID : SF_ADS_Z_UPWIND;
+  v = p->mode;
+  SF_CHECK(get_word(c, "grid", "mode", modes, &v));
+  p->mode = v ? SF_ADS_TRANSIENT : SF_ADS_STEADY;
+  int hdt = 0, hte = 0;
+  SF_CHECK(get_q(c, "grid", "dt", Q_TIME, R_POS, &p->dt, &hdt));
+  SF_CHECK(get_q(c, "grid", "t_end", Q_TIME, R_POS, &p->t_end, &hte));
+  if (p->mode == SF_ADS_TRANSIENT) {
+    if (!hdt) return cerr(c, "grid", "dt", "required key is missing (mode = transient needs dt and t_end, s)");
+    if (!hte) return cerr(c, "grid", "t_end", "required key is missing (mode = transient needs dt and t_end, s)");
+    if (p->t_end / p->dt > 1e8)
+      return cerr(c, "grid", "dt", "t_end/dt = %g steps is more than 1e8", p->t_end / p->dt);
+  } else {
+    if (hdt) return cerr(c, "grid", "dt", "only used with mode = transient");
+    if (hte) return cerr(c, "grid", "t_end", "only used with mode = transient");
+  }
+  SF_CHECK(get_q(c, "grid", "tol", Q_NONE, R_POS, &p->tol, NULL));
+  SF_CHECK(get_int(c, "grid", "max_sweeps", 1, 100000, &p->max_sweeps));
+  return SF_OK;
+}
+
+sf_status sf_ads_config_load(const char *path, sf_ads_params *p) {
+  sf_ads_params_default(p);
+  snprintf(p->source, sizeof p->source, "%s", path);
+  FILE *f = fopen(path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
+  fclose(f);
+  ini_err[0] = 0;
+  iniparser_set_error_callback(ini_errback);
+  dictionary *d = iniparser_load(path);
+  iniparser_set_error_callback(NULL);
+  if (!d) {
+    size_t n = strlen(ini_err);
+    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
+    for (char *q = ini_err; *q; q++)
+      if (*q == '\n') *q = ' ';
+    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
+  }
+  const acfg c = {path, d};
+  sf_status st = check_schema(&c);
+  if (st == SF_OK) st = load(&c, p);
+  iniparser_freedict(d);
+  return st;
+}

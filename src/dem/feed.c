@@ -1,0 +1,94 @@
+/* Feed of the bounded heap: particles appear above the heap's left end at the 2D volume flow
+ * rate q and inlet volume concentration c_inlet.
+ *
+ * Algorithm. The requested volume at time t is V(t) = q T (t - t0). The next particle (its
+ * species and diameter) is drawn in advance; it is inserted as soon as V_fed + V_next/2 <=
+ * V(t + dt), so |V_fed - V(t)| stays within one particle volume at every step, independently
+ * of dt. The species is chosen greedily by volume deficit: species[0] when c_inlet V_fed -
+ * V_fed,0 > 0 after counting the new particle's half, else species[1]; the cumulative fed
+ * concentration is then within one large-particle volume of c_inlet at every moment.
+ * Diameters are uniform in [(1 - spread) d, (1 + spread) d] (GSL mt19937).
+ *
+ * Placement: random points in the feed zone (x0..x1 along x, the full gap along y, a band of
+ * height `band` starting `drop` above the surface under the feed), accepted only when no
+ * particle and no wall lies within the neighbour skin of the new sphere (sf_nbr_is_free).
+ * With that clearance the particle cannot touch anything before the next neighbour rebuild,
+ * so it joins the lists at the next rebuild without forcing one. A blocked attempt is
+ * retried elsewhere (up to 64 tries per step); what could not be placed is placed on the
+ * following steps and counted in `blocked`. */
+#include <math.h>
+#include <stdlib.h>
+
+#include <gsl/gsl_rng.h>
+
+#include "dem_internal.h"
+#include "segflux/heap.h"
+
+sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
+  sf_feed *f = calloc(1, sizeof *f);
+  if (!f) return SF_ERROR(SF_ENOMEM, "out of memory");
+  f->rng = gsl_rng_alloc(gsl_rng_mt19937);
+  if (!f->rng) {
+    free(f);
+    return SF_ERROR(SF_ENOMEM, "out of memory");
+  }
+  gsl_rng_set(f->rng, (unsigned long)seed);
+  f->next_sp = -1;
+  *out = f;
+  return SF_OK;
+}
+
+void sf_feed_destroy(sf_feed **pf) {
+  if (!pf || !*pf) return;
+  gsl_rng_free((*pf)->rng);
+  free(*pf);
+  *pf = NULL;
+}
+
+double sf_feed_target(const sf_feed *f, double t) { return t > f->t0 ? f->q * f->T * (t - f->t0) : 0.0; }
+
+static double sphere_volume(double d) { return M_PI / 6.0 * d * d * d; }
+
+/* Draw the next particle: species by volume deficit, diameter from the species' spread. */
+static void draw_next(const sf_sim *sim, sf_feed *f) {
+  const sf_species *s0 = &sim->species[f->species[0]];
+  const double v0 = sphere_volume(s0->diameter);
+  /* deficit of species[0] if the next one were of the other species */
+  const double deficit = f->c_inlet * (f->vol_fed + 0.5 * v0) - f->vol_sp[0];
+  f->next_sp = (f->c_inlet >= 1.0 || (f->c_inlet > 0.0 && deficit > 0.0)) ? 0 : 1;
+  const sf_species *sp = &sim->species[f->species[f->next_sp]];
+  const double u = gsl_rng_uniform(f->rng);
+  f->next_d = sp->diameter * (1.0 + sp->spread * (2.0 * u - 1.0));
+}
+
+sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
+  if (f->next_sp < 0) draw_next(sim, f);
+  const double target = sf_feed_target(f, t_next);
+  const double clearance = sim->skin;
+  int tries = 0;
+  while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < 64) {
+    const double r = 0.5 * f->next_d;
+    const double xa = f->x0 + r + clearance, xb = f->x1 - r - clearance;
+    const double ya = f->y0 + r + clearance, yb = f->y1 - r - clearance;
+    const double za = f->z_surface + f->drop + r, zb = za + f->band;
+    if (!(xb > xa) || !(yb > ya))
+      return SF_ERROR(SF_EINVAL, "feed zone too small for a particle of diameter %g m", f->next_d);
+    double x[3] = {xa + (xb - xa) * gsl_rng_uniform(f->rng), ya + (yb - ya) * gsl_rng_uniform(f->rng),
+                   za + (zb - za) * gsl_rng_uniform(f->rng)};
+    tries++;
+    if (x[2] + r > sim->hi[2]) return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
+    if (!sf_nbr_is_free(sim, x, r, clearance)) {
+      f->blocked++;
+      continue;
+    }
+    const double v[3] = {0.0, 0.0, -f->vin};
+    SF_CHECK(sf_sim_insert_particle(sim, f->species[f->next_sp], x, v, r));
+    const double vol = sphere_volume(f->next_d);
+    f->vol_fed += vol;
+    f->vol_sp[f->next_sp] += vol;
+    f->n_fed++;
+    f->n_sp[f->next_sp]++;
+    draw_next(sim, f);
+  }
+  return SF_OK;
+}

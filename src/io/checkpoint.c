@@ -1,0 +1,391 @@
+/* Checkpoint and restart of a DEM run.
+ *
+ * A checkpoint holds everything the next steps depend on, so that a resumed run continues
+ * bitwise identically to an uninterrupted one: time and counters, the particle arrays in their
+ * current (sorted) order including forces and predictor increments, the neighbour and wall
+ * lists with their tangential springs and contact flags, the slabs and cell grids of the last
+ * build, the feed bookkeeping with the random generator's state, and the surface tracker's
+ * history. Parameters (species, contact laws, walls, box) come from the configuration, which
+ * the resumed run reads again; the checkpoint records the time step and skin and refuses a
+ * configuration that changed them.
+ *
+ * Format: the magic "SEGFLUX-CKPT\n", a format version, then length-prefixed blocks; the file
+ * ends with the CRC-32 (zlib) of everything before it and the magic "END\n". It is written to
+ * a temporary file and renamed, so a crash mid-write leaves the previous checkpoint intact.
+ * A truncated or corrupted file fails the CRC or a length check and is refused. */
+#define _POSIX_C_SOURCE 200809L
+#include "segflux/checkpoint.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+
+#include "segflux/heap.h"
+#include "segflux/nbr.h"
+
+#define CK_MAGIC "SEGFLUX-CKPT\n"
+#define CK_VERSION 1u
+
+typedef struct ckw {
+  FILE *fp;
+  uLong crc;
+  int bad;
+} ckw;
+
+static void wr(ckw *w, const void *p, size_t n) {
+  if (w->bad || n == 0) return;
+  if (fwrite(p, 1, n, w->fp) != n) w->bad = 1;
+  w->crc = crc32(w->crc, p, (uInt)n);
+}
+static void wr_u64(ckw *w, uint64_t v) { wr(w, &v, sizeof v); }
+static void wr_blk(ckw *w, const void *p, size_t n) {
+  wr_u64(w, (uint64_t)n);
+  wr(w, p, n);
+}
+
+typedef struct ckr {
+  const unsigned char *buf;
+  size_t n, pos;
+  int bad;
+} ckr;
+
+static void rd(ckr *r, void *p, size_t n) {
+  if (r->bad || n > r->n - r->pos) {
+    r->bad = 1;
+    memset(p, 0, n);
+    return;
+  }
+  memcpy(p, r->buf + r->pos, n);
+  r->pos += n;
+}
+static uint64_t rd_u64(ckr *r) {
+  uint64_t v = 0;
+  rd(r, &v, sizeof v);
+  return v;
+}
+/* A block of exactly n bytes into p. */
+static void rd_blk(ckr *r, void *p, size_t n) {
+  const uint64_t len = rd_u64(r);
+  if (len != n) {
+    r->bad = 1;
+    return;
+  }
+  rd(r, p, n);
+}
+/* A block of unknown length into a new allocation (aligned, zeroed beyond). */
+static void *rd_alloc(ckr *r, size_t *len, size_t elem, size_t min_elems) {
+  const uint64_t n = rd_u64(r);
+  if (r->bad || n > r->n - r->pos || (elem && n % elem)) {
+    r->bad = 1;
+    return NULL;
+  }
+  size_t cnt = elem ? n / elem : n;
+  void *p = sf_calloc(cnt > min_elems ? cnt : min_elems, elem ? elem : 1);
+  if (!p) {
+    r->bad = 1;
+    return NULL;
+  }
+  rd(r, p, n);
+  *len = cnt;
+  return p;
+}
+
+static void particle_arrays(sf_particles *p, void **ptr[28], size_t esz[28], int *na) {
+  void **a[] = {(void **)&p->x,  (void **)&p->y,  (void **)&p->z,  (void **)&p->vx, (void **)&p->vy,
+                (void **)&p->vz, (void **)&p->wx, (void **)&p->wy, (void **)&p->wz, (void **)&p->fx,
+                (void **)&p->fy, (void **)&p->fz, (void **)&p->tx, (void **)&p->ty, (void **)&p->tz,
+                (void **)&p->px, (void **)&p->py, (void **)&p->pz, (void **)&p->r,  (void **)&p->m,
+                (void **)&p->invm, (void **)&p->invI, (void **)&p->x0, (void **)&p->y0, (void **)&p->z0,
+                (void **)&p->id, (void **)&p->species, (void **)&p->flags};
+  const size_t s[] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 4, 4, 4, 8, 1, 1};
+  *na = (int)(sizeof s / sizeof s[0]);
+  for (int k = 0; k < *na; k++) {
+    ptr[k] = a[k];
+    esz[k] = s[k];
+  }
+}
+
+sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surface *surf,
+                              const void *extra, size_t extra_len) {
+  sf_afile af;
+  SF_CHECK(sf_afile_open(&af, path, "wb"));
+  ckw w = {af.fp, crc32(0L, Z_NULL, 0), 0};
+  wr(&w, CK_MAGIC, strlen(CK_MAGIC));
+  const uint32_t ver = CK_VERSION;
+  wr(&w, &ver, sizeof ver);
+  /* scalars */
+  const double sc[4] = {sim->time, sim->dt, sim->skin, 0.0};
+  wr_blk(&w, sc, sizeof sc);
+  const int64_t ic[6] = {sim->step, sim->next_id, sim->nlost, sim->nrebuild, sim->need_rebuild, sim->nspecies};
+  wr_blk(&w, ic, sizeof ic);
+  wr_blk(&w, sim->nlost_species, sizeof sim->nlost_species);
+  wr_blk(&w, &sim->nwalls, sizeof sim->nwalls);
+  /* particles */
+  sf_particles *p = (sf_particles *)&sim->p;
+  wr_u64(&w, p->n);
+  void **ptr[28];
+  size_t esz[28];
+  int na;
+  particle_arrays(p, ptr, esz, &na);
+  for (int k = 0; k < na; k++) wr_blk(&w, *ptr[k], p->n * esz[k]);
+  /* neighbour structures of the last build */
+  const sf_nbr *nb = sim->nbr;
+  const uint64_t nbi[5] = {nb->nbuilt, (uint64_t)nb->nslab, nb->nent, nb->nw, (uint64_t)nb->nspec};
+  wr_blk(&w, nbi, sizeof nbi);
+  wr_blk(&w, &nb->max_disp2, sizeof nb->max_disp2);
+  wr_blk(&w, nb->shift, sizeof nb->shift);
+  wr_blk(&w, nb->rmax, sizeof nb->rmax);
+  wr_blk(&w, nb->slab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
+  wr_blk(&w, nb->wslab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
+  wr_blk(&w, nb->off, (nb->nbuilt + 1) * sizeof(int32_t));
+  wr_blk(&w, nb->jl, nb->nent * sizeof(uint32_t));
+  wr_blk(&w, nb->hist, 3 * nb->nent * sizeof(double));
+  wr_blk(&w, nb->tflag, nb->nent);
+  wr_blk(&w, nb->wi, nb->nw * sizeof(int32_t));
+  wr_blk(&w, nb->ww, nb->nw);
+  wr_blk(&w, nb->wh, 3 * nb->nw * sizeof(double));
+  for (int b = 0; b < nb->nspec; b++) {
+    const sf_sgrid *sg = &nb->sg[b];
+    const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
+    wr_blk(&w, sg->nc, sizeof sg->nc);
+    wr_blk(&w, sg->h, sizeof sg->h);
+    wr_blk(&w, sg->invh, sizeof sg->invh);
+    wr_blk(&w, sg->start, (nc + 1) * sizeof(int32_t));
+    const uint64_t base = sg->idx ? (uint64_t)(sg->idx - nb->sidx) : 0;
+    wr_u64(&w, base);
+  }
+  wr_blk(&w, nb->sidx, nb->nbuilt * sizeof(int32_t));
+  /* feed */
+  const sf_feed *f = sim->feed;
+  wr_u64(&w, f ? 1 : 0);
+  if (f) {
+    const double fd[5] = {f->vol_fed, f->vol_sp[0], f->vol_sp[1], f->next_d, f->z_surface};
+    const int64_t fi[5] = {f->n_fed, f->n_sp[0], f->n_sp[1], f->blocked, f->next_sp};
+    wr_blk(&w, fd, sizeof fd);
+    wr_blk(&w, fi, sizeof fi);
+    wr_blk(&w, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
+  }
+  /* surface tracker */
+  wr_u64(&w, surf ? 1 : 0);
+  if (surf) wr_blk(&w, surf, sizeof *surf);
+  /* caller's run-loop state */
+  wr_blk(&w, extra, extra_len);
+  const uint32_t crc = (uint32_t)w.crc;
+  if (!w.bad && fwrite(&crc, sizeof crc, 1, af.fp) != 1) w.bad = 1;
+  if (!w.bad && fwrite("END\n", 1, 4, af.fp) != 4) w.bad = 1;
+  if (w.bad) {
+    sf_afile_abort(&af);
+    return SF_ERROR(SF_EIO, "write error on checkpoint '%s'", path);
+  }
+  return sf_afile_commit(&af);
+}
+
+sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, void *extra, size_t extra_len) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return SF_ERROR(SF_EIO, "cannot open checkpoint '%s': %s", path, strerror(errno));
+  fseek(fp, 0, SEEK_END);
+  const long flen = ftell(fp);
+  fseek(fp, 0, SEEK_SET);
+  const size_t mlen = strlen(CK_MAGIC);
+  if (flen < (long)(mlen + 8 + 4)) {
+    fclose(fp);
+    return SF_ERROR(SF_EFORMAT, "checkpoint '%s' is truncated (%ld bytes): refused", path, flen);
+  }
+  unsigned char *buf = malloc((size_t)flen);
+  if (!buf) {
+    fclose(fp);
+    return SF_ERROR(SF_ENOMEM, "out of memory reading checkpoint '%s'", path);
+  }
+  const size_t got = fread(buf, 1, (size_t)flen, fp);
+  fclose(fp);
+  sf_status st = SF_OK;
+  if (got != (size_t)flen || memcmp(buf, CK_MAGIC, mlen) != 0) {
+    free(buf);
+    return SF_ERROR(SF_EFORMAT, "'%s' is not a segflux checkpoint: refused", path);
+  }
+  if (memcmp(buf + flen - 4, "END\n", 4) != 0) {
+    free(buf);
+    return SF_ERROR(SF_EFORMAT, "checkpoint '%s' is truncated (no end marker): refused", path);
+  }
+  uint32_t crc_file;
+  memcpy(&crc_file, buf + flen - 8, 4);
+  const uint32_t crc = (uint32_t)crc32(crc32(0L, Z_NULL, 0), buf, (uInt)(flen - 8));
+  if (crc != crc_file) {
+    free(buf);
+    return SF_ERROR(SF_EFORMAT, "checkpoint '%s' is corrupt (CRC mismatch): refused", path);
+  }
+  ckr r = {buf, (size_t)flen - 8, mlen, 0};
+  uint32_t ver = 0;
+  rd(&r, &ver, sizeof ver);
+  if (ver != CK_VERSION) {
+    free(buf);
+    return SF_ERROR(SF_EFORMAT, "checkpoint '%s' has format version %u, this segflux reads %u: refused", path, ver, CK_VERSION);
+  }
+  double sc[4];
+  int64_t ic[6];
+  rd_blk(&r, sc, sizeof sc);
+  rd_blk(&r, ic, sizeof ic);
+  if (r.bad) goto bad;
+  if (sc[1] != sim->dt || sc[2] != sim->skin || ic[5] != sim->nspecies) {
+    free(buf);
+    return SF_ERROR(SF_EINVAL,
+                    "checkpoint '%s' was written with dt = %g s, skin = %g m, %lld species; the configuration "
+                    "now gives dt = %g s, skin = %g m, %d species: refused",
+                    path, sc[1], sc[2], (long long)ic[5], sim->dt, sim->skin, sim->nspecies);
+  }
+  sim->time = sc[0];
+  sim->step = ic[0];
+  sim->next_id = ic[1];
+  sim->nlost = ic[2];
+  sim->nrebuild = ic[3];
+  sim->need_rebuild = (int)ic[4];
+  rd_blk(&r, sim->nlost_species, sizeof sim->nlost_species);
+  int nwalls = 0;
+  rd_blk(&r, &nwalls, sizeof nwalls);
+  if (r.bad) goto bad;
+  if (nwalls != sim->nwalls) {
+    free(buf);
+    return SF_ERROR(SF_EINVAL, "checkpoint '%s' has %d walls, the configuration %d: refused", path, nwalls, sim->nwalls);
+  }
+  {
+    sf_particles *p = &sim->p;
+    const uint64_t n = rd_u64(&r);
+    if (r.bad || n > SF_NBR_MAX_PARTICLES) goto bad;
+    if ((st = sf_sim_reserve(sim, (size_t)n + 1)) != SF_OK) goto out;
+    p->n = (size_t)n;
+    void **ptr[28];
+    size_t esz[28];
+    int na;
+    particle_arrays(p, ptr, esz, &na);
+    for (int k = 0; k < na; k++) rd_blk(&r, *ptr[k], p->n * esz[k]);
+    if (r.bad) goto bad;
+  }
+  {
+    sf_nbr *nb = sim->nbr;
+    uint64_t nbi[5];
+    rd_blk(&r, nbi, sizeof nbi);
+    if (r.bad || nbi[0] > sim->p.n || nbi[4] != (uint64_t)sim->nspecies || nbi[1] < 1 || nbi[1] > (1u << 24)) goto bad;
+    nb->nbuilt = nbi[0];
+    nb->nslab = (int)nbi[1];
+    nb->nspec = (int)nbi[4];
+    rd_blk(&r, &nb->max_disp2, sizeof nb->max_disp2);
+    rd_blk(&r, nb->shift, sizeof nb->shift);
+    rd_blk(&r, nb->rmax, sizeof nb->rmax);
+    size_t len;
+    /* replace the arrays of the build (setup_params made none yet, but be safe) */
+    sf_free(nb->slab_start);
+    sf_free(nb->wslab_start);
+    sf_free(nb->slab_contacts);
+    sf_free(nb->slab_wcontacts);
+    sf_free(nb->slab_wallf);
+    nb->slab_start = rd_alloc(&r, &len, sizeof(int32_t), 0);
+    if (r.bad || len != (size_t)nb->nslab + 1) goto bad;
+    nb->wslab_start = rd_alloc(&r, &len, sizeof(int32_t), 0);
+    if (r.bad || len != (size_t)nb->nslab + 1) goto bad;
+    nb->slabcap = nb->nslab + 1;
+    nb->slab_contacts = sf_calloc((size_t)nb->slabcap, sizeof(int64_t));
+    nb->slab_wcontacts = sf_calloc((size_t)nb->slabcap, sizeof(int64_t));
+    nb->slab_wallf = sf_calloc((size_t)nb->slabcap * SF_MAX_WALLS * 3, sizeof(double));
+    if (!nb->slab_contacts || !nb->slab_wcontacts || !nb->slab_wallf) {
+      st = SF_ERROR(SF_ENOMEM, "out of memory");
+      goto out;
+    }
+    sf_free(nb->off);
+    nb->off = rd_alloc(&r, &len, sizeof(int32_t), 0);
+    if (r.bad || len != nb->nbuilt + 1) goto bad;
+    nb->offcap = len;
+    sf_free(nb->jl);
+    sf_free(nb->hist);
+    sf_free(nb->tflag);
+    nb->jl = rd_alloc(&r, &len, sizeof(uint32_t), 1);
+    if (r.bad || len != nbi[2]) goto bad;
+    nb->hist = rd_alloc(&r, &len, sizeof(double), 3);
+    if (r.bad || len != 3 * nbi[2]) goto bad;
+    nb->tflag = rd_alloc(&r, &len, 1, 1);
+    if (r.bad || len != nbi[2]) goto bad;
+    nb->nent = nb->entcap = nbi[2];
+    sf_free(nb->wi);
+    sf_free(nb->ww);
+    sf_free(nb->wh);
+    nb->wi = rd_alloc(&r, &len, sizeof(int32_t), 1);
+    if (r.bad || len != nbi[3]) goto bad;
+    nb->ww = rd_alloc(&r, &len, 1, 1);
+    if (r.bad || len != nbi[3]) goto bad;
+    nb->wh = rd_alloc(&r, &len, sizeof(double), 3);
+    if (r.bad || len != 3 * nbi[3]) goto bad;
+    nb->nw = nb->wcap = nbi[3];
+    uint64_t bases[SF_MAX_SPECIES];
+    for (int b = 0; b < nb->nspec; b++) {
+      sf_sgrid *sg = &nb->sg[b];
+      rd_blk(&r, sg->nc, sizeof sg->nc);
+      rd_blk(&r, sg->h, sizeof sg->h);
+      rd_blk(&r, sg->invh, sizeof sg->invh);
+      sf_free(sg->start);
+      sg->start = rd_alloc(&r, &len, sizeof(int32_t), 0);
+      if (r.bad || len != (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2] + 1) goto bad;
+      sg->startcap = len;
+      bases[b] = rd_u64(&r);
+    }
+    sf_free(nb->sidx);
+    nb->sidx = rd_alloc(&r, &len, sizeof(int32_t), 1);
+    if (r.bad || len != nb->nbuilt) goto bad;
+    nb->sidxcap = len > 0 ? len : 1;
+    for (int b = 0; b < nb->nspec; b++) {
+      if (bases[b] > nb->nbuilt) goto bad;
+      nb->sg[b].idx = nb->sidx + bases[b];
+    }
+    /* validate indices so a crafted file cannot send the kernels out of bounds */
+    for (size_t i = 0; i < nb->nbuilt; i++)
+      if (nb->off[i + 1] < nb->off[i]) goto bad;
+    if ((size_t)nb->off[nb->nbuilt] != nb->nent) goto bad;
+    for (size_t k = 0; k < nb->nent; k++)
+      if ((nb->jl[k] & SF_NBR_INDEX_MASK) >= nb->nbuilt || (nb->jl[k] >> SF_NBR_CODE_SHIFT) >= 27) goto bad;
+    for (size_t k = 0; k < nb->nw; k++)
+      if ((size_t)nb->wi[k] >= nb->nbuilt || nb->ww[k] >= sim->nwalls) goto bad;
+    for (int s = 0; s <= nb->nslab; s++)
+      if ((size_t)nb->slab_start[s] > nb->nbuilt || (size_t)nb->wslab_start[s] > nb->nw) goto bad;
+    for (size_t k = 0; k < nb->nbuilt; k++)
+      if ((size_t)nb->sidx[k] >= nb->nbuilt) goto bad;
+    for (size_t i = 0; i < sim->p.n; i++)
+      if (sim->p.species[i] >= sim->nspecies) goto bad;
+  }
+  {
+    const uint64_t has_feed = rd_u64(&r);
+    if (r.bad || (has_feed != 0) != (sim->feed != NULL)) goto bad;
+    if (has_feed) {
+      sf_feed *f = sim->feed;
+      double fd[5];
+      int64_t fi[5];
+      rd_blk(&r, fd, sizeof fd);
+      rd_blk(&r, fi, sizeof fi);
+      rd_blk(&r, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
+      if (r.bad || fi[4] < -1 || fi[4] > 1) goto bad;
+      f->vol_fed = fd[0];
+      f->vol_sp[0] = fd[1];
+      f->vol_sp[1] = fd[2];
+      f->next_d = fd[3];
+      f->z_surface = fd[4];
+      f->n_fed = fi[0];
+      f->n_sp[0] = fi[1];
+      f->n_sp[1] = fi[2];
+      f->blocked = fi[3];
+      f->next_sp = (int)fi[4];
+    }
+  }
+  {
+    const uint64_t has_surf = rd_u64(&r);
+    if (r.bad || (has_surf != 0) != (surf != NULL)) goto bad;
+    if (has_surf) rd_blk(&r, surf, sizeof *surf);
+  }
+  rd_blk(&r, extra, extra_len);
+  if (r.bad || r.pos != r.n) goto bad;
+  sim->half_pending = 0;
+  sim->is_setup = 1;
+  goto out;
+bad:
+  st = SF_ERROR(SF_EFORMAT, "checkpoint '%s' is inconsistent with this configuration or damaged: refused", path);
+out:
+  free(buf);
+  return st;
+}
