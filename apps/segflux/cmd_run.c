@@ -21,6 +21,7 @@
 #include "segflux/heap.h"
 #include "segflux/io.h"
 #include "segflux/nbr.h"
+#include "segflux/vtk.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -79,6 +80,17 @@ static sf_status publish_file(FILE *src, const char *dst) {
   return sf_afile_commit(&af);
 }
 
+/* ParaView frame: vtk/particles_STEP.vtu, listed in particles.pvd (rewritten atomically). */
+static sf_status write_vtk(const sf_sim *sim, const sf_run_config *rc, sf_pvd *pvd) {
+  char rel[256], path[2 * SF_PATH_LEN], pvdpath[2 * SF_PATH_LEN];
+  snprintf(rel, sizeof rel, "vtk/particles_%lld.vtu", (long long)sim->step);
+  snprintf(path, sizeof path, "%s/%s", rc->outdir, rel);
+  SF_CHECK(sf_vtk_write_particles(sim, path));
+  SF_CHECK(sf_pvd_add(pvd, sim->time, rel));
+  snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc->outdir);
+  return sf_pvd_write(pvd, pvdpath);
+}
+
 static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
 
 int sf_cmd_run(int argc, char **argv) {
@@ -114,6 +126,7 @@ int sf_cmd_run(int argc, char **argv) {
   }
   sf_sim *sim = NULL;
   sf_surface *surf = NULL;
+  sf_pvd *pvd = NULL;
   sf_run_config rc;
   run_state rs = {0, 0.0};
   FILE *th = NULL;
@@ -137,9 +150,20 @@ int sf_cmd_run(int argc, char **argv) {
     surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
   }
   if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
+  if (rc.vtk_every > 0) {
+    char vdir[2 * SF_PATH_LEN], pvdpath[2 * SF_PATH_LEN];
+    snprintf(vdir, sizeof vdir, "%s/vtk", rc.outdir);
+    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
+    if (sf_mkdir_p(vdir) != SF_OK || sf_pvd_create(&pvd, pvdpath) != SF_OK) goto fail;
+  }
   if (resume) {
     if (sf_sim_setup_params(sim) != SF_OK) goto fail;
     if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    if (pvd) {
+      char pvdpath[2 * SF_PATH_LEN];
+      snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
+      if (access(pvdpath, F_OK) == 0 && sf_pvd_load(pvd, pvdpath, sim->time) != SF_OK) goto fail;
+    }
   } else {
     if (sf_sim_setup(sim) != SF_OK) goto fail;
     rs.start_step = sim->step;
@@ -157,9 +181,9 @@ int sf_cmd_run(int argc, char **argv) {
       first = 0;
     }
     if (old) fclose(old);
-    if (first) fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,requested_volume,ptps\n");
+    if (first) fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,fed_volume_0,requested_volume,ptps\n");
   } else {
-    fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,requested_volume,ptps\n");
+    fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,fed_volume_0,requested_volume,ptps\n");
   }
   const int tty = isatty(STDOUT_FILENO);
   /* the end: steps, or for the heap a time and/or steady state plus an averaging time */
@@ -180,6 +204,12 @@ int sf_cmd_run(int argc, char **argv) {
   sigaction(SIGTERM, &sa, NULL);
   const int64_t surf_every = rc.is_heap ? (int64_t)fmax(1.0, llround(rc.surface_interval / sim->dt)) : 0;
   if (!resume && rc.dump_every > 0 && !rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
+  if (!resume && pvd) {
+    char wpath[2 * SF_PATH_LEN];
+    snprintf(wpath, sizeof wpath, "%s/walls.vtp", rc.outdir);
+    if (sim->nwalls > 0 && sf_vtk_write_walls(sim, wpath) != SF_OK) goto fail;
+    if (!rc.dump_start_steady && write_vtk(sim, &rc, pvd) != SF_OK) goto fail;
+  }
   const double t_start = sf_time_now();
   double t_last = t_start, t_ck = t_start, t_prog = t_start;
   int64_t s_last = sim->step;
@@ -187,8 +217,8 @@ int sf_cmd_run(int argc, char **argv) {
   int printed_header = 0;
   while (sim->step < end && !stop_requested) {
     int64_t next = end;
-    const int64_t ev[4] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every};
-    for (int k = 0; k < 4; k++)
+    const int64_t ev[5] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every, rc.vtk_every};
+    for (int k = 0; k < 5; k++)
       if (ev[k] > 0) {
         int64_t t = (sim->step / ev[k] + 1) * ev[k];
         if (t < next) next = t;
@@ -231,9 +261,10 @@ int sf_cmd_run(int argc, char **argv) {
       const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
       const double fed = sim->feed ? sim->feed->vol_fed : 0.0;
       const double req = sim->feed ? sf_feed_target(sim->feed, sim->time) : 0.0;
-      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.6g\n", (long long)sim->step, sim->time,
-              sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts, (long long)sim->nrebuild,
-              (long long)sim->nlost, fed, req, ptps);
+      const double fed0 = sim->feed ? sim->feed->vol_sp[0] : 0.0;
+      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
+              sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
+              (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
       if (!quiet && !tty) {
         if (!printed_header) {
           printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
@@ -248,6 +279,9 @@ int sf_cmd_run(int argc, char **argv) {
     }
     if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
         write_dump(sim, &rc) != SF_OK)
+      goto fail;
+    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
+        write_vtk(sim, &rc, pvd) != SF_OK)
       goto fail;
     if (!quiet && tty && now - t_prog > 0.5) {
       /* one updating line: simulated time, % of the end, ETA, N, PTPS */
@@ -292,9 +326,10 @@ int sf_cmd_run(int argc, char **argv) {
       if (sim->feed) {
         const sf_feed *f = sim->feed;
         const double req = sf_feed_target(f, sim->time);
-        printf("segflux run: fed %lld particles, %.6g m^3 of %.6g m^3 requested (%+.3g particle volumes), "
+        printf("segflux run: fed %lld particles, %.6g m^3 of %.6g m^3 requested (%+.3g largest-particle volumes), "
                "c_inlet fed %.4f (requested %.4f), %lld placements retried\n",
-               (long long)f->n_fed, f->vol_fed, req, (f->vol_fed - req) / (M_PI / 6 * pow(sim->species[0].diameter, 3)),
+               (long long)f->n_fed, f->vol_fed, req,
+               (f->vol_fed - req) / (M_PI / 6 * pow(fmax(sim->species[0].diameter, sim->species[1].diameter), 3)),
                f->vol_fed > 0 ? f->vol_sp[0] / f->vol_fed : 0.0, f->c_inlet, (long long)f->blocked);
       }
       if (surf)
@@ -306,6 +341,7 @@ int sf_cmd_run(int argc, char **argv) {
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
   rcode = stop_requested ? 130 : 0;
+  sf_pvd_destroy(&pvd);
   sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;
@@ -315,6 +351,7 @@ fail:
     publish_file(th, thpath);
     sf_afile_abort(&thf);
   }
+  sf_pvd_destroy(&pvd);
   sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;

@@ -548,6 +548,7 @@ static sf_status col_newton(const ads_col *cl, double *c, ads_buf *b, long *its)
     rn = rt;
     (*its)++;
     const double dstep = lam * step;
+    if (getenv("ADS_NDEBUG")) fprintf(stderr, "it %d rn %.3e step %.3e lam %.3g\n", it, rn, step, lam);
     if (dstep < 1e-14 || rn <= 1e-16) return SF_OK;
     if (dstep < 1e-11 && dstep > 0.5 * prev_step) return SF_OK; /* stagnated at round-off */
     prev_step = dstep;

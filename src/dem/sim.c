@@ -247,7 +247,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     sim->timers.force += sf_time_now() - t2;
     sim->half_pending = 1;
     sim->step++;
-    sim->time += sim->dt;
+    sim->time = (double)sim->step * sim->dt; /* not accumulated: no drift over 10^7 steps */
   }
   if (sim->half_pending) {
     double t0 = sf_time_now();

@@ -196,7 +196,7 @@ static const char *keys_particles[] = {"file", "format", "type_map", "create", "
 static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
                                  "max_overlap", NULL};
 static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
-                                    "checkpoint", "checkpoint_every",
+                                    "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval",
                                     "thermo", "thermo_every", NULL};
 
 static const char *keys_heap[] = {"mode", "w", "t", "h", "slope", "q", "c_inlet", "d_s", "d_l", "rho", "d", "rho_l",
@@ -879,6 +879,21 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     rc->thermo_every = (int64_t)te;
     TRY(get_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
     TRY(get_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
+    {
+      double ve = -1, vi = -1;
+      TRY(get_num(cp, "output", "vtk_every", R_INT_NONNEG, &ve));
+      TRY(get_num(cp, "output", "vtk_interval", R_NONNEG, &vi));
+      if (ve >= 0 && vi >= 0) {
+        st = cfg_err(cp, "output", "vtk_interval", "give either vtk_every or vtk_interval, not both");
+        goto done;
+      }
+      rc->vtk_every = ve >= 0 ? (int64_t)ve : 0;
+      if (vi > 0) {
+        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+        rc->vtk_every = (int64_t)llround(vi / dt);
+        if (rc->vtk_every < 1) rc->vtk_every = 1;
+      }
+    }
     TRY(get_num(cp, "output", "checkpoint_every", R_ANY, &rc->checkpoint_every));
     const char *ds = get(cp, "output", "dump_start");
     if (ds) {
