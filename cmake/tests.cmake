@@ -22,6 +22,7 @@ foreach(dir ${SEGFLUX_TEST_DIRS})
   foreach(sh ${shs})
     get_filename_component(name ${sh} NAME_WE)
     add_test(NAME ${label}_${name} COMMAND bash ${sh} $<TARGET_FILE:segflux> ${PROJECT_SOURCE_DIR})
-    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label})
+    # Exit code 77 means "skipped" (a tool such as pvpython is not installed).
+    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label} SKIP_RETURN_CODE 77)
   endforeach()
 endforeach()

@@ -177,6 +177,7 @@ static void permute_d(double *a, const int32_t *perm, size_t nnew, double *tmp) 
 }
 
 static void permute_particles(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch) {
+  if (nnew == 0) return;
   double *td = scratch;
   double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,  p->wz,
                     p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI, p->fx, p->fy,
