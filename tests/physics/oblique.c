@@ -14,12 +14,25 @@
  * max(F_n, 0). The friction impulse is therefore mu * int max(F_n, 0) dt, which for e = 0.8
  * exceeds mu * (normal impulse) by the factor c = 1.0045 (quadrature of the analytic
  * oscillator below). The impulse-theory checks use the requested 1 % tolerance (the 0.45 %
- * model offset fits inside); a second, tighter check (0.2 %) compares with the model's own
- * prediction v_t' = v_t - c mu (v_n + v_n'), omega' = 5 c mu (v_n + v_n') / (2R). */
+ * model offset fits inside); a second, tighter check compares with the model's own
+ * prediction v_t' = v_t - c mu (v_n + v_n'), omega' = 5 c mu (v_n + v_n') / (2R).
+ *
+ * Wall spring history: a slow (sticking) impact run with a neighbour rebuild forced before
+ * every step must give the same rebound as without (1e-12), while zeroing the spring every
+ * step (control) changes it measurably.
+ *
+ * Discretisation: the friction impulse is the sum over steps of mu max(F_n, 0) dt, a
+ * rectangle rule whose samples sit at an offset s in [0, 1) of a step after the touch. The
+ * dashpot makes F_n jump to gamma_n v_n at the touch, so the sum is off by about
+ * (1/2 - s) dt F_n(0+), i.e. a relative error up to (dt / 2tc) (-2 ln e)/(1+e) = 0.31 % at
+ * tc/40 (measured over 20 phases: -0.22 % ... +0.27 % on omega'). The model check allows that
+ * bound plus 0.05 %; it is run at tc/40 (two phases) and tc/160 (bound 0.08 % + 0.05 %). */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "segflux/dem.h"
+#include "segflux/nbr.h"
 #include "sf_test.h"
 
 #define TC 1e-3
@@ -42,20 +55,70 @@ static double positive_impulse_factor(double e) {
   return jp / jt;
 }
 
+/* A slow oblique impact (v_t = 0.02 m/s << 3.5 mu (1+e) v_n: the contact sticks) run
+ * step by step. mode 0: plain; 1: a neighbour rebuild forced before every step; 2: the wall
+ * spring zeroed after every step (a control showing that the comparison of 0 and 1 is
+ * sensitive to a lost spring). out: v_n', v_t', omega'; returns the number of rebuilds. */
+static int64_t run_stick(int mode, double out[5]) {
+  sf_sim *sim = NULL;
+  SF_TEST_REQUIRE(sf_sim_create(&sim) == SF_OK, "%s", sf_error_message());
+  sim->g[0] = sim->g[1] = sim->g[2] = 0.0;
+  sim->contact.tc = TC;
+  sim->contact.e = E;
+  sim->contact.mu = MU;
+  sim->dt = TC / 40;
+  for (int d = 0; d < 3; d++) {
+    sim->lo[d] = -0.02;
+    sim->hi[d] = 0.02;
+  }
+  sf_species sp = {.name = "s", .density = 2500, .diameter = 2e-3};
+  sf_sim_add_species(sim, &sp, NULL);
+  sf_wall w = {.name = "floor", .p = {0, 0, -0.01}, .n = {0, 0, 1}};
+  sf_sim_add_wall(sim, &w, NULL);
+  const double x[3] = {0.001, 1e-4, -0.01 + 1e-3 + 0.1 * sim->dt * 4.6}, v[3] = {0.02, 0.01, -0.1};
+  sf_sim_add_particle(sim, 1, 0, x, v, NULL, 1e-3, 0);
+  SF_TEST_REQUIRE(sf_sim_setup(sim) == SF_OK, "%s", sf_error_message());
+  const int64_t nreb0 = sim->nrebuild;
+  int touched = 0;
+  for (int k = 0; k < 400; k++) {
+    if (mode == 1) sim->need_rebuild = 1;
+    SF_TEST_REQUIRE(sf_sim_run(sim, 1) == SF_OK, "%s", sf_error_message());
+    if (mode == 2)
+      for (size_t q = 0; q < 3 * sim->nbr->nw; q++) sim->nbr->wh[q] = 0.0;
+    if (sim->wall_contacts > 0) touched = 1;
+    if (touched && sim->wall_contacts == 0) break;
+  }
+  sf_sim_run(sim, 3);
+  const long i = sf_sim_find(sim, 1);
+  const double r[5] = {sim->p.vz[i], sim->p.vx[i], sim->p.wx[i], sim->p.wy[i], sim->p.wz[i]};
+  memcpy(out, r, sizeof r);
+  const int64_t nreb = sim->nrebuild - nreb0;
+  sf_sim_destroy(&sim);
+  return nreb;
+}
+
+static double max_rel_diff(const double *a, const double *b, int n) {
+  double d = 0.0;
+  for (int q = 0; q < n; q++) d = fmax(d, fabs(a[q] - b[q]) / fmax(fabs(b[q]), 1e-3));
+  return d;
+}
+
 int main(void) {
   const double R = 1e-3, vn = 0.1, vt = 1.0;
   const double c = positive_impulse_factor(E);
   sf_test_note("positive-part impulse factor c(e = %.2f) = %.6f", E, c);
-  const double phases[] = {0.21, 0.68};
+  const double phases[] = {0.21, 0.68, 0.68};
+  const int dtdiv[] = {40, 40, 160};
   char name[200];
-  for (int ph = 0; ph < 2; ph++) {
+  for (int ph = 0; ph < 3; ph++) {
     sf_sim *sim = NULL;
     SF_TEST_REQUIRE(sf_sim_create(&sim) == SF_OK, "%s", sf_error_message());
     sim->g[0] = sim->g[1] = sim->g[2] = 0.0;
     sim->contact.tc = TC;
     sim->contact.e = E;
     sim->contact.mu = MU;
-    sim->dt = TC / 40;
+    sim->dt = TC / dtdiv[ph];
+    const double tol_model = 0.5 / dtdiv[ph] * (-2.0 * log(E)) / (1.0 + E) + 5e-4;
     for (int d = 0; d < 3; d++) {
       sim->lo[d] = -0.02;
       sim->hi[d] = 0.02;
@@ -69,7 +132,7 @@ int main(void) {
     sf_sim_add_particle(sim, 1, 0, x, v, NULL, R, 0);
     SF_TEST_REQUIRE(sf_sim_setup(sim) == SF_OK, "%s", sf_error_message());
     int touched = 0, done = 0, maxw = 0;
-    for (int k = 0; k < 400 && !done; k++) {
+    for (int k = 0; k < 20 * dtdiv[ph] && !done; k++) {
       SF_TEST_REQUIRE(sf_sim_run(sim, 1) == SF_OK, "%s", sf_error_message());
       const int nw = (int)sim->wall_contacts;
       if (nw > maxw) maxw = nw;
@@ -83,9 +146,9 @@ int main(void) {
     const double wx = sim->p.wx[i], wy = sim->p.wy[i], wz = sim->p.wz[i];
     const double wmag = sqrt(wx * wx + wy * wy + wz * wz);
     const double sum_meas = vn + vn1, sum_nom = (1.0 + E) * vn;
-    sf_test_note("phase %.2f: v_n' = %.8f (e = %.6f), v_t' = %.8f, omega' = (%.4g, %.8f, %.4g) rad/s, "
+    sf_test_note("tc/%d phase %.2f: v_n' = %.8f (e = %.6f), v_t' = %.8f, omega' = (%.4g, %.8f, %.4g) rad/s, "
                  "lateral v_y' = %.3g",
-                 phases[ph], vn1, vn1 / vn, vt1, wx, wy, wz, sim->p.vy[i]);
+                 dtdiv[ph], phases[ph], vn1, vn1 / vn, vt1, wx, wy, wz, sim->p.vy[i]);
     sf_test_note("  impulse theory (measured e): v_t' = %.8f, |omega'| = %.8f", vt - MU * sum_meas,
                  5 * MU * sum_meas / (2 * R));
     sf_test_note("  impulse theory (nominal e):  v_t' = %.8f, |omega'| = %.8f", vt - MU * sum_nom,
@@ -98,21 +161,35 @@ int main(void) {
                  fabs(vt1 - (vt - MU * sum_nom)) / (vt - MU * sum_nom),
                  fabs(wmag - 5 * MU * sum_nom / (2 * R)) / (5 * MU * sum_nom / (2 * R)));
 
-    snprintf(name, sizeof name, "phase %.2f: normal rebound e within 1%%", phases[ph]);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: normal rebound e within 1%%", dtdiv[ph], phases[ph]);
     sf_test_rel(vn1 / vn, E, 0.01, name);
-    snprintf(name, sizeof name, "phase %.2f: v_t' = v_t - mu (v_n + v_n') within 1%%", phases[ph]);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: v_t' = v_t - mu (v_n + v_n') within 1%%", dtdiv[ph], phases[ph]);
     sf_test_rel(vt1, vt - MU * sum_meas, 0.01, name);
-    snprintf(name, sizeof name, "phase %.2f: |omega'| = 5 mu (v_n + v_n') / (2R) within 1%%", phases[ph]);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: |omega'| = 5 mu (v_n + v_n') / (2R) within 1%%", dtdiv[ph], phases[ph]);
     sf_test_rel(wmag, 5 * MU * sum_meas / (2 * R), 0.01, name);
-    snprintf(name, sizeof name, "phase %.2f: spin about +y (n x t), no other components", phases[ph]);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: spin about +y (n x t), no other components", dtdiv[ph], phases[ph]);
     sf_test(wy > 0 && fabs(wx) < 1e-9 * wmag && fabs(wz) < 1e-9 * wmag, name, "omega = (%g, %g, %g)", wx, wy, wz);
-    snprintf(name, sizeof name, "phase %.2f: v_t' = v_t - c mu (v_n + v_n') within 0.2%% (model)", phases[ph]);
-    sf_test_rel(vt1, vt - c * MU * sum_meas, 0.002, name);
-    snprintf(name, sizeof name, "phase %.2f: |omega'| = 5 c mu (v_n + v_n') / (2R) within 0.2%% (model)", phases[ph]);
-    sf_test_rel(wmag, 5 * c * MU * sum_meas / (2 * R), 0.002, name);
-    snprintf(name, sizeof name, "phase %.2f: still sliding at separation (v_t' - R omega' > 0)", phases[ph]);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: v_t' = v_t - c mu (v_n + v_n') within %.2f%% (model)", dtdiv[ph], phases[ph], 100 * tol_model);
+    sf_test_rel(vt1, vt - c * MU * sum_meas, tol_model, name);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: |omega'| = 5 c mu (v_n + v_n') / (2R) within %.2f%% (model)", dtdiv[ph], phases[ph], 100 * tol_model);
+    sf_test_rel(wmag, 5 * c * MU * sum_meas / (2 * R), tol_model, name);
+    snprintf(name, sizeof name, "tc/%d phase %.2f: still sliding at separation (v_t' - R omega' > 0)", dtdiv[ph], phases[ph]);
     sf_test(vt1 - R * wy > 0.5, name, "slip velocity %g", vt1 - R * wy);
     sf_sim_destroy(&sim);
+  }
+  {
+    double plain[5], forced[5], lost[5];
+    run_stick(0, plain);
+    const int64_t nreb = run_stick(1, forced);
+    run_stick(2, lost);
+    const double d_forced = max_rel_diff(forced, plain, 5), d_lost = max_rel_diff(lost, plain, 5);
+    sf_test_note("sticking impact (v_t = 0.02 m/s): v_t' = %.10f, omega' = (%.6f, %.6f); forced rebuilds (%lld): "
+                 "max rel. diff %.2e; spring zeroed every step (control): v_t' = %.10f, diff %.2e",
+                 plain[1], plain[2], plain[3], (long long)nreb, d_forced, lost[1], d_lost);
+    sf_test(nreb >= 40 && d_forced <= 1e-12, "wall spring survives a rebuild before every step (same rebound, 1e-12)",
+            "%lld rebuilds, max relative difference %.3e", (long long)nreb, d_forced);
+    sf_test(d_lost > 1e-3, "control: losing the wall spring would change the rebound by > 0.1%",
+            "difference only %.3e", d_lost);
   }
   return sf_test_summary();
 }
