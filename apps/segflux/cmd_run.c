@@ -265,6 +265,7 @@ int sf_cmd_run(int argc, char **argv) {
       fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
               sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
               (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
+      fflush(th); /* the in-progress log (thermo.csv.tmp.PID) can be followed with tail -f */
       if (!quiet && !tty) {
         if (!printed_header) {
           printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
