@@ -25,8 +25,8 @@
  *    otherwise), which is a monotone flux when A >= 0 and A + B >= 0. zscheme hybrid:
  *    central values at the faces where the cell Peclet number allows (Spalding's hybrid
  *    rule, checked with the smallest dbar so the switch does not depend on c), upwind
- *    elsewhere, and a second-order outflow value 1.5 c_0 - 0.5 c_1 (clipped to [0, 1]) at
- *    z = -delta. Diffusion with D = C_D gammadot dbar(c)^2 uses the Kirchhoff transform
+ *    elsewhere, and a second-order outflow value at z = -delta (linear extrapolation from
+ *    the two bottom cells, limited smoothly so it stays in [0, 1], see bottom_value). Diffusion with D = C_D gammadot dbar(c)^2 uses the Kirchhoff transform
  *    Psi(c) = int_0^c dbar^2, flux -C_D gammadot (Psi(b) - Psi(a))/dz, monotone for any c.
  *  - Boundaries: c = c_inlet at x = 0; w = 0 and no segregation or diffusion flux at z = 0;
  *    no segregation or diffusion flux at z = -delta, where material leaves at w = -v_r
@@ -424,21 +424,29 @@ static inline void face_flux(const ads_col *cl, int f, double a, double b, doubl
   *Gb = gb;
 }
 
-/* Outflow value at the bottom face (z = -delta) and its derivatives. */
+/* Outflow value at the bottom face (z = -delta) and its derivatives. zscheme hybrid: the
+ * second-order extrapolation c_0 + a, a = (c_0 - c_1)/2, limited towards the bound the
+ * profile heads for (1 when a > 0, 0 when a < 0), b = (bound - c_0)/2, by the harmonic
+ * form a b/(a + b): that is a - a^2/b + ... (second order where b is O(1)), keeps c_b
+ * strictly between c_0 and (c_0 + bound)/2, and keeps dc_b/dc_0 in [1/2, 3/2], so the
+ * outflow always depends on c_0 (a hard clip would make the last column, which has no
+ * other sink, singular). */
 static inline double bottom_value(const ads_col *cl, const double *c, double *d0, double *d1) {
   if (cl->bottom_extrap && cl->nz >= 2) {
-    const double v = 1.5 * c[0] - 0.5 * c[1];
-    if (v > 1.0) {
-      *d0 = *d1 = 0.0;
-      return 1.0;
+    const double a = 0.5 * (c[0] - c[1]);
+    if (a == 0.0) {
+      *d0 = 1.5;
+      *d1 = -0.5;
+      return c[0];
     }
-    if (v < 0.0) {
-      *d0 = *d1 = 0.0;
-      return 0.0;
+    const double b = 0.5 * ((a > 0.0 ? 1.0 : 0.0) - c[0]);
+    if (a * b > 0.0) {
+      const double s = a + b, ra = b * b / (s * s), rb = a * a / (s * s);
+      *d0 = 1.0 + 0.5 * ra - 0.5 * rb;
+      *d1 = -0.5 * ra;
+      return c[0] + a * b / s;
     }
-    *d0 = 1.5;
-    *d1 = -0.5;
-    return v;
+    /* c_0 at (or by round-off beyond) the bound */
   }
   *d0 = 1.0;
   *d1 = 0.0;
@@ -548,7 +556,6 @@ static sf_status col_newton(const ads_col *cl, double *c, ads_buf *b, long *its)
     rn = rt;
     (*its)++;
     const double dstep = lam * step;
-    if (getenv("ADS_NDEBUG")) fprintf(stderr, "it %d rn %.3e step %.3e lam %.3g\n", it, rn, step, lam);
     if (dstep < 1e-14 || rn <= 1e-16) return SF_OK;
     if (dstep < 1e-11 && dstep > 0.5 * prev_step) return SF_OK; /* stagnated at round-off */
     prev_step = dstep;
