@@ -21,6 +21,8 @@
 #include <gsl/gsl_rng.h>
 #include <iniparser.h>
 
+#include "segflux/ini.h"
+
 #include "segflux/heap.h"
 #include "segflux/io.h"
 
@@ -33,46 +35,6 @@ typedef struct cfg {
   dictionary *d;
 } cfg;
 
-/* Line of "key" inside "[section]" (case-insensitive), 0 when not found. */
-static int locate(const char *path, const char *sec, const char *key) {
-  FILE *f = fopen(path, "r");
-  if (!f) return 0;
-  char line[4096];
-  int ln = 0, in = 0, found = 0;
-  size_t klen = key ? strlen(key) : 0;
-  while (fgets(line, sizeof line, f)) {
-    ln++;
-    char *s = line;
-    while (isspace((unsigned char)*s)) s++;
-    if (*s == '[') {
-      char *e = strchr(s, ']');
-      if (!e) continue;
-      *e = 0;
-      char *name = s + 1;
-      while (isspace((unsigned char)*name)) name++;
-      size_t nl = strlen(name);
-      while (nl > 0 && isspace((unsigned char)name[nl - 1])) name[--nl] = 0;
-      in = strcasecmp(name, sec) == 0;
-      if (in && !key) {
-        found = ln;
-        break;
-      }
-      continue;
-    }
-    if (!in || !key) continue;
-    if (strncasecmp(s, key, klen) == 0) {
-      const char *t = s + klen;
-      while (*t == ' ' || *t == '\t') t++;
-      if (*t == '=' || *t == ':') {
-        found = ln;
-        break;
-      }
-    }
-  }
-  fclose(f);
-  return found;
-}
-
 static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...) {
@@ -81,13 +43,7 @@ static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const c
   va_start(ap, fmt);
   vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
-  int ln = locate(c->path, sec, key);
-  if (!ln && key) ln = locate(c->path, sec, NULL);
-  char where[64] = "";
-  if (ln) snprintf(where, sizeof where, ":%d", ln);
-  if (key)
-    return SF_ERROR(SF_ECONFIG, "%s%s: [%s] %s: %s", c->path, where, sec, key, msg);
-  return SF_ERROR(SF_ECONFIG, "%s%s: [%s]: %s", c->path, where, sec, msg);
+  return sf_ini_error(c->path, sec, key, msg);
 }
 
 static const char *get(const cfg *c, const char *sec, const char *key) {

@@ -1,0 +1,15 @@
+/* Shared helpers for segflux's INI files (read with iniparser): locating a key's line for
+ * error messages, which iniparser does not keep. */
+#ifndef SEGFLUX_INI_H
+#define SEGFLUX_INI_H
+
+#include "segflux/core.h"
+
+/* Line of "key = ..." inside "[sec]" of the file (case-insensitive); with key NULL the line
+ * of the section header; 0 when not found. */
+int sf_ini_locate(const char *path, const char *sec, const char *key);
+/* Record SF_ECONFIG "PATH:LINE: [sec] key: msg" (or "PATH:LINE: [sec]: msg" without a key);
+ * the line is located with sf_ini_locate, falling back to the section header. */
+sf_status sf_ini_error(const char *path, const char *sec, const char *key, const char *msg);
+
+#endif
