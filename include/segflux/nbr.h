@@ -19,6 +19,7 @@ typedef struct sf_sgrid {
   int32_t *start; /* ncell + 1 offsets into idx */
   size_t startcap;
   int32_t *idx;   /* particle indices sorted by cell (points into sf_nbr.sidx) */
+  float *pos;     /* their x, y, z, r at the build, packed (points into sf_nbr.spos) */
 } sf_sgrid;
 
 /* Per-chunk list buffer of the one-pass build (SF_NBR_CHUNK particles per chunk). */
@@ -32,7 +33,7 @@ struct sf_nbr {
   double skin;
   double h, inv_h;     /* cell edge, m */
   int nc[3];           /* cells per axis */
-  double glo[3];       /* grid origin */
+  double glo[3];       /* grid origin (box on periodic axes, particle extent on the others) */
   int nspec;
   size_t nkeys, keycap; /* cells x species */
   int32_t *cell_start; /* nkeys + 1 prefix over keys (cell-major, species-minor) */
@@ -45,6 +46,8 @@ struct sf_nbr {
   int search[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* species a lists pairs with b from its side */
   sf_sgrid sg[SF_MAX_SPECIES];
   int32_t *sidx;
+  float *spos;    /* 4 floats per particle, in sidx order */
+  double fmargin; /* cutoff margin covering the float rounding of spos */
   size_t sidxcap;
   int nst[SF_MAX_SPECIES][SF_MAX_SPECIES];
   int16_t *st[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* stencil offsets, 3 per cell */

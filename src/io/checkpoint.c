@@ -25,7 +25,7 @@
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 1u
+#define CK_VERSION 2u
 
 typedef struct ckw {
   FILE *fp;
@@ -136,6 +136,8 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
   wr_blk(&w, &nb->max_disp2, sizeof nb->max_disp2);
   wr_blk(&w, nb->shift, sizeof nb->shift);
   wr_blk(&w, nb->rmax, sizeof nb->rmax);
+  wr_blk(&w, nb->glo, sizeof nb->glo);
+  wr_blk(&w, &nb->fmargin, sizeof nb->fmargin);
   wr_blk(&w, nb->slab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
   wr_blk(&w, nb->wslab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
   wr_blk(&w, nb->off, (nb->nbuilt + 1) * sizeof(int32_t));
@@ -272,6 +274,8 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, vo
     rd_blk(&r, &nb->max_disp2, sizeof nb->max_disp2);
     rd_blk(&r, nb->shift, sizeof nb->shift);
     rd_blk(&r, nb->rmax, sizeof nb->rmax);
+    rd_blk(&r, nb->glo, sizeof nb->glo);
+    rd_blk(&r, &nb->fmargin, sizeof nb->fmargin);
     size_t len;
     /* replace the arrays of the build (setup_params made none yet, but be safe) */
     sf_free(nb->slab_start);

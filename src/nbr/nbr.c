@@ -30,6 +30,7 @@
  * LAMMPS neighbor multi (in 't Veld et al., Comput. Phys. Commun. 179, 320 (2008)). */
 #include "segflux/nbr.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -66,10 +67,41 @@ static inline int hist_nonzero(const double *h) { return h[0] != 0.0 || h[1] != 
  * pairs use off/jl, walls use wi (sorted) / ww. */
 static sf_status htab_build(sf_htab *t, size_t nold, size_t nvalid, size_t nent, const int32_t *own_off,
                             const int32_t *own_i, const uint32_t *keys_u32, const uint8_t *keys_u8,
-                            const double *hist) {
+                            const double *hist, const uint8_t *tflag) {
   memset(t, 0, sizeof *t);
   t->off = sf_calloc(nold + 1, sizeof(int32_t));
   if (!t->off) return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  if (own_off) {
+    /* pair list: rows exist for the nvalid particles of the last build; count and fill in
+     * parallel (the contact flag, 1 byte, screens out the entries that have no spring) */
+    int32_t *toff = t->off;
+#pragma omp parallel for schedule(static) if (nvalid >= SF_PAR_MIN)
+    for (size_t i = 0; i < nvalid; i++) {
+      int32_t c = 0;
+      for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) c += tflag[k] && hist_nonzero(hist + 3 * k);
+      toff[i + 1] = c;
+    }
+    for (size_t i = 0; i < nold; i++) toff[i + 1] += toff[i];
+    const size_t nk = (size_t)toff[nold];
+    t->key = sf_calloc(nk, sizeof(int32_t));
+    t->h = sf_calloc(3 * nk, sizeof(double));
+    if (!t->key || !t->h) {
+      htab_free(t);
+      return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+    }
+#pragma omp parallel for schedule(static) if (nvalid >= SF_PAR_MIN)
+    for (size_t i = 0; i < nvalid; i++) {
+      int32_t m = toff[i];
+      for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) {
+        if (!(tflag[k] && hist_nonzero(hist + 3 * k))) continue;
+        t->key[m] = (int32_t)(keys_u32[k] & SF_NBR_INDEX_MASK);
+        memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
+        m++;
+      }
+    }
+    return SF_OK;
+  }
+  /* wall list (short), sorted by particle */
   size_t nk = 0;
   for (size_t k = 0; k < nent; k++)
     if (hist_nonzero(hist + 3 * k)) nk++;
@@ -79,34 +111,19 @@ static sf_status htab_build(sf_htab *t, size_t nold, size_t nvalid, size_t nent,
     htab_free(t);
     return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
   }
-  size_t m = 0;
-  if (own_off) { /* pair list: rows exist for the nvalid particles of the last build */
-    for (size_t i = 0; i < nold; i++) {
-      t->off[i] = (int32_t)m;
-      if (i >= nvalid) continue;
-      for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) {
-        if (!hist_nonzero(hist + 3 * k)) continue;
-        t->key[m] = (int32_t)(keys_u32[k] & SF_NBR_INDEX_MASK);
+  size_t m = 0, k = 0;
+  for (size_t i = 0; i < nold; i++) {
+    t->off[i] = (int32_t)m;
+    while (k < nent && (size_t)own_i[k] == i) {
+      if (hist_nonzero(hist + 3 * k)) {
+        t->key[m] = keys_u8[k];
         memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
         m++;
       }
+      k++;
     }
-    t->off[nold] = (int32_t)m;
-  } else { /* wall list, sorted by particle */
-    size_t k = 0;
-    for (size_t i = 0; i < nold; i++) {
-      t->off[i] = (int32_t)m;
-      while (k < nent && (size_t)own_i[k] == i) {
-        if (hist_nonzero(hist + 3 * k)) {
-          t->key[m] = keys_u8[k];
-          memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
-          m++;
-        }
-        k++;
-      }
-    }
-    t->off[nold] = (int32_t)m;
   }
+  t->off[nold] = (int32_t)m;
   return SF_OK;
 }
 
@@ -141,6 +158,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->ww);
   sf_free(nb->wh);
   sf_free(nb->sidx);
+  sf_free(nb->spos);
   for (size_t c = 0; c < nb->nchunkcap; c++) free(nb->chunks[c].j);
   free(nb->chunks);
   for (int a = 0; a < SF_MAX_SPECIES; a++) sf_free(nb->sg[a].start);
@@ -150,7 +168,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
 
 size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
-  size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
+  size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 20;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
   b += nb->entcap * (4 + 24 + 1) + nb->wcap * (4 + 1 + 24);
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
@@ -247,9 +265,8 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
   const double skin = nb->skin;
   const int a = p->species[i];
   const double xi = p->x[i], yi = p->y[i], zi = p->z[i], ri = p->r[i];
-  const int fixi = p->flags[i] & SF_PFLAG_FIXED;
+  const int fixi = p->flags[i] & SF_PFLAG_FIXED; /* SF_PFLAG_FIXED is bit 0 */
   const int ns = g->nspec;
-  const double *restrict px = p->x, *restrict py = p->y, *restrict pz = p->z, *restrict pr = p->r;
   const uint8_t *restrict pf = p->flags;
   int32_t cnt = 0;
   for (int b = 0; b < ns; b++) {
@@ -285,16 +302,34 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
       const int32_t k0 = sg->start[key], k1 = sg->start[key + 1];
       if (k0 == k1) continue;
       const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
-      const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin;
+      const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin + nb->fmargin;
       const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
-      for (int32_t q = k0; q < k1; q++) {
-        const int32_t j = sg->idx[q];
-        if (s < 0 && j <= (int32_t)i) continue;
-        const double dx = xs - px[j], dy = ys - py[j], dz = zs - pz[j];
-        const double cut = rs + pr[j];
+      const float *restrict ps = sg->pos + 4 * (size_t)k0;
+      /* candidates stream through the cell's packed float copies (x, y, z, r), and the
+       * cutoff carries a margin for their rounding, so no pair within r_i + r_j + skin is
+       * missed (a few more just outside it may be listed, which is harmless) */
+      const int32_t lo_j = s < 0 ? (int32_t)i + 1 : 0; /* own cell: j > i only */
+      const uint32_t tag = code << SF_NBR_CODE_SHIFT;
+      if (cnt + (k1 - k0) <= cap) {
+        /* branch-free: whether a candidate is a neighbour is unpredictable; write it always
+         * and advance the count only when it is */
+        for (int32_t q = k0; q < k1; q++, ps += 4) {
+          const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
+          const double cut = rs + ps[3];
+          const int32_t j = sg->idx[q];
+          const int ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (j >= lo_j) & !(fixi & pf[j]);
+          out[cnt] = (uint32_t)j | tag;
+          cnt += ok;
+        }
+        continue;
+      }
+      for (int32_t q = k0; q < k1; q++, ps += 4) {
+        const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
+        const double cut = rs + ps[3];
         if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
-        if (fixi && (pf[j] & SF_PFLAG_FIXED)) continue;
-        if (cnt < cap) out[cnt] = (uint32_t)j | (code << SF_NBR_CODE_SHIFT);
+        const int32_t j = sg->idx[q];
+        if (j < lo_j || (fixi & pf[j])) continue;
+        if (cnt < cap) out[cnt] = (uint32_t)j | tag;
         cnt++;
       }
     }
@@ -330,8 +365,8 @@ sf_status sf_nbr_build(sf_sim *sim) {
   int have_ht = 0;
   const size_t nb_old = nb->nbuilt < nold ? nb->nbuilt : nold;
   if (nb->nent > 0 || nb->nw > 0) {
-    st = htab_build(&ht, nold, nb_old, nb->nent, nb->off, NULL, nb->jl, NULL, nb->hist);
-    if (st == SF_OK) st = htab_build(&wt, nold, nb_old, nb->nw, NULL, nb->wi, NULL, nb->ww, nb->wh);
+    st = htab_build(&ht, nold, nb_old, nb->nent, nb->off, NULL, nb->jl, NULL, nb->hist, nb->tflag);
+    if (st == SF_OK) st = htab_build(&wt, nold, nb_old, nb->nw, NULL, nb->wi, NULL, nb->ww, nb->wh, NULL);
     if (st != SF_OK) goto done;
     have_ht = 1;
   }
@@ -357,20 +392,48 @@ sf_status sf_nbr_build(sf_sim *sim) {
   }
 
   /* 3. grid from the largest radius of each species present */
+  size_t spcount[SF_MAX_SPECIES] = {0};
   for (int a = 0; a < SF_MAX_SPECIES; a++) nb->rmax[a] = 0.0;
-  for (size_t i = 0; i < nold; i++)
+  for (size_t i = 0; i < nold; i++) {
     if (p->r[i] > nb->rmax[p->species[i]]) nb->rmax[p->species[i]] = p->r[i];
+    spcount[p->species[i]]++;
+  }
+  /* The grids span the box on periodic axes and only the particles' extent on the others
+   * (a tall heap box is mostly empty): fewer, fuller cells. */
+  double Lg[3], glo[3];
+  for (int d = 0; d < 3; d++) {
+    glo[d] = sim->lo[d];
+    Lg[d] = L[d];
+    if (sim->periodic[d] || nold == 0) continue;
+    double mn = INFINITY, mx = -INFINITY;
+    const double *q = pos[d];
+    for (size_t i = 0; i < nold; i++) {
+      mn = fmin(mn, q[i]);
+      mx = fmax(mx, q[i]);
+    }
+    mn = fmax(mn, sim->lo[d]);
+    mx = fmin(mx, sim->hi[d]);
+    if (!(mx > mn)) mx = mn + 1e-9;
+    glo[d] = mn;
+    Lg[d] = mx - mn;
+  }
+  /* rounding of the packed float positions and radii: 4 ulp of the largest coordinate */
+  {
+    double amax = 0.0;
+    for (int d = 0; d < 3; d++) amax = fmax(amax, fmax(fabs(sim->lo[d]), fabs(sim->hi[d])));
+    nb->fmargin = 8.0 * FLT_EPSILON * (amax + 4.0 * (nb->rmax[0] + nb->rmax[ns > 1 ? 1 : 0]));
+  }
   double hmin = INFINITY;
   for (int a = 0; a < ns; a++)
     if (nb->rmax[a] > 0.0) hmin = fmin(hmin, 2.0 * nb->rmax[a] + nb->skin);
-  if (!isfinite(hmin)) hmin = fmax(L[0], fmax(L[1], L[2]));
+  if (!isfinite(hmin)) hmin = fmax(Lg[0], fmax(Lg[1], Lg[2]));
   sf_grid g;
   memset(&g, 0, sizeof g);
   g.nspec = ns;
   for (;;) {
     size_t ncell = 1;
     for (int d = 0; d < 3; d++) {
-      int nc = (int)floor(L[d] / hmin);
+      int nc = (int)floor(Lg[d] / hmin);
       if (nc < 1) nc = 1;
       if (nc > 1 << 20) nc = 1 << 20;
       g.nc[d] = nc;
@@ -380,9 +443,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
     hmin *= 1.25;
   }
   for (int d = 0; d < 3; d++) {
-    g.lo[d] = sim->lo[d];
-    g.L[d] = L[d];
-    g.h[d] = L[d] / g.nc[d];
+    g.lo[d] = glo[d];
+    g.L[d] = L[d]; /* the box length, for periodic images */
+    g.h[d] = fmax(Lg[d] / g.nc[d], hmin); /* a single cell may overhang a thin extent */
     g.invh[d] = 1.0 / g.h[d];
     g.per[d] = sim->periodic[d];
     nb->nc[d] = g.nc[d];
@@ -392,17 +455,17 @@ sf_status sf_nbr_build(sf_sim *sim) {
   nb->inv_h = g.invh[0];
   nb->nspec = ns;
   const size_t ncell = (size_t)g.nc[0] * g.nc[1] * g.nc[2];
-  const size_t nkeys = ncell * (size_t)ns;
+  const size_t nkeys = ncell;
   nb->nkeys = nkeys;
 
   /* per-species grids: cell edge 2 r_max + skin of that species */
   for (int b = 0; b < ns; b++) {
     sf_sgrid *sg = &nb->sg[b];
-    double hb = nb->rmax[b] > 0.0 ? 2.0 * nb->rmax[b] + nb->skin : fmax(L[0], fmax(L[1], L[2]));
+    double hb = nb->rmax[b] > 0.0 ? 2.0 * nb->rmax[b] + nb->skin : fmax(Lg[0], fmax(Lg[1], Lg[2]));
     for (;;) {
       size_t nc = 1;
       for (int d = 0; d < 3; d++) {
-        int m = (int)floor(L[d] / hb);
+        int m = (int)floor(Lg[d] / hb);
         if (m < 1) m = 1;
         if (m > 1 << 20) m = 1 << 20;
         sg->nc[d] = m;
@@ -412,7 +475,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
       hb *= 1.25;
     }
     for (int d = 0; d < 3; d++) {
-      sg->h[d] = L[d] / sg->nc[d];
+      sg->h[d] = fmax(Lg[d] / sg->nc[d], hb);
       sg->invh[d] = 1.0 / sg->h[d];
     }
   }
@@ -423,24 +486,39 @@ sf_status sf_nbr_build(sf_sim *sim) {
     for (int b = 0; b < ns; b++) {
       nb->search[a][b] = 0;
       nb->nst[a][b] = 0;
+    }
+  for (int a = 0; a < ns; a++)
+    for (int b = a; b < ns; b++) {
       if (nb->rmax[a] <= 0.0 || nb->rmax[b] <= 0.0) continue;
-      if (a != b) {
-        /* search from the species with the smaller cells into the grid with the larger */
-        const double ha = nb->sg[a].h[0], hb = nb->sg[b].h[0];
-        if (ha > hb || (ha == hb && a > b)) continue;
-      }
-      nb->search[a][b] = 1;
       const double cut = nb->rmax[a] + nb->rmax[b] + nb->skin;
       cutmax = fmax(cutmax, cut);
-      st = make_stencil(nb, a, b, cut, nb->sg[b].h, a == b);
-      if (st != SF_OK) goto done;
+      int sa = a, sb = b; /* searcher species, grid species */
+      if (a == b) {
+        if ((st = make_stencil(nb, a, a, cut, nb->sg[a].h, 1)) != SF_OK) goto done;
+      } else {
+        /* a cross-species pair is listed from one side only: the cheaper one, estimated as
+         * searchers x stencil cells x (1 + particles per cell of the other grid) -- a rare
+         * large species searching a fine grid beats every small particle visiting coarse cells */
+        if ((st = make_stencil(nb, a, b, cut, nb->sg[b].h, 0)) != SF_OK) goto done;
+        if ((st = make_stencil(nb, b, a, cut, nb->sg[a].h, 0)) != SF_OK) goto done;
+        const double ca = (double)nb->sg[a].nc[0] * nb->sg[a].nc[1] * nb->sg[a].nc[2];
+        const double cb = (double)nb->sg[b].nc[0] * nb->sg[b].nc[1] * nb->sg[b].nc[2];
+        const double cost_ab = (double)spcount[a] * nb->nst[a][b] * (1.0 + (double)spcount[b] / cb);
+        const double cost_ba = (double)spcount[b] * nb->nst[b][a] * (1.0 + (double)spcount[a] / ca);
+        if (cost_ba < cost_ab) {
+          sa = b;
+          sb = a;
+        }
+        nb->nst[sb][sa] = 0;
+      }
+      nb->search[sa][sb] = 1;
       for (int d = 0; d < 3; d++) {
-        const int R = (int)ceil(cut / nb->sg[b].h[d]);
-        if (g.per[d] && nb->sg[b].nc[d] < 2 * R + 1) {
+        const int R = (int)ceil(cut / nb->sg[sb].h[d]);
+        if (g.per[d] && nb->sg[sb].nc[d] < 2 * R + 1) {
           st = SF_ERROR(SF_EINVAL,
                         "periodic box too short along %c: %.6g m, need at least %.6g m for particles of "
                         "radius %.6g and %.6g m with skin %.6g m",
-                        "xyz"[d], L[d], (2 * R + 1) * nb->sg[b].h[d], nb->rmax[a], nb->rmax[b], nb->skin);
+                        "xyz"[d], L[d], (2 * R + 1) * nb->sg[sb].h[d], nb->rmax[a], nb->rmax[b], nb->skin);
           goto done;
         }
       }
@@ -449,7 +527,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
   reachx = (int)ceil(cutmax / g.h[0]);
   if (reachx < 1) reachx = 1;
 
-  /* sort keys: x-major cells, species minor; lost particles get key nkeys */
+  /* sort keys: cells in x-major order; lost particles get key nkeys */
   {
     const size_t oldcap = nb->pcap;
     if ((st = grow_raw((void **)&nb->key, &nb->pcap, nold, sizeof(uint32_t))) != SF_OK) goto done;
@@ -487,7 +565,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
         const int cx = cell_of(p->x[i], g.lo[0], g.invh[0], g.nc[0]);
         const int cy = cell_of(p->y[i], g.lo[1], g.invh[1], g.nc[1]);
         const int cz = cell_of(p->z[i], g.lo[2], g.invh[2], g.nc[2]);
-        k = (uint32_t)((((size_t)cx * g.nc[1] + cy) * g.nc[2] + cz) * ns + p->species[i]);
+        k = (uint32_t)(((size_t)cx * g.nc[1] + cy) * g.nc[2] + cz);
         cs[k + 1]++;
       }
       nb->key[i] = k;
@@ -517,7 +595,18 @@ sf_status sf_nbr_build(sf_sim *sim) {
     if ((st = grow_raw((void **)&sg->start, &sg->startcap, nc + 1, sizeof(int32_t))) != SF_OK) goto done;
     memset(sg->start, 0, (nc + 1) * sizeof(int32_t));
   }
-  if ((st = grow_raw((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
+  {
+    const size_t oldcap = nb->sidxcap;
+    if ((st = grow_raw((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
+    if (nb->sidxcap != oldcap || !nb->spos) {
+      sf_free(nb->spos);
+      nb->spos = sf_calloc(4 * nb->sidxcap, sizeof(float));
+      if (!nb->spos) {
+        st = SF_ERROR(SF_ENOMEM, "out of memory (cell lists)");
+        goto done;
+      }
+    }
+  }
   {
     uint32_t *ck = nb->key; /* reuse: cell of particle i in its own species grid */
     size_t count[SF_MAX_SPECIES] = {0};
@@ -537,11 +626,18 @@ sf_status sf_nbr_build(sf_sim *sim) {
       const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
       for (size_t k = 0; k < nc; k++) sg->start[k + 1] += sg->start[k];
       sg->idx = nb->sidx + base;
+      sg->pos = nb->spos + 4 * base;
       base += count[b];
     }
     for (size_t i = 0; i < n; i++) {
       sf_sgrid *sg = &nb->sg[p->species[i]];
-      sg->idx[sg->start[ck[i]]++] = (int32_t)i;
+      const int32_t q = sg->start[ck[i]]++;
+      sg->idx[q] = (int32_t)i;
+      float *ps = sg->pos + 4 * (size_t)q;
+      ps[0] = (float)p->x[i];
+      ps[1] = (float)p->y[i];
+      ps[2] = (float)p->z[i];
+      ps[3] = (float)p->r[i];
     }
     for (int b = 0; b < ns; b++) {
       sf_sgrid *sg = &nb->sg[b];
@@ -576,7 +672,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
       }
     }
     nb->nslab = nslab;
-    const size_t cells_per_x = (size_t)g.nc[1] * g.nc[2] * ns;
+    const size_t cells_per_x = (size_t)g.nc[1] * g.nc[2];
     for (int s = 0; s < nslab; s++) {
       /* first cell column of slab s: smallest ix with ix * nslab / ncx == s */
       const long ix = ((long)s * g.nc[0] + nslab - 1) / nslab;
@@ -802,8 +898,8 @@ int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double cleara
     const double reach = r + nb->rmax[b] + clearance + nb->skin;
     int c0[3], c1[3];
     for (int d = 0; d < 3; d++) {
-      c0[d] = (int)floor((x[d] - reach - sim->lo[d]) * sg->invh[d]);
-      c1[d] = (int)floor((x[d] + reach - sim->lo[d]) * sg->invh[d]);
+      c0[d] = (int)floor((x[d] - reach - nb->glo[d]) * sg->invh[d]);
+      c1[d] = (int)floor((x[d] + reach - nb->glo[d]) * sg->invh[d]);
       if (sim->periodic[d]) {
         if (c1[d] - c0[d] + 1 >= sg->nc[d]) {
           c0[d] = 0;

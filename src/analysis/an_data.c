@@ -1,0 +1,515 @@
+/* Reader for the coarse-graining CSV tables of `segflux cg` (schema in docs/analysis.md) and the
+ * point store of the analysis.
+ *
+ * Algorithm: one pass over the file. Leading '#' lines are "key = value" metadata (the first
+ * must be "# segflux-cg 1"); the first other line is the header, whose names locate the
+ * columns (extra columns are ignored, missing used ones refused); every later line is one bin.
+ * Bins with flowing = 1 and gammadot > gammadot_min become points: c_1, gammadot and the
+ * normalised segregation velocities y_i = w_p,i / (d_s gammadot) (the paper's Fig. 3 axes).
+ * A species absent from a bin (c_i = 0) has no defined velocity; its NaN is accepted there and
+ * the point then only serves the other species. Every error names the file and line.
+ *
+ * Data layout: struct of arrays grown together (sf_grow); one sf_analysis_file per input with
+ * its metadata and counts; c_inlet groups for plotting.
+ *
+ * References: the paper (../shared/seed/000_90802642fee7ce7b.txt) section II.A for the
+ * quantities, issue 4 for the file format. */
+#define _POSIX_C_SOURCE 200809L
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "segflux/analysis.h"
+
+void sf_analysis_opts_default(sf_analysis_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->gammadot_min = 0.1;
+  o->weights = SF_ANALYSIS_W_UNIT;
+  o->skip_nan = 0;
+  o->bin_width = 0.02;
+  o->linear_all = 0;
+  o->tune = 4.685;
+}
+
+sf_status sf_analysis_data_create(sf_analysis_data **d) {
+  *d = calloc(1, sizeof **d);
+  if (!*d) return SF_ERROR(SF_ENOMEM, "out of memory");
+  return SF_OK;
+}
+
+static void free_arrays(sf_analysis_data *d) {
+  sf_free(d->file);
+  sf_free(d->group);
+  sf_free(d->ratio);
+  sf_free(d->c1);
+  sf_free(d->gammadot);
+  sf_free(d->y1);
+  sf_free(d->y2);
+  sf_free(d->wt1);
+  sf_free(d->wt2);
+  sf_free(d->x);
+  sf_free(d->z);
+}
+
+void sf_analysis_data_destroy(sf_analysis_data **d) {
+  if (!d || !*d) return;
+  free_arrays(*d);
+  sf_free((*d)->files);
+  free(*d);
+  *d = NULL;
+}
+
+/* Make room for n points in every array. */
+static sf_status reserve(sf_analysis_data *d, size_t n) {
+  if (n <= d->cap && d->c1) return SF_OK;
+  size_t cap;
+  cap = d->cap;
+  SF_CHECK(sf_grow((void **)&d->c1, &cap, n, sizeof(double)));
+#define GROW(a, T)                                      \
+  do {                                                  \
+    size_t c_ = d->cap;                                 \
+    SF_CHECK(sf_grow((void **)&d->a, &c_, cap, sizeof(T))); \
+  } while (0)
+  GROW(file, int);
+  GROW(group, int);
+  GROW(ratio, double);
+  GROW(gammadot, double);
+  GROW(y1, double);
+  GROW(y2, double);
+  GROW(wt1, double);
+  GROW(wt2, double);
+  GROW(x, double);
+  GROW(z, double);
+#undef GROW
+  d->cap = cap;
+  return SF_OK;
+}
+
+static sf_status push_point(sf_analysis_data *d, int file, int group, double ratio, double c1, double gd, double y1,
+                            double y2, double w1, double w2, double x, double z) {
+  SF_CHECK(reserve(d, d->n + 1));
+  const size_t i = d->n++;
+  d->file[i] = file;
+  d->group[i] = group;
+  d->ratio[i] = ratio;
+  d->c1[i] = c1;
+  d->gammadot[i] = gd;
+  d->y1[i] = y1;
+  d->y2[i] = y2;
+  d->wt1[i] = w1;
+  d->wt2[i] = w2;
+  d->x[i] = x;
+  d->z[i] = z;
+  return SF_OK;
+}
+
+/* ---- parsing helpers ---- */
+
+static char *trim(char *s) {
+  while (*s && isspace((unsigned char)*s)) s++;
+  char *e = s + strlen(s);
+  while (e > s && isspace((unsigned char)e[-1])) *--e = 0;
+  return s;
+}
+
+/* Number from a field: empty -> NaN; "nan", "inf" accepted; anything else malformed (0). */
+static int parse_number(const char *s, double *v) {
+  while (*s && isspace((unsigned char)*s)) s++;
+  if (!*s) {
+    *v = NAN;
+    return 1;
+  }
+  char *e;
+  errno = 0;
+  *v = strtod(s, &e);
+  while (*e && isspace((unsigned char)*e)) e++;
+  return e != s && *e == 0;
+}
+
+/* Split line at commas in place; returns the number of fields (at most max). */
+static int split(char *line, char **f, int max) {
+  int n = 0;
+  char *p = line;
+  for (;;) {
+    if (n < max) f[n] = p;
+    n++;
+    char *c = strchr(p, ',');
+    if (!c) break;
+    *c = 0;
+    p = c + 1;
+  }
+  return n;
+}
+
+enum {
+  COL_X,
+  COL_Z,
+  COL_C1,
+  COL_C2,
+  COL_WP1,
+  COL_WP2,
+  COL_GD,
+  COL_FLOWING,
+  COL_SAMPLES,
+  COL_N1,
+  COL_N2,
+  NCOL
+};
+static const char *col_names[NCOL] = {"x", "z", "c1", "c2", "wp1", "wp2", "gammadot", "flowing", "samples", "n1", "n2"};
+
+typedef struct meta_seen {
+  int version, mode, d1, d2, d_s, R, R_D, rho1, rho2;
+} meta_seen;
+
+static sf_status parse_meta(sf_analysis_file *fm, meta_seen *seen, char *text, const char *path, long line) {
+  char *s = trim(text + 1);
+  if (!strncmp(s, "segflux-cg", 10) && (s[10] == 0 || isspace((unsigned char)s[10]))) {
+    char *v = trim(s + 10);
+    if (strcmp(v, "1") != 0)
+      return SF_ERROR(SF_EFORMAT, "%s:%ld: unsupported segflux-cg format version '%s' (this reader knows 1)", path, line,
+                      v);
+    seen->version = 1;
+    return SF_OK;
+  }
+  char *eq = strchr(s, '=');
+  if (!eq) return SF_OK; /* a free comment */
+  *eq = 0;
+  char *key = trim(s), *val = trim(eq + 1);
+  double v;
+  const int isnum = parse_number(val, &v);
+#define NUMKEY(name, field, flag)                                                                              \
+  if (!strcmp(key, name)) {                                                                                    \
+    if (!isnum) return SF_ERROR(SF_EFORMAT, "%s:%ld: metadata '%s' is not a number: '%s'", path, line, key, val); \
+    fm->field = v;                                                                                             \
+    flag;                                                                                                      \
+    return SF_OK;                                                                                              \
+  }
+  if (!strcmp(key, "mode")) {
+    if (!strcmp(val, "size")) fm->mode = SF_ANALYSIS_SIZE;
+    else if (!strcmp(val, "density")) fm->mode = SF_ANALYSIS_DENSITY;
+    else return SF_ERROR(SF_EFORMAT, "%s:%ld: mode must be 'size' or 'density', got '%s'", path, line, val);
+    seen->mode = 1;
+    return SF_OK;
+  }
+  if (!strcmp(key, "species1") || !strcmp(key, "species2")) {
+    snprintf(key[7] == '1' ? fm->species1 : fm->species2, sizeof fm->species1, "%s", val);
+    return SF_OK;
+  }
+  NUMKEY("d1", d1, seen->d1 = 1)
+  NUMKEY("d2", d2, seen->d2 = 1)
+  NUMKEY("rho1", rho1, seen->rho1 = 1)
+  NUMKEY("rho2", rho2, seen->rho2 = 1)
+  NUMKEY("d_s", d_s, seen->d_s = 1)
+  NUMKEY("R", R, seen->R = 1)
+  NUMKEY("R_D", R_D, seen->R_D = 1)
+  NUMKEY("q", q, (void)0)
+  NUMKEY("c_inlet", c_inlet, (void)0)
+  NUMKEY("bin_dx", bin_dx, (void)0)
+  NUMKEY("bin_dz", bin_dz, (void)0)
+  NUMKEY("alpha_deg", alpha_deg, (void)0)
+  if (!strcmp(key, "frames")) {
+    if (!isnum) return SF_ERROR(SF_EFORMAT, "%s:%ld: metadata 'frames' is not a number: '%s'", path, line, val);
+    fm->frames = isfinite(v) ? (long)v : -1;
+    return SF_OK;
+  }
+#undef NUMKEY
+  return SF_OK; /* unknown keys (units, tool versions) are kept out of the way */
+}
+
+/* Fill derived metadata (d_s, R, R_D) and check what the analysis needs. */
+static sf_status finish_meta(sf_analysis_file *fm, const meta_seen *seen, const char *path) {
+  if (!seen->mode) return SF_ERROR(SF_EFORMAT, "%s: metadata line '# mode = size|density' missing", path);
+  if (!seen->d_s || !isfinite(fm->d_s)) {
+    if (isfinite(fm->d1) && isfinite(fm->d2)) fm->d_s = fmin(fm->d1, fm->d2);
+  }
+  if (!(isfinite(fm->d_s) && fm->d_s > 0))
+    return SF_ERROR(SF_EFORMAT, "%s: metadata '# d_s = <m>' (or d1 and d2) missing or not positive", path);
+  if (!seen->R || !isfinite(fm->R)) {
+    if (isfinite(fm->d1) && isfinite(fm->d2) && fm->d1 > 0 && fm->d2 > 0)
+      fm->R = fmax(fm->d1, fm->d2) / fmin(fm->d1, fm->d2);
+  }
+  if (!seen->R_D || !isfinite(fm->R_D)) {
+    if (isfinite(fm->rho1) && isfinite(fm->rho2) && fm->rho1 > 0 && fm->rho2 > 0)
+      fm->R_D = fmax(fm->rho1, fm->rho2) / fmin(fm->rho1, fm->rho2);
+  }
+  if (fm->mode == SF_ANALYSIS_SIZE && !(isfinite(fm->R) && fm->R >= 1.0))
+    return SF_ERROR(SF_EFORMAT, "%s: size mode needs '# R = d_l/d_s' >= 1 (or d1 and d2), got %g", path, fm->R);
+  if (fm->mode == SF_ANALYSIS_DENSITY && !(isfinite(fm->R_D) && fm->R_D >= 1.0))
+    return SF_ERROR(SF_EFORMAT, "%s: density mode needs '# R_D = rho_h/rho_l' >= 1 (or rho1 and rho2), got %g", path,
+                    fm->R_D);
+  if (!fm->species1[0]) snprintf(fm->species1, sizeof fm->species1, "%s", fm->mode ? "heavy" : "small");
+  if (!fm->species2[0]) snprintf(fm->species2, sizeof fm->species2, "%s", fm->mode ? "light" : "large");
+  const char *want1 = fm->mode ? "heavy" : "small", *want2 = fm->mode ? "light" : "large";
+  if (strcmp(fm->species1, want1) || strcmp(fm->species2, want2))
+    return SF_ERROR(SF_EFORMAT,
+                    "%s: species1 = %s, species2 = %s, but %s mode needs species1 = %s (sinking) and species2 = %s",
+                    path, fm->species1, fm->species2, fm->mode ? "density" : "size", want1, want2);
+  return SF_OK;
+}
+
+static int find_group(sf_analysis_data *d, double cin) {
+  for (int g = 0; g < d->ngroups; g++) {
+    const double c = d->group_cin[g];
+    if ((isnan(c) && isnan(cin)) || fabs(c - cin) < 1e-6) return g;
+  }
+  if (d->ngroups >= (int)(sizeof d->group_cin / sizeof d->group_cin[0])) return -1;
+  d->group_cin[d->ngroups] = cin;
+  return d->ngroups++;
+}
+
+sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_analysis_opts *o) {
+  FILE *fp = fopen(path, "r");
+  if (!fp) return SF_ERROR(SF_EIO, "cannot open '%s': %s", path, strerror(errno));
+  sf_analysis_file fm;
+  memset(&fm, 0, sizeof fm);
+  snprintf(fm.path, sizeof fm.path, "%s", path);
+  fm.d1 = fm.d2 = fm.rho1 = fm.rho2 = fm.d_s = fm.R = fm.R_D = fm.q = fm.c_inlet = NAN;
+  fm.bin_dx = fm.bin_dz = fm.alpha_deg = NAN;
+  fm.frames = -1;
+  meta_seen seen;
+  memset(&seen, 0, sizeof seen);
+
+  sf_status st = SF_OK;
+  char *line = NULL;
+  size_t lcap = 0;
+  long lineno = 0;
+  int have_header = 0, nhead = 0, any_text = 0;
+  int col[NCOL];
+  for (int k = 0; k < NCOL; k++) col[k] = -1;
+  char **fields = NULL;
+  int fcap = 0;
+  const size_t n0 = d->n;
+  const int fidx = d->nfiles;
+  int group = -1;
+  double ratio = NAN;
+
+  ssize_t len;
+  while ((len = getline(&line, &lcap, fp)) >= 0) {
+    lineno++;
+    while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = 0;
+    char *s = trim(line);
+    if (!*s) continue;
+    if (!any_text) {
+      any_text = 1;
+      if (s[0] != '#' || strncmp(trim(s + 1), "segflux-cg", 10) != 0) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%ld: not a segflux-cg table (the first line must be '# segflux-cg 1')", path,
+                      lineno);
+        break;
+      }
+    }
+    if (s[0] == '#') {
+      if (!have_header) {
+        st = parse_meta(&fm, &seen, s, path, lineno);
+        if (st != SF_OK) break;
+      }
+      continue;
+    }
+    /* count fields to size the pointer array */
+    int nf = 1;
+    for (const char *c = s; *c; c++) nf += *c == ',';
+    if (nf > fcap) {
+      free(fields);
+      fcap = nf + 16;
+      fields = malloc((size_t)fcap * sizeof *fields);
+      if (!fields) {
+        st = SF_ERROR(SF_ENOMEM, "out of memory");
+        break;
+      }
+    }
+    nf = split(s, fields, fcap);
+    if (!have_header) {
+      st = finish_meta(&fm, &seen, path);
+      if (st != SF_OK) break;
+      if (d->nfiles > 0 && fm.mode != d->mode) {
+        st = SF_ERROR(SF_EINVAL, "%s: mode '%s' differs from the earlier inputs ('%s'); analyse them separately", path,
+                      fm.mode ? "density" : "size", d->mode ? "density" : "size");
+        break;
+      }
+      for (int i = 0; i < nf; i++) {
+        const char *name = trim(fields[i]);
+        for (int k = 0; k < NCOL; k++)
+          if (col[k] < 0 && !strcmp(name, col_names[k])) col[k] = i;
+      }
+      static const int required[] = {COL_C1, COL_C2, COL_WP1, COL_WP2, COL_GD, COL_FLOWING};
+      char missing[256] = "";
+      for (size_t r = 0; r < sizeof required / sizeof required[0]; r++)
+        if (col[required[r]] < 0) {
+          strncat(missing, missing[0] ? ", " : "", sizeof missing - strlen(missing) - 1);
+          strncat(missing, col_names[required[r]], sizeof missing - strlen(missing) - 1);
+        }
+      if (o->weights == SF_ANALYSIS_W_COUNT && (col[COL_N1] < 0 || col[COL_N2] < 0))
+        strncat(missing, missing[0] ? ", n1/n2 (needed by --weights count)" : "n1/n2 (needed by --weights count)",
+                sizeof missing - strlen(missing) - 1);
+      if (o->weights == SF_ANALYSIS_W_SAMPLES && col[COL_SAMPLES] < 0)
+        strncat(missing, missing[0] ? ", samples (needed by --weights samples)" : "samples (needed by --weights samples)",
+                sizeof missing - strlen(missing) - 1);
+      if (missing[0]) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%ld: header lacks column(s) %s", path, lineno, missing);
+        break;
+      }
+      have_header = 1;
+      nhead = nf;
+      ratio = fm.mode == SF_ANALYSIS_SIZE ? fm.R : fm.R_D;
+      group = find_group(d, fm.c_inlet);
+      if (group < 0) {
+        st = SF_ERROR(SF_EINVAL, "%s: more than 64 distinct c_inlet values among the inputs", path);
+        break;
+      }
+      continue;
+    }
+    /* a data row */
+    fm.rows++;
+    if (nf != nhead) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: %d fields, but the header has %d", path, lineno, nf, nhead);
+      break;
+    }
+    double v[NCOL];
+    for (int k = 0; k < NCOL; k++) {
+      v[k] = NAN;
+      if (col[k] < 0) continue;
+      if (!parse_number(fields[col[k]], &v[k])) {
+        st = SF_ERROR(SF_EFORMAT, "%s:%ld: column %s: '%s' is not a number", path, lineno, col_names[k],
+                      trim(fields[col[k]]));
+        break;
+      }
+    }
+    if (st != SF_OK) break;
+    if (isnan(v[COL_FLOWING])) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: column flowing is NaN (must be 0 or 1)", path, lineno);
+      break;
+    }
+    if (v[COL_FLOWING] != 0.0 && v[COL_FLOWING] != 1.0) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: column flowing is %g (must be 0 or 1)", path, lineno, v[COL_FLOWING]);
+      break;
+    }
+    if (v[COL_FLOWING] == 0.0) continue;
+    fm.flowing++;
+    /* values every flowing bin must have */
+    const char *bad = NULL;
+    if (!isfinite(v[COL_C1])) bad = "c1";
+    else if (!isfinite(v[COL_C2])) bad = "c2";
+    else if (!isfinite(v[COL_GD])) bad = "gammadot";
+    else if (o->weights == SF_ANALYSIS_W_COUNT && (!isfinite(v[COL_N1]) || !isfinite(v[COL_N2]))) bad = "n1/n2";
+    else if (o->weights == SF_ANALYSIS_W_SAMPLES && !isfinite(v[COL_SAMPLES])) bad = "samples";
+    const double c1 = v[COL_C1], c2 = v[COL_C2];
+    const int has1 = !bad && c1 > 1e-12, has2 = !bad && c2 > 1e-12;
+    if (!bad && has1 && !isfinite(v[COL_WP1])) bad = "wp1";
+    if (!bad && has2 && !isfinite(v[COL_WP2])) bad = "wp2";
+    if (bad) {
+      if (o->skip_nan) {
+        fm.skipped_nan++;
+        continue;
+      }
+      st = SF_ERROR(SF_EFORMAT,
+                    "%s:%ld: flowing bin with non-finite %s (use --skip-nan to drop such bins and count them)", path,
+                    lineno, bad);
+      break;
+    }
+    if (c1 < -1e-6 || c1 > 1 + 1e-6 || c2 < -1e-6 || c2 > 1 + 1e-6 || fabs(c1 + c2 - 1.0) > 1e-3) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: concentrations c1 = %g, c2 = %g (need 0 <= c_i <= 1 and c1 + c2 = 1)", path,
+                    lineno, c1, c2);
+      break;
+    }
+    const double gd = v[COL_GD];
+    if (!(gd > o->gammadot_min)) {
+      fm.skipped_gammadot++;
+      continue;
+    }
+    const double scale = fm.d_s * gd;
+    double w1 = 1.0, w2 = 1.0;
+    if (o->weights == SF_ANALYSIS_W_COUNT) {
+      w1 = v[COL_N1];
+      w2 = v[COL_N2];
+    } else if (o->weights == SF_ANALYSIS_W_SAMPLES) {
+      w1 = w2 = v[COL_SAMPLES];
+    }
+    if (w1 < 0 || w2 < 0) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: negative weight column (n1, n2 or samples)", path, lineno);
+      break;
+    }
+    const double cc1 = fmin(fmax(c1, 0.0), 1.0);
+    const double y1 = has1 ? v[COL_WP1] / scale : NAN, y2 = has2 ? v[COL_WP2] / scale : NAN;
+    if (!has1) fm.absent1++;
+    if (!has2) fm.absent2++;
+    st = push_point(d, fidx, group, ratio, cc1, gd, y1, y2, has1 ? w1 : 0.0, has2 ? w2 : 0.0, v[COL_X], v[COL_Z]);
+    if (st != SF_OK) break;
+    fm.kept++;
+  }
+  if (st == SF_OK && ferror(fp)) st = SF_ERROR(SF_EIO, "%s: read error", path);
+  free(line);
+  free(fields);
+  fclose(fp);
+  if (st == SF_OK) {
+    if (!any_text) st = SF_ERROR(SF_EFORMAT, "%s: empty file (expected a segflux-cg table)", path);
+    else if (!have_header) st = SF_ERROR(SF_EFORMAT, "%s:%ld: no header row after the metadata", path, lineno);
+    else if (fm.rows == 0) st = SF_ERROR(SF_EFORMAT, "%s:%ld: no data rows after the header", path, lineno);
+    else if (fm.kept == 0)
+      st = SF_ERROR(SF_EFORMAT,
+                    "%s: no usable flowing-layer bins (%ld rows, %ld flowing, %ld with gammadot <= %g 1/s, %ld skipped "
+                    "for NaN)",
+                    path, fm.rows, fm.flowing, fm.skipped_gammadot, o->gammadot_min, fm.skipped_nan);
+  }
+  if (st == SF_OK) {
+    size_t cap = (size_t)d->cap_files;
+    st = sf_grow((void **)&d->files, &cap, (size_t)d->nfiles + 1, sizeof *d->files);
+    if (st == SF_OK) {
+      d->cap_files = (int)cap;
+      d->files[d->nfiles++] = fm;
+      d->mode = fm.mode;
+    }
+  }
+  if (st != SF_OK) {
+    d->n = n0; /* drop this file's points */
+    if (group == d->ngroups - 1 && group >= 0) {
+      int used = 0;
+      for (size_t i = 0; i < d->n; i++) used |= d->group[i] == group;
+      if (!used) d->ngroups--;
+    }
+  }
+  return st;
+}
+
+sf_status sf_analysis_data_subset(const sf_analysis_data *d, double ratio, double rel_tol, sf_analysis_data **out) {
+  SF_CHECK(sf_analysis_data_create(out));
+  sf_analysis_data *s = *out;
+  s->mode = d->mode;
+  sf_status st = SF_OK;
+  size_t cap = 0;
+  if (d->nfiles > 0) st = sf_grow((void **)&s->files, &cap, (size_t)d->nfiles, sizeof *s->files);
+  if (st == SF_OK) {
+    s->cap_files = (int)cap;
+    s->nfiles = d->nfiles;
+    if (d->nfiles > 0) memcpy(s->files, d->files, (size_t)d->nfiles * sizeof *d->files);
+    s->ngroups = d->ngroups;
+    memcpy(s->group_cin, d->group_cin, sizeof s->group_cin);
+  }
+  for (size_t i = 0; i < d->n && st == SF_OK; i++)
+    if (fabs(d->ratio[i] - ratio) <= rel_tol * ratio)
+      st = push_point(s, d->file[i], d->group[i], d->ratio[i], d->c1[i], d->gammadot[i], d->y1[i], d->y2[i], d->wt1[i],
+                      d->wt2[i], d->x[i], d->z[i]);
+  if (st != SF_OK) sf_analysis_data_destroy(out);
+  return st;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  const double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+int sf_analysis_data_ratios(const sf_analysis_data *d, double rel_tol, double *out, int max) {
+  /* ratios are per file, so scanning the files is enough */
+  double r[1024];
+  int n = 0;
+  for (int f = 0; f < d->nfiles && n < 1024; f++) {
+    const double v = d->mode == SF_ANALYSIS_SIZE ? d->files[f].R : d->files[f].R_D;
+    int seen = 0;
+    for (int k = 0; k < n; k++) seen |= fabs(r[k] - v) <= rel_tol * v;
+    if (!seen) r[n++] = v;
+  }
+  qsort(r, (size_t)n, sizeof r[0], cmp_double);
+  for (int k = 0; k < n && k < max; k++) out[k] = r[k];
+  return n < max ? n : max;
+}

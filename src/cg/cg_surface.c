@@ -1,0 +1,146 @@
+/* Free surface of one frame and its fitted line (the coordinate system of the paper's Fig. 1,
+ * rotated by the angle of repose alpha).
+ *
+ * Profile h(x): as the DEM's surface tracker (src/dem/surface.c), but on a frame. The x-range
+ * is cut into bins of width dx (full span in y) and slices of thickness dz in z; each
+ * particle's volume goes to the slice holding its centre. Scanning a bin from the top, the
+ * surface lies in the highest slice whose solid fraction and that of the slice below are
+ * both at least phi_min (so the dilute feed stream and single bouncing particles do not
+ * count); within that slice h is interpolated linearly in its solid fraction up to 0.6.
+ *
+ * Line: least squares h = z0 - tan(alpha) x over the bins whose centres lie in the fit range
+ * (by default 15 % to 90 % of the x-extent, which leaves out the feed zone at the left end
+ * and the end wall); with a fixed alpha only z0 is fitted (the mean of h + tan(alpha) x).
+ *
+ * Extents: the frame's box where known (a LAMMPS dump always has one), else the particles'. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cg_internal.h"
+
+/* Largest profile grid (bins x slices): 16 M cells, 128 MB. */
+#define SF_CG_SURF_MAXCELLS (1L << 24)
+
+void sf_cg_surface_free(sf_cg_surface *s) {
+  if (!s) return;
+  free(s->h);
+  s->h = NULL;
+  s->nbins = 0;
+}
+
+/* Extent of the frame along axis d: the box if finite, else the particle centres (pad = 0)
+ * or centres +- radius (pad = 1). */
+static void extent(const sf_frame *f, int d, int pad, double *lo, double *hi) {
+  if (isfinite(f->lo[d]) && isfinite(f->hi[d]) && f->hi[d] > f->lo[d]) {
+    *lo = f->lo[d];
+    *hi = f->hi[d];
+    return;
+  }
+  const double *c = d == 0 ? f->x : d == 1 ? f->y : f->z;
+  double a = INFINITY, b = -INFINITY;
+  for (size_t i = 0; i < f->n; i++) {
+    const double r = pad ? f->r[i] : 0.0;
+    if (c[i] - r < a) a = c[i] - r;
+    if (c[i] + r > b) b = c[i] + r;
+  }
+  *lo = a;
+  *hi = b;
+}
+
+sf_status sf_cg_surface_find(const sf_frame *f, const sf_cg_surface_params *p, sf_cg_surface *s) {
+  memset(s, 0, sizeof *s);
+  s->alpha = s->z0 = NAN;
+  if (!(p->dx > 0) || !(p->dz > 0) || !isfinite(p->dx) || !isfinite(p->dz))
+    return SF_ERROR(SF_EINVAL, "surface: bin width and slice thickness must be positive (got %g, %g)", p->dx, p->dz);
+  if (!(p->phi_min > 0 && p->phi_min < 1))
+    return SF_ERROR(SF_EINVAL, "surface: phi_min must lie in (0, 1), got %g", p->phi_min);
+  if (f->n == 0) return SF_ERROR(SF_EINVAL, "surface: the frame has no particles");
+  double x0, x1, y0, y1, z0, z1;
+  extent(f, 0, 0, &x0, &x1);
+  extent(f, 2, 0, &z0, &z1);
+  if (isfinite(p->y0) && isfinite(p->y1)) {
+    y0 = p->y0;
+    y1 = p->y1;
+  } else {
+    extent(f, 1, 1, &y0, &y1);
+  }
+  if (!(x1 > x0) || !(z1 > z0) || !(y1 > y0))
+    return SF_ERROR(SF_EINVAL, "surface: the frame has no extent in x, y or z (a single particle, or all in a plane)");
+  const double nbd = ceil((x1 - x0) / p->dx), nzd = ceil((z1 - z0) / p->dz) + 1;
+  if (!(nbd * nzd <= (double)SF_CG_SURF_MAXCELLS))
+    return SF_ERROR(SF_EINVAL,
+                    "surface: profile grid of %.0f x %.0f cells is too large (bin %g m, slice %g m over %g m x %g m)",
+                    nbd, nzd, p->dx, p->dz, x1 - x0, z1 - z0);
+  const int nb = nbd < 1 ? 1 : (int)nbd, nz = (int)nzd;
+  double *vol = calloc((size_t)nb * (size_t)nz, sizeof(double));
+  double *h = malloc((size_t)nb * sizeof(double));
+  if (!vol || !h) {
+    free(vol);
+    free(h);
+    return SF_ERROR(SF_ENOMEM, "out of memory (surface profile)");
+  }
+  const double idx = 1.0 / p->dx, idz = 1.0 / p->dz;
+  for (size_t i = 0; i < f->n; i++) {
+    const double fk = floor((f->x[i] - x0) * idx), fz = floor((f->z[i] - z0) * idz);
+    if (!(fk >= 0 && fk < nb && fz >= 0 && fz < nz)) continue;
+    const double r = f->r[i];
+    vol[(size_t)fk * (size_t)nz + (size_t)fz] += 4.0 / 3.0 * SF_CG_PI * r * r * r;
+  }
+  const double vslice = p->dx * (y1 - y0) * p->dz;
+  for (int k = 0; k < nb; k++) {
+    const double *col = vol + (size_t)k * (size_t)nz;
+    h[k] = NAN;
+    for (int iz = nz - 1; iz >= 1; iz--) {
+      const double phi = col[iz] / vslice, below = col[iz - 1] / vslice;
+      if (phi >= p->phi_min && below >= p->phi_min) {
+        h[k] = z0 + iz * p->dz + p->dz * fmin(1.0, phi / 0.6);
+        break;
+      }
+    }
+  }
+  free(vol);
+  s->nbins = nb;
+  s->x0 = x0;
+  s->dx = p->dx;
+  s->h = h;
+  const double L = x1 - x0;
+  s->fit_x0 = isfinite(p->fit_x0) ? p->fit_x0 : x0 + 0.15 * L;
+  s->fit_x1 = isfinite(p->fit_x1) ? p->fit_x1 : x1 - 0.10 * L;
+  double sx = 0, sh = 0, sxx = 0, sxh = 0;
+  int n = 0;
+  /* centre the abscissae for a well-conditioned fit */
+  const double xm = 0.5 * (s->fit_x0 + s->fit_x1);
+  for (int k = 0; k < nb; k++) {
+    const double xc = x0 + (k + 0.5) * p->dx;
+    if (!isfinite(h[k]) || xc < s->fit_x0 || xc > s->fit_x1) continue;
+    const double xr = xc - xm;
+    sx += xr;
+    sh += h[k];
+    sxx += xr * xr;
+    sxh += xr * h[k];
+    n++;
+  }
+  s->nfit = n;
+  if (isfinite(p->alpha_deg)) {
+    if (n < 1)
+      return SF_ERROR(SF_ENUMERIC, "surface: no free surface found in the fit range x = %g .. %g m", s->fit_x0,
+                      s->fit_x1);
+    s->alpha = p->alpha_deg * SF_CG_PI / 180.0;
+    const double t = tan(s->alpha);
+    /* z0 = h + tan(alpha) x averaged, with x = xr + xm */
+    s->z0 = (sh + t * sx) / n + t * xm;
+    return SF_OK;
+  }
+  const double den = n * sxx - sx * sx;
+  if (n < 3 || !(den > 0))
+    return SF_ERROR(SF_ENUMERIC,
+                    "surface: free surface found in only %d profile bins of the fit range x = %g .. %g m (need 3; is "
+                    "there a heap in this frame?)",
+                    n, s->fit_x0, s->fit_x1);
+  const double slope = (n * sxh - sx * sh) / den;
+  const double hm = (sh - slope * sx) / n; /* height at xm */
+  s->alpha = atan(-slope);
+  s->z0 = hm - slope * xm;
+  return SF_OK;
+}
