@@ -54,6 +54,7 @@ typedef struct sf_analysis_opts {
   double bin_width;            /* width of the 1 - c_i averaging bins (0.02) */
   int linear_all;              /* 0: linear fit on c_inlet = 0.5 inputs only (the paper); 1: all data */
   double tune;                 /* bisquare tuning constant (4.685, 95 % efficiency) */
+  double c_min;                /* a species with c_i <= c_min in a bin is treated as absent there (0) */
 } sf_analysis_opts;
 
 void sf_analysis_opts_default(sf_analysis_opts *o);

@@ -6,8 +6,9 @@
  * columns (extra columns are ignored, missing used ones refused); every later line is one bin.
  * Bins with flowing = 1 and gammadot > gammadot_min become points: c_1, gammadot and the
  * normalised segregation velocities y_i = w_p,i / (d_s gammadot) (the paper's Fig. 3 axes).
- * A species absent from a bin (c_i = 0) has no defined velocity; its NaN is accepted there and
- * the point then only serves the other species. Every error names the file and line.
+ * A species absent from a bin (c_i = 0, or c_i <= c_min on request) has no defined (or no
+ * meaningful) velocity; its NaN is accepted there and the point then only serves the other
+ * species. Every error names the file and line.
  *
  * Data layout: struct of arrays grown together (sf_grow); one sf_analysis_file per input with
  * its metadata and counts; c_inlet groups for plotting.
@@ -32,6 +33,7 @@ void sf_analysis_opts_default(sf_analysis_opts *o) {
   o->bin_width = 0.02;
   o->linear_all = 0;
   o->tune = 4.685;
+  o->c_min = 0.0;
 }
 
 sf_status sf_analysis_data_create(sf_analysis_data **d) {
@@ -395,7 +397,8 @@ sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_an
     else if (o->weights == SF_ANALYSIS_W_COUNT && (!isfinite(v[COL_N1]) || !isfinite(v[COL_N2]))) bad = "n1/n2";
     else if (o->weights == SF_ANALYSIS_W_SAMPLES && !isfinite(v[COL_SAMPLES])) bad = "samples";
     const double c1 = v[COL_C1], c2 = v[COL_C2];
-    const int has1 = !bad && c1 > 1e-12, has2 = !bad && c2 > 1e-12;
+    const double cmin = fmax(o->c_min, 1e-12);
+    const int has1 = !bad && c1 > cmin, has2 = !bad && c2 > cmin;
     if (!bad && has1 && !isfinite(v[COL_WP1])) bad = "wp1";
     if (!bad && has2 && !isfinite(v[COL_WP2])) bad = "wp2";
     if (bad) {

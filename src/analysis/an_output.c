@@ -130,6 +130,8 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   JN("bin_width", o->bin_width);
   fputs(", ", f);
   JN("bisquare_tune", o->tune);
+  fputs(", ", f);
+  JN("c_min", o->c_min);
   fprintf(f, ", \"skip_nan\": %s},\n", o->skip_nan ? "true" : "false");
   fprintf(f, "  \"n_points\": {\"sinking\": %zu, \"rising\": %zu, \"bins\": %zu},\n", n1, n2, d->n);
 
