@@ -24,46 +24,65 @@
 #define SF_BATCH 64
 
 typedef struct sf_cbatch {
-  double dx[SF_BATCH], dy[SF_BATCH], dz[SF_BATCH], r2[SF_BATCH], rsum[SF_BATCH], invm[SF_BATCH];
-  double vx[SF_BATCH], vy[SF_BATCH], vz[SF_BATCH], px[SF_BATCH], py[SF_BATCH], pz[SF_BATCH];
-  double sx[SF_BATCH], sy[SF_BATCH], sz[SF_BATCH], hx[SF_BATCH], hy[SF_BATCH], hz[SF_BATCH];
-  double kfac[SF_BATCH], gfac[SF_BATCH], kt[SF_BATCH], gt[SF_BATCH], mu[SF_BATCH], ikt[SF_BATCH];
+  double dx[SF_BATCH], dy[SF_BATCH], dz[SF_BATCH], r2[SF_BATCH];
+  double hx[SF_BATCH], hy[SF_BATCH], hz[SF_BATCH];
   double fx[SF_BATCH], fy[SF_BATCH], fz[SF_BATCH], qx[SF_BATCH], qy[SF_BATCH], qz[SF_BATCH];
-  int32_t i[SF_BATCH], k[SF_BATCH];
-  uint32_t j[SF_BATCH];
+  int32_t i[SF_BATCH], j[SF_BATCH], k[SF_BATCH], pp[SF_BATCH];
   int n;
 } sf_cbatch;
 
-/* The contact law over a batch: every lane runs sf_contact_eval on its own data. */
-static void batch_eval(sf_cbatch *restrict b, double dt) {
-  const int n = b->n;
+/* Per-species-pair parameters as flat tables (index a * SF_MAX_SPECIES + b), so the batch loop
+ * can gather them like the particle data. */
+typedef struct sf_pairtab {
+  double kfac[SF_MAX_SPECIES * SF_MAX_SPECIES], gfac[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  double kt[SF_MAX_SPECIES * SF_MAX_SPECIES], gt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  double mu[SF_MAX_SPECIES * SF_MAX_SPECIES], ikt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+} sf_pairtab;
 
+/* The contact law over a batch: every lane gathers its pair's kinematics straight from the
+ * particle arrays (vector gathers), runs sf_contact_eval and stores force, torque per unit
+ * radius and spring into the batch. */
+/* kept out of line: inlined into the scatter loop, GCC 12 no longer vectorises it */
+__attribute__((noinline)) static void batch_eval(const sf_sim *restrict sim, const sf_pairtab *restrict pt, sf_cbatch *restrict b) {
+  const sf_particles *p = &sim->p;
+  const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
+  const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
+  const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
+  const double *restrict r = p->r, *restrict invm = p->invm;
+  const double *restrict hist = sim->nbr->hist;
+  const double dt = sim->dt;
+  const int n = b->n;
   for (int c = 0; c < n; c++) {
+    const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = b->pp[c];
+    const double im = invm[i] + invm[j];
+    /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
+    const int ok = im > 0.0;
+    const double ri = r[i], rj = r[j];
     sf_kin kin;
     kin.dx = b->dx[c];
     kin.dy = b->dy[c];
     kin.dz = b->dz[c];
-    kin.vx = b->vx[c];
-    kin.vy = b->vy[c];
-    kin.vz = b->vz[c];
-    kin.px = b->px[c];
-    kin.py = b->py[c];
-    kin.pz = b->pz[c];
-    kin.sx = b->sx[c];
-    kin.sy = b->sy[c];
-    kin.sz = b->sz[c];
-    kin.rsum = b->rsum[c];
-    kin.invm = b->invm[c];
+    kin.vx = vx[i] - vx[j];
+    kin.vy = vy[i] - vy[j];
+    kin.vz = vz[i] - vz[j];
+    kin.px = px[i] - px[j];
+    kin.py = py[i] - py[j];
+    kin.pz = pz[i] - pz[j];
+    kin.sx = ri * wx[i] + rj * wx[j];
+    kin.sy = ri * wy[i] + rj * wy[j];
+    kin.sz = ri * wz[i] + rj * wz[j];
+    kin.rsum = ri + rj;
+    kin.invm = ok ? im : 1.0;
     sf_pairp pp;
-    pp.kfac = b->kfac[c];
-    pp.gfac = b->gfac[c];
-    pp.kt = b->kt[c];
-    pp.gt = b->gt[c];
-    pp.mu = b->mu[c];
-    pp.ikt = b->ikt[c];
+    pp.kfac = ok ? pt->kfac[q] : 0.0;
+    pp.gfac = ok ? pt->gfac[q] : 0.0;
+    pp.kt = pt->kt[q];
+    pp.gt = pt->gt[q];
+    pp.mu = ok ? pt->mu[q] : 0.0;
+    pp.ikt = pt->ikt[q];
     const double rinv = 1.0 / sqrt(b->r2[c]);
     const double rr = b->r2[c] * rinv;
-    double h[3] = {b->hx[c], b->hy[c], b->hz[c]}, f[3], tq[3];
+    double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
     sf_contact_eval(&kin, kin.dx * rinv, kin.dy * rinv, kin.dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
     b->hx[c] = h[0];
     b->hy[c] = h[1];
@@ -77,53 +96,17 @@ static void batch_eval(sf_cbatch *restrict b, double dt) {
   }
 }
 
-/* Gather, evaluate and scatter the batch. */
-static void batch_flush(sf_sim *sim, sf_cbatch *restrict b) {
+/* Evaluate the batch and scatter forces, torques and springs in list order. */
+static void batch_flush(sf_sim *sim, const sf_pairtab *pt, sf_cbatch *restrict b) {
   sf_particles *p = &sim->p;
-  sf_nbr *nb = sim->nbr;
-  const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
-  const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
-  const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
-  const double *restrict r = p->r, *restrict invm = p->invm;
-  const uint8_t *restrict sp = p->species;
+  const double *restrict r = p->r;
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-  double *restrict hist = nb->hist;
+  double *restrict hist = sim->nbr->hist;
   const int m = b->n;
+  batch_eval(sim, pt, b);
   for (int c = 0; c < m; c++) {
-    const int32_t i = b->i[c], k = b->k[c];
-    const uint32_t j = b->j[c];
-    const double im = invm[i] + invm[j];
-    const double ri = r[i], rj = r[j];
-    b->rsum[c] = ri + rj;
-    b->vx[c] = vx[i] - vx[j];
-    b->vy[c] = vy[i] - vy[j];
-    b->vz[c] = vz[i] - vz[j];
-    b->px[c] = px[i] - px[j];
-    b->py[c] = py[i] - py[j];
-    b->pz[c] = pz[i] - pz[j];
-    b->sx[c] = ri * wx[i] + rj * wx[j];
-    b->sy[c] = ri * wy[i] + rj * wy[j];
-    b->sz[c] = ri * wz[i] + rj * wz[j];
-    const double *h = hist + 3 * (size_t)k;
-    b->hx[c] = h[0];
-    b->hy[c] = h[1];
-    b->hz[c] = h[2];
-    const sf_pairp *pp = &sim->pairp[sp[i]][sp[j]];
-    /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
-    const int ok = im > 0.0;
-    b->invm[c] = ok ? im : 1.0;
-    b->kfac[c] = ok ? pp->kfac : 0.0;
-    b->gfac[c] = ok ? pp->gfac : 0.0;
-    b->kt[c] = pp->kt;
-    b->gt[c] = pp->gt;
-    b->mu[c] = ok ? pp->mu : 0.0;
-    b->ikt[c] = pp->ikt;
-  }
-  batch_eval(b, sim->dt);
-  for (int c = 0; c < m; c++) {
-    const int32_t i = b->i[c];
-    const uint32_t j = b->j[c];
+    const int32_t i = b->i[c], j = b->j[c];
     const double ri = r[i], rj = r[j];
     fx[i] += b->fx[c];
     fy[i] += b->fy[c];
@@ -145,7 +128,7 @@ static void batch_flush(sf_sim *sim, sf_cbatch *restrict b) {
   b->n = 0;
 }
 
-static void slab_forces(sf_sim *sim, int s) {
+static void slab_forces(sf_sim *sim, const sf_pairtab *pt, int s) {
   sf_particles *p = &sim->p;
   sf_nbr *nb = sim->nbr;
   const double dt = sim->dt;
@@ -166,8 +149,10 @@ static void slab_forces(sf_sim *sim, int s) {
   b->n = 0;
 
   const int32_t i0 = nb->slab_start[s], i1 = nb->slab_start[s + 1];
+  const uint8_t *restrict sp = p->species;
   for (int32_t i = i0; i < i1; i++) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = r[i];
+    const int32_t spi = SF_MAX_SPECIES * sp[i];
     for (int32_t k = off[i]; k < off[i + 1]; k++) {
       const uint32_t e = jl[k];
       const uint32_t j = e & SF_NBR_INDEX_MASK;
@@ -183,18 +168,19 @@ static void slab_forces(sf_sim *sim, int s) {
       tflag[k] = (uint8_t)touch;
       const int c = b->n;
       b->i[c] = i;
-      b->j[c] = j;
+      b->j[c] = (int32_t)j;
       b->k[c] = k;
+      b->pp[c] = spi + sp[j];
       b->dx[c] = dx;
       b->dy[c] = dy;
       b->dz[c] = dz;
       b->r2[c] = r2;
       b->n = c + touch;
       ncontact += touch;
-      if (b->n == SF_BATCH) batch_flush(sim, b);
+      if (b->n == SF_BATCH) batch_flush(sim, pt, b);
     }
   }
-  if (b->n > 0) batch_flush(sim, b);
+  if (b->n > 0) batch_flush(sim, pt, b);
   nb->slab_contacts[s] = ncontact;
 
   /* walls: candidates of this slab's particles, in particle order */
@@ -246,9 +232,21 @@ static void slab_forces(sf_sim *sim, int s) {
 void sf_forces_compute(sf_sim *sim) {
   sf_nbr *nb = sim->nbr;
   const int nslab = nb->nslab;
+  sf_pairtab pt;
+  for (int a = 0; a < SF_MAX_SPECIES; a++)
+    for (int c = 0; c < SF_MAX_SPECIES; c++) {
+      const sf_pairp *q = &sim->pairp[a][c];
+      const int k = a * SF_MAX_SPECIES + c;
+      pt.kfac[k] = q->kfac;
+      pt.gfac[k] = q->gfac;
+      pt.kt[k] = q->kt;
+      pt.gt[k] = q->gt;
+      pt.mu[k] = q->mu;
+      pt.ikt[k] = q->ikt;
+    }
   for (int phase = 0; phase < 3; phase++) {
 #pragma omp parallel for schedule(dynamic, 1) if (sim->p.n >= SF_PAR_MIN)
-    for (int s = phase; s < nslab; s += 3) slab_forces(sim, s);
+    for (int s = phase; s < nslab; s += 3) slab_forces(sim, &pt, s);
   }
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;
