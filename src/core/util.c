@@ -95,7 +95,10 @@ sf_status sf_afile_open(sf_afile *af, const char *path, const char *mode) {
     memset(af, 0, sizeof *af);
     return SF_ERROR(SF_ENOMEM, "out of memory");
   }
-  snprintf(af->tmp, n, "%s.tmp.%ld", path, (long)getpid());
+  /* unique per open: two files for the same path may be in flight (a log being written and
+   * a published copy of it) */
+  static _Atomic unsigned long seq = 0;
+  snprintf(af->tmp, n, "%s.tmp.%ld.%lu", path, (long)getpid(), ++seq);
   af->fp = fopen(af->tmp, mode);
   if (!af->fp) {
     int err = errno;
