@@ -91,9 +91,9 @@ same=1
 for f in "$tmp"/b/dump.*.lammpstrj; do cmp -s "$f" "$tmp/d/$(basename "$f")" || same=0; done
 check "SIGINT + resume: every dump bitwise identical to the uninterrupted run" test $same -eq 1
 
-# 3b. checkpoints at every chance (checkpoint_every = 0) publish the thermo log each time: the
+# 3b. checkpoints at every chance (checkpoint_every = 1e-9 s) publish the thermo log each time: the
 # published log must stay a clean copy and the run must still match the uninterrupted one
-mkcfg f "checkpoint_every = 0"
+mkcfg f "checkpoint_every = 1e-9"
 "$bin" run "$tmp/f.ini" --quiet --steps 10000 > /dev/null 2>&1
 check "frequent checkpoints: thermo log is clean CSV" \
   awk -F, 'NR == 1 && $1 != "step" {bad=1} NR > 1 && $1 !~ /^[0-9]+$/ {bad=1} END {exit bad || NR < 3}' "$tmp/f/thermo.csv"
