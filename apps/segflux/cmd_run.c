@@ -234,13 +234,21 @@ int sf_cmd_run(int argc, char **argv) {
     if (surf && sim->step % surf_every == 0) {
       const int was_steady = surf->steady;
       if (sf_surface_sample(surf, sim) != SF_OK) goto fail;
-      /* the surface under the feed: highest heap height in and just after the zone */
-      double zs = -INFINITY;
-      for (int k = 0; k <= surf->kmin && k < surf->nbins; k++) {
-        const double h = surf->h[(surf->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW][k];
-        if (isfinite(h) && h > zs) zs = h;
+      /* the surface under the feed zone, bin by bin (the base where no heap is yet) */
+      {
+        sf_feed *f = sim->feed;
+        const int last = (surf->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW;
+        const int k0 = (int)floor(f->x0 / surf->dx), k1 = (int)ceil(f->x1 / surf->dx);
+        f->zs_n = 0;
+        f->zs_x0 = k0 * surf->dx;
+        f->zs_dx = surf->dx;
+        for (int k = k0; k < k1 && k < surf->nbins && f->zs_n < SF_FEED_MAXBINS; k++) {
+          const double xc = (k + 0.5) * surf->dx;
+          const double h = surf->h[last][k];
+          f->zs[f->zs_n++] = isfinite(h) ? fmax(h, base_height(&rc, xc)) : base_height(&rc, xc);
+        }
+        f->z_surface = base_height(&rc, f->x1);
       }
-      sim->feed->z_surface = isfinite(zs) ? fmax(zs, base_height(&rc, sim->feed->x1)) : base_height(&rc, sim->feed->x1);
       if (surf->steady && !was_steady) {
         if (!quiet) {
           if (tty) printf("\n");

@@ -11,6 +11,9 @@ typedef struct sf_command {
 
 int sf_cmd_run(int argc, char **argv);
 int sf_cmd_continuum(int argc, char **argv);
+int sf_cmd_cg(int argc, char **argv);
+int sf_cmd_fit(int argc, char **argv);
+int sf_cmd_sl(int argc, char **argv);
 
 /* Print the library's last error as "segflux: error: ..." and return exit status 1 (2 for
  * usage errors). */

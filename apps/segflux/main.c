@@ -11,6 +11,9 @@
 static const sf_command commands[] = {
     {"run", "run a DEM simulation from an INI configuration", sf_cmd_run},
     {"continuum", "continuum advection-diffusion-segregation model of the bounded heap", sf_cmd_continuum},
+    {"cg", "coarse-grain dump files: concentration, velocities, shear rate, segregation velocity", sf_cmd_cg},
+    {"fit", "segregation-velocity fits (linear, robust quadratic), fluxes, c_s,peak; --aggregate over R", sf_cmd_fit},
+    {"sl", "Savage-Lun kinetic-sieving model: evaluate on a (c_s, R) grid, or --fit to CG tables", sf_cmd_sl},
 };
 static const int ncommands = (int)(sizeof commands / sizeof commands[0]);
 

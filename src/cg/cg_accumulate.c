@@ -261,7 +261,7 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
     alpha = p->alpha_deg * SF_CG_PI / 180.0;
     z0 = p->surface_z0;
   } else {
-    sf_cg_surface_params sp = {cg->surf_dx, cg->surf_dz, cg->surf_phi_min, NAN, NAN, p->fit_x0, p->fit_x1, p->alpha_deg};
+    sf_cg_surface_params sp = {cg->surf_dx, cg->surf_dz, cg->dl, cg->surf_phi_min, NAN, NAN, p->fit_x0, p->fit_x1, p->alpha_deg};
     sf_cg_surface s;
     const sf_status st = sf_cg_surface_find(f, &sp, &s);
     sf_cg_surface_free(&s);

@@ -14,7 +14,9 @@
  * Shear rate (the paper's eq. for gammadot): backward difference of the averaged u between
  * the bin and the one below, over the bin height. Flowing layer: u > flow_frac * u_s, with u_s
  * the averaged u of the column's bin just below the surface (zeta in [-dz, 0]) (Fan et al.
- * 2013: the flowing layer ends where u falls to 0.1 u_s). */
+ * 2013: the flowing layer ends where u falls to 0.1 u_s), and gammadot defined (not the
+ * bottom row, nor a bin above an empty one), since flowing bins are where w_p / (d_s
+ * gammadot) is formed. */
 #include <math.h>
 
 #include "cg_internal.h"
@@ -65,7 +67,9 @@ sf_status sf_cg_bin_get(const sf_cg *cg, int k, int m, sf_cg_bin *b) {
   /* surface bin: the one whose top is zeta = 0 */
   const int ms = (int)lround(-g->zeta0 / g->dz) - 1;
   const double us = (ms >= 0 && ms < g->nz) ? sf_cg_umix(cg, k, ms) : NAN;
-  b->flowing = b->samples > 0 && isfinite(b->umix) && isfinite(us) && us > 0 && b->umix > cg->flow_frac * us;
+  /* flowing bins are where w_p / (d_s gammadot) is formed, so gammadot must be defined */
+  b->flowing = b->samples > 0 && isfinite(b->umix) && isfinite(us) && us > 0 && b->umix > cg->flow_frac * us &&
+               isfinite(b->gammadot);
   return SF_OK;
 }
 

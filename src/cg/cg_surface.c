@@ -1,12 +1,19 @@
 /* Free surface of one frame and its fitted line (the coordinate system of the paper's Fig. 1,
  * rotated by the angle of repose alpha).
  *
- * Profile h(x): as the DEM's surface tracker (src/dem/surface.c), but on a frame. The x-range
- * is cut into bins of width dx (full span in y) and slices of thickness dz in z; each
- * particle's volume goes to the slice holding its centre. Scanning a bin from the top, the
- * surface lies in the highest slice whose solid fraction and that of the slice below are
- * both at least phi_min (so the dilute feed stream and single bouncing particles do not
- * count); within that slice h is interpolated linearly in its solid fraction up to 0.6.
+ * Profile h(x): the solid-fraction criterion of the DEM's surface tracker (src/dem/surface.c),
+ * made robust on frames. The x-range is cut into bins of width dx (full span in y) and slices
+ * of thickness dz in z; a particle belongs to the bin of its centre and its volume is spread
+ * exactly over the slices it overlaps (spherical slab volumes). The solid fraction is then
+ * smoothed over a window `smooth` thick (one large diameter): slices thinner than a particle
+ * layer would otherwise alternate dense and sparse wherever the packing is layered (near the
+ * walls and the base, or on a lattice). Scanning a bin from the top, the surface is in the
+ * highest slice whose smoothed solid fraction, and that one window lower, are both at least
+ * phi_min (so the dilute feed stream and single bouncing particles do not count); h is where
+ * the smoothed solid fraction crosses phi_min, interpolated linearly between slice centres.
+ * A sharp surface at height H over a bulk fraction phi_b is thereby found at
+ * H + smooth (1/2 - phi_min/phi_b) (= H for phi_b = 0.6): a constant offset, which moves z0
+ * but not alpha.
  *
  * Line: least squares h = z0 - tan(alpha) x over the bins whose centres lie in the fit range
  * (by default 15 % to 90 % of the x-extent, which leaves out the feed zone at the left end
@@ -82,23 +89,50 @@ sf_status sf_cg_surface_find(const sf_frame *f, const sf_cg_surface_params *p, s
   }
   const double idx = 1.0 / p->dx, idz = 1.0 / p->dz;
   for (size_t i = 0; i < f->n; i++) {
-    const double fk = floor((f->x[i] - x0) * idx), fz = floor((f->z[i] - z0) * idz);
-    if (!(fk >= 0 && fk < nb && fz >= 0 && fz < nz)) continue;
-    const double r = f->r[i];
-    vol[(size_t)fk * (size_t)nz + (size_t)fz] += 4.0 / 3.0 * SF_CG_PI * r * r * r;
-  }
-  const double vslice = p->dx * (y1 - y0) * p->dz;
-  for (int k = 0; k < nb; k++) {
-    const double *col = vol + (size_t)k * (size_t)nz;
-    h[k] = NAN;
-    for (int iz = nz - 1; iz >= 1; iz--) {
-      const double phi = col[iz] / vslice, below = col[iz - 1] / vslice;
-      if (phi >= p->phi_min && below >= p->phi_min) {
-        h[k] = z0 + iz * p->dz + p->dz * fmin(1.0, phi / 0.6);
-        break;
-      }
+    const double fk = floor((f->x[i] - x0) * idx);
+    if (!(fk >= 0 && fk < nb)) continue;
+    const double r = f->r[i], zc = f->z[i];
+    double *col = vol + (size_t)fk * (size_t)nz;
+    /* exact volume in each slice it overlaps: pi [r^2 t - t^3/3] between the slice faces,
+     * t measured from the centre */
+    const double fz0 = fmax(0.0, floor((zc - r - z0) * idz)), fz1 = fmin(nz - 1.0, floor((zc + r - z0) * idz));
+    for (double fz = fz0; fz <= fz1; fz += 1.0) {
+      const double ta = fmax(-r, z0 + fz * p->dz - zc), tb = fmin(r, z0 + (fz + 1.0) * p->dz - zc);
+      if (tb > ta) col[(size_t)fz] += SF_CG_PI * (r * r * (tb - ta) - (tb * tb * tb - ta * ta * ta) / 3.0);
     }
   }
+  /* solid fraction smoothed over a window of nw slices (one particle diameter), so that the
+   * layering of ordered packings (near walls, on a lattice) averages out */
+  const int nw = p->smooth > p->dz ? (int)lround(p->smooth / p->dz) : 1;
+  const double inv = 1.0 / (p->dx * (y1 - y0) * p->dz * nw);
+  double *ps = malloc((size_t)nz * sizeof(double));
+  if (!ps) {
+    free(vol);
+    free(h);
+    return SF_ERROR(SF_ENOMEM, "out of memory (surface profile)");
+  }
+  const int lo_off = (nw - 1) / 2, hi_off = nw / 2;
+  for (int k = 0; k < nb; k++) {
+    const double *col = vol + (size_t)k * (size_t)nz;
+    double run = 0;
+    for (int j = 0; j < hi_off && j < nz; j++) run += col[j];
+    for (int iz = 0; iz < nz; iz++) {
+      if (iz + hi_off < nz) run += col[iz + hi_off];
+      if (iz - lo_off - 1 >= 0) run -= col[iz - lo_off - 1];
+      ps[iz] = run * inv;
+    }
+    h[k] = NAN;
+    for (int iz = nz - 1; iz >= nw; iz--) {
+      if (!(ps[iz] >= p->phi_min && ps[iz - nw] >= p->phi_min)) continue;
+      /* the crossing of phi_min between this slice's centre and the next one up */
+      const double above = iz + 1 < nz ? ps[iz + 1] : 0.0;
+      double frac = 1.0;
+      if (above < p->phi_min) frac = (ps[iz] - p->phi_min) / (ps[iz] - above);
+      h[k] = z0 + (iz + 0.5 + fmin(1.0, fmax(0.0, frac))) * p->dz;
+      break;
+    }
+  }
+  free(ps);
   free(vol);
   s->nbins = nb;
   s->x0 = x0;

@@ -10,7 +10,8 @@
  * Diameters are uniform in [(1 - spread) d, (1 + spread) d] (GSL mt19937).
  *
  * Placement: random points in the feed zone (x0..x1 along x, the full gap along y, a band of
- * height `band` starting `drop` above the surface under the feed), accepted only when no
+ * height `band` starting `drop` above the heap surface right below the point, as last measured
+ * by the surface tracker), accepted only when no
  * particle and no wall lies within the neighbour skin of the new sphere (sf_nbr_is_free).
  * With that clearance the particle cannot touch anything before the next neighbour rebuild,
  * so it joins the lists at the next rebuild without forcing one. A blocked attempt is
@@ -61,6 +62,17 @@ static void draw_next(const sf_sim *sim, sf_feed *f) {
   f->next_d = sp->diameter * (1.0 + sp->spread * (2.0 * u - 1.0));
 }
 
+/* Surface height right below x: the tracker's bin when known, else the fallback. */
+static double feed_floor(const sf_feed *f, double x) {
+  if (f->zs_n > 0) {
+    int k = (int)floor((x - f->zs_x0) / f->zs_dx);
+    if (k < 0) k = 0;
+    if (k >= f->zs_n) k = f->zs_n - 1;
+    if (isfinite(f->zs[k])) return f->zs[k];
+  }
+  return f->z_surface;
+}
+
 sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
   if (f->next_sp < 0) draw_next(sim, f);
   const double target = sf_feed_target(f, t_next);
@@ -70,11 +82,13 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
     const double r = 0.5 * f->next_d;
     const double xa = f->x0 + r + clearance, xb = f->x1 - r - clearance;
     const double ya = f->y0 + r + clearance, yb = f->y1 - r - clearance;
-    const double za = f->z_surface + f->drop + r, zb = za + f->band;
     if (!(xb > xa) || !(yb > ya))
       return SF_ERROR(SF_EINVAL, "feed zone too small for a particle of diameter %g m", f->next_d);
-    double x[3] = {xa + (xb - xa) * gsl_rng_uniform(f->rng), ya + (yb - ya) * gsl_rng_uniform(f->rng),
-                   za + (zb - za) * gsl_rng_uniform(f->rng)};
+    double x[3];
+    x[0] = xa + (xb - xa) * gsl_rng_uniform(f->rng);
+    x[1] = ya + (yb - ya) * gsl_rng_uniform(f->rng);
+    const double za = feed_floor(f, x[0]) + f->drop + r;
+    x[2] = za + f->band * gsl_rng_uniform(f->rng);
     tries++;
     if (x[2] + r > sim->hi[2]) return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
     if (!sf_nbr_is_free(sim, x, r, clearance)) {

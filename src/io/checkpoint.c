@@ -25,7 +25,7 @@
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 2u
+#define CK_VERSION 3u
 
 typedef struct ckw {
   FILE *fp;
@@ -167,6 +167,11 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
     wr_blk(&w, fd, sizeof fd);
     wr_blk(&w, fi, sizeof fi);
     wr_blk(&w, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
+    const double zsg[2] = {f->zs_x0, f->zs_dx};
+    const int64_t zsn = f->zs_n;
+    wr_blk(&w, &zsn, sizeof zsn);
+    wr_blk(&w, zsg, sizeof zsg);
+    wr_blk(&w, f->zs, sizeof f->zs);
   }
   /* surface tracker */
   wr_u64(&w, surf ? 1 : 0);
@@ -364,7 +369,15 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, vo
       rd_blk(&r, fd, sizeof fd);
       rd_blk(&r, fi, sizeof fi);
       rd_blk(&r, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
-      if (r.bad || fi[4] < -1 || fi[4] > 1) goto bad;
+      double zsg[2];
+      int64_t zsn = 0;
+      rd_blk(&r, &zsn, sizeof zsn);
+      rd_blk(&r, zsg, sizeof zsg);
+      rd_blk(&r, f->zs, sizeof f->zs);
+      if (r.bad || fi[4] < -1 || fi[4] > 1 || zsn < 0 || zsn > SF_FEED_MAXBINS) goto bad;
+      f->zs_n = (int)zsn;
+      f->zs_x0 = zsg[0];
+      f->zs_dx = zsg[1];
       f->vol_fed = fd[0];
       f->vol_sp[0] = fd[1];
       f->vol_sp[1] = fd[2];
