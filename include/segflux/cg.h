@@ -145,6 +145,8 @@ double sf_cg_ball_box(double r, double ax0, double ax1, double ay0, double ay1, 
  * h = z0 - tan(alpha) x over the fit range. */
 typedef struct sf_cg_surface_params {
   double dx, dz;        /* profile bin width and slice thickness, m (> 0) */
+  double smooth;        /* thickness of the window the solid fraction is averaged over, m
+                           (one large diameter; <= dz: none) */
   double phi_min;       /* solid fraction that counts as heap, (0, 1) */
   double y0, y1;        /* spanwise extent for the solid fraction (NAN: box, else particles) */
   double fit_x0, fit_x1; /* fit range (NAN: 15 % to 90 % of the extent) */

@@ -13,6 +13,7 @@
 /* Feed: particles created above the heap's left end without overlaps, so that the fed volume
  * tracks q T t within one particle and the fed volume of species[0] tracks c_inlet times the
  * fed volume within one particle of the largest species. */
+#define SF_FEED_MAXBINS 256
 typedef struct sf_feed {
   double q;        /* 2D volume flow rate q = mdot / (rho T), m^2/s */
   double T;        /* spanwise gap, m */
@@ -24,7 +25,12 @@ typedef struct sf_feed {
   double vin;      /* downward inlet speed, m/s */
   double t0;       /* time the feed started, s */
   int species[2];  /* species[0] is the one c_inlet refers to */
-  double z_surface; /* surface height under the feed (updated by the surface tracker), m */
+  double z_surface; /* surface height under the feed where no profile is known, m */
+  /* surface height under the zone, in bins [zs_x0 + k zs_dx, ...) (from the surface tracker):
+   * each particle starts `drop` above the surface right below it */
+  int zs_n;
+  double zs_x0, zs_dx;
+  double zs[SF_FEED_MAXBINS];
   /* bookkeeping (checkpointed) */
   double vol_fed, vol_sp[2];
   int64_t n_fed, n_sp[2], blocked;

@@ -175,23 +175,25 @@ static void bin_chunk(const sf_cg_grid *g, const sf_frame *f, size_t i0, size_t 
   const double idx = 1.0 / g->dx, idz = 1.0 / g->dz;
   const int nx = g->nx, nz = g->nz;
   const double ztop = g->zeta0 + nz * g->dz, xend = g->xi0 + nx * g->dx;
-  memset(st, 0, sizeof *st);
+  /* statistics in locals: neighbouring chunks' stats share cache lines */
+  sf_cg_chunk_stats loc;
+  memset(&loc, 0, sizeof loc);
   for (size_t i = i0; i < i1; i++) {
     const int sp = S[i];
     if (sp > 1) {
-      st->ignored++;
+      loc.ignored++;
       continue;
     }
     const double r = R[i];
-    st->dsum[sp] += 2.0 * r;
-    st->count[sp]++;
+    loc.dsum[sp] += 2.0 * r;
+    loc.count[sp]++;
     const double vp = 4.0 / 3.0 * SF_CG_PI * r * r * r;
     if (f->mass) {
-      st->rhosum[sp] += f->mass[i] / vp;
-      st->rhocount[sp]++;
+      loc.rhosum[sp] += f->mass[i] / vp;
+      loc.rhocount[sp]++;
     } else if (f->density) {
-      st->rhosum[sp] += f->density[i];
-      st->rhocount[sp]++;
+      loc.rhosum[sp] += f->density[i];
+      loc.rhocount[sp]++;
     }
     const double dz0 = Z[i] - z0;
     const double xi = X[i] * ca - dz0 * sa, ze = X[i] * sa + dz0 * ca;
@@ -231,6 +233,7 @@ static void bin_chunk(const sf_cg_grid *g, const sf_frame *f, size_t i0, size_t 
       }
     }
   }
+  *st = loc;
 }
 
 sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {

@@ -404,7 +404,7 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   /* the fast feed stream would trigger list rebuilds every few steps with the usual
    * 0.2 d_s skin; 0.4 d_s halves the rebuilds for a few more list entries ([run] skin) */
   sim->skin = 0.4 * fmin(s0.diameter, s1.diameter);
-  double W = 200 * dref, T = 6 * dref, slope = 20.0;
+  double W = 200 * dref, T = 6 * dref, slope = 25.0;
   SF_CHECK(get_len(c, sec, "w", dref, 0, &W));
   SF_CHECK(get_len(c, sec, "t", dref, 0, &T));
   SF_CHECK(get_num(c, sec, "slope", R_NONNEG, &slope));
