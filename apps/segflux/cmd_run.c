@@ -215,6 +215,7 @@ int sf_cmd_run(int argc, char **argv) {
   int64_t s_last = sim->step;
   const int64_t s_session = sim->step;
   int printed_header = 0;
+  double particle_steps = 0.0;
   while (sim->step < end && !stop_requested) {
     int64_t next = end;
     const int64_t ev[5] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every, rc.vtk_every};
@@ -226,7 +227,11 @@ int sf_cmd_run(int argc, char **argv) {
     /* keep progress and signals responsive: at most ~0.25 s of work per call */
     const int64_t chunk = (int64_t)fmax(1.0, 2.5e6 / fmax(1.0, (double)sim->p.n));
     if (next - sim->step > chunk) next = sim->step + chunk;
+    const double n_before = (double)sim->p.n;
+    const int64_t s_before = sim->step;
     if (sf_sim_run(sim, next - sim->step) != SF_OK) goto fail;
+    /* particle-steps actually done (the number of particles changes with a feed) */
+    particle_steps += 0.5 * (n_before + (double)sim->p.n) * (double)(sim->step - s_before);
     if (rc.health_every > 0 && sim->step % rc.health_every == 0 && sf_sim_health(sim, rc.max_overlap) != SF_OK) {
       sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
       goto fail;
@@ -317,7 +322,7 @@ int sf_cmd_run(int argc, char **argv) {
   if (!quiet && tty) printf("\n");
   {
     const double wall = sf_time_now() - t_start;
-    const double ptps = wall > 0 ? (double)sim->p.n * (double)(sim->step - s_session) / wall : 0.0;
+    const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
       if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
     }
@@ -325,8 +330,9 @@ int sf_cmd_run(int argc, char **argv) {
       fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
               (long long)sim->step, sim->time, ckpath);
     if (!quiet) {
-      printf("segflux run: %lld steps in %.3f s, %.4g PTPS (force %.2f s, integrate %.2f s, rebuild %.2f s, %lld rebuilds)\n",
-             (long long)(sim->step - s_session), wall, ptps, sim->timers.force, sim->timers.integrate,
+      printf("segflux run: %lld steps in %.3f s, %.4g PTPS over %.4g particle-steps (force %.2f s, integrate %.2f s, "
+             "rebuild %.2f s, %lld rebuilds)\n",
+             (long long)(sim->step - s_session), wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate,
              sim->timers.rebuild, (long long)sim->nrebuild);
       printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
              sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,

@@ -1,5 +1,6 @@
 /* segflux command-line entry point: dispatches to the subcommands listed below. This is the
  * only code in segflux that prints final errors and calls exit. */
+#include <malloc.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,6 +35,11 @@ static void usage(FILE *out) {
 }
 
 int main(int argc, char **argv) {
+  /* Large arrays (particle blocks, lists, the springs' compact table rebuilt every few steps)
+   * always come from mmap and go back to the system when freed: glibc's adaptive threshold
+   * would otherwise move them to the heap after the first free and fragment it, inflating the
+   * peak memory by tens of bytes per particle. */
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
   if (argc < 2) {
     usage(stderr);
     return 2;

@@ -46,7 +46,8 @@ struct sf_nbr {
   int search[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* species a lists pairs with b from its side */
   sf_sgrid sg[SF_MAX_SPECIES];
   int32_t *sidx;
-  float *spos;    /* 4 floats per particle, in sidx order */
+  float *spos;    /* 4 floats per particle, in sidx order, during a build only */
+  int spos_owned; /* 0 when spos borrows the (dead) spring array */
   double fmargin; /* cutoff margin covering the float rounding of spos */
   size_t sidxcap;
   int nst[SF_MAX_SPECIES][SF_MAX_SPECIES];

@@ -827,6 +827,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       goto done;
     }
     rc->dump_every = de >= 0 ? (int64_t)de : 0;
+    if (is_heap && de < 0 && di < 0) di = 0.05; /* the paper's output interval */
     if (di > 0) {
       double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
       rc->dump_every = (int64_t)llround(di / dt);

@@ -158,7 +158,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->ww);
   sf_free(nb->wh);
   sf_free(nb->sidx);
-  sf_free(nb->spos);
+  if (nb->spos_owned) sf_free(nb->spos);
   for (size_t c = 0; c < nb->nchunkcap; c++) free(nb->chunks[c].j);
   free(nb->chunks);
   for (int a = 0; a < SF_MAX_SPECIES; a++) sf_free(nb->sg[a].start);
@@ -168,7 +168,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
 
 size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
-  size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 20;
+  size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
   b += nb->entcap * (4 + 24 + 1) + nb->wcap * (4 + 1 + 24);
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
@@ -533,10 +533,8 @@ sf_status sf_nbr_build(sf_sim *sim) {
     if ((st = grow_raw((void **)&nb->key, &nb->pcap, nold, sizeof(uint32_t))) != SF_OK) goto done;
     if (nb->pcap != oldcap || !nb->perm) {
       sf_free(nb->perm);
-      sf_free(nb->scratch);
       nb->perm = sf_calloc(nb->pcap, sizeof(int32_t));
-      nb->scratch = sf_calloc(nb->pcap, 8);
-      if (!nb->perm || !nb->scratch) {
+      if (!nb->perm) {
         nb->pcap = 0;
         st = SF_ERROR(SF_ENOMEM, "out of memory (sort arrays)");
         goto done;
@@ -583,7 +581,15 @@ sf_status sf_nbr_build(sf_sim *sim) {
     if (nlost > 0)
       sf_log(SF_LOG_WARN, "step %lld: %zu particle(s) left the box and were removed (%lld in all)",
              (long long)sim->step, nlost, (long long)sim->nlost);
+    /* the permutation scratch lives only for this (keeps the build's peak memory down) */
+    nb->scratch = sf_calloc(nnew > 0 ? nnew : 1, 8);
+    if (!nb->scratch) {
+      st = SF_ERROR(SF_ENOMEM, "out of memory (sort scratch)");
+      goto done;
+    }
     permute_particles(p, nb->perm, nnew, nb->scratch);
+    sf_free(nb->scratch);
+    nb->scratch = NULL;
     p->n = nnew;
   }
   const size_t n = p->n;
@@ -598,9 +604,16 @@ sf_status sf_nbr_build(sf_sim *sim) {
   {
     const size_t oldcap = nb->sidxcap;
     if ((st = grow_raw((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t))) != SF_OK) goto done;
-    if (nb->sidxcap != oldcap || !nb->spos) {
-      sf_free(nb->spos);
-      nb->spos = sf_calloc(4 * nb->sidxcap, sizeof(float));
+    (void)oldcap;
+    /* The packed positions are needed only while the lists are built. The old springs were
+     * copied into the compact table, so the old spring array is dead until the new springs
+     * are written after the listing: the packed positions borrow it when it is large enough. */
+    if (nb->hist && 3 * nb->entcap * sizeof(double) >= 4 * (n + 1) * sizeof(float)) {
+      nb->spos = (float *)nb->hist;
+      nb->spos_owned = 0;
+    } else {
+      nb->spos = sf_calloc(4 * (n + 1), sizeof(float));
+      nb->spos_owned = 1;
       if (!nb->spos) {
         st = SF_ERROR(SF_ENOMEM, "out of memory (cell lists)");
         goto done;
@@ -714,7 +727,7 @@ sf_status sf_nbr_build(sf_sim *sim) {
             used += (size_t)m;
             break;
           }
-          size_t nc = (c->cap + (size_t)m) * 3 / 2 + 1024;
+          size_t nc = (c->cap + (size_t)m) * 5 / 4 + 1024;
           uint32_t *q = realloc(c->j, nc * sizeof(uint32_t));
           if (!q) {
             failed = 1;
@@ -730,10 +743,15 @@ sf_status sf_nbr_build(sf_sim *sim) {
       st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list chunks)");
       goto done;
     }
+    /* the packed positions are dead from here (they may alias the spring array) */
+    if (nb->spos_owned) sf_free(nb->spos);
+    nb->spos = NULL;
+    nb->spos_owned = 0;
+    for (int b = 0; b < ns; b++) nb->sg[b].pos = NULL;
     for (size_t i = 0; i < n; i++) off[i + 1] += off[i];
     const size_t nent = (size_t)off[n];
     if (nent > nb->entcap) {
-      size_t cap = nent + nent / 8 + 256;
+      size_t cap = nent + nent / 32 + 256;
       sf_free(nb->jl);
       sf_free(nb->hist);
       sf_free(nb->tflag);
