@@ -596,7 +596,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   memset(rc, 0, sizeof *rc);
   snprintf(rc->path, sizeof rc->path, "%s", path);
   rc->health_every = 1000;
-  rc->max_overlap = 0.3;
+  rc->max_overlap = 0.1;
   rc->seed = 1;
   strcpy(rc->outdir, "out");
   strcpy(rc->dump_pattern, "dump.*.lammpstrj");
@@ -783,7 +783,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       st = cfg_err(cp, "run", "steps", "required key is missing (give steps or time)");
       goto done;
     }
-    double thr = 0, seed = 1, he = 1000, mo = 0.3;
+    double thr = 0, seed = 1, he = 1000, mo = 0.1;
     TRY(get_num(cp, "run", "threads", R_INT_NONNEG, &thr));
     TRY(get_num(cp, "run", "seed", R_INT_NONNEG, &seed));
     TRY(get_num(cp, "run", "health_every", R_INT_POS, &he));

@@ -35,6 +35,9 @@ c_inlet = 0.3
 t_end = 0.25
 seed = 3
 
+[run]
+max_overlap = 0.3
+
 [output]
 dir = $tmp/$1
 dump_every = 2000
