@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "segflux/cg.h"
 #include "segflux/checkpoint.h"
 #include "segflux/dem.h"
 #include "segflux/heap.h"
@@ -91,6 +92,40 @@ static sf_status write_vtk(const sf_sim *sim, const sf_run_config *rc, sf_pvd *p
   return sf_pvd_write(pvd, pvdpath);
 }
 
+/* In-situ coarse-graining: the current particles as a frame (nothing copied). */
+static sf_status cg_add(sf_cg *cg, const sf_sim *sim) {
+  sf_frame f;
+  sf_frame_init(&f);
+  f.n = sim->p.n;
+  f.time = sim->time;
+  f.step = sim->step;
+  f.x = sim->p.x;
+  f.y = sim->p.y;
+  f.z = sim->p.z;
+  f.vx = sim->p.vx;
+  f.vy = sim->p.vy;
+  f.vz = sim->p.vz;
+  f.r = sim->p.r;
+  f.species = sim->p.species;
+  f.id = sim->p.id;
+  f.mass = sim->p.m;
+  for (int d = 0; d < 3; d++) {
+    f.lo[d] = sim->lo[d];
+    f.hi[d] = sim->hi[d];
+  }
+  return sf_cg_add_frame(cg, &f);
+}
+
+static sf_status cg_write(const sf_cg *cg, const sf_run_config *rc) {
+  char dir[2 * SF_PATH_LEN], path[3 * SF_PATH_LEN];
+  snprintf(dir, sizeof dir, "%s/cg", rc->outdir);
+  SF_CHECK(sf_mkdir_p(dir));
+  snprintf(path, sizeof path, "%s/cg.csv", dir);
+  SF_CHECK(sf_cg_write_csv(cg, path));
+  snprintf(path, sizeof path, "%s/cg.vtk", dir);
+  return sf_cg_write_vtk(cg, path);
+}
+
 static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
 
 int sf_cmd_run(int argc, char **argv) {
@@ -127,6 +162,8 @@ int sf_cmd_run(int argc, char **argv) {
   sf_sim *sim = NULL;
   sf_surface *surf = NULL;
   sf_pvd *pvd = NULL;
+  sf_cg *cg = NULL;
+  int64_t cg_frames = 0;
   sf_run_config rc;
   run_state rs = {0, 0.0};
   FILE *th = NULL;
@@ -150,6 +187,19 @@ int sf_cmd_run(int argc, char **argv) {
     surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
   }
   if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
+  if (rc.cg_every > 0) {
+    sf_cg_params par;
+    sf_cg_params_default(&par);
+    par.d1 = sim->species[0].diameter;
+    par.d2 = sim->nspecies > 1 ? sim->species[1].diameter : sim->species[0].diameter;
+    par.rho1 = sim->species[0].density;
+    par.rho2 = sim->nspecies > 1 ? sim->species[1].density : sim->species[0].density;
+    if (sim->feed) {
+      par.q = sim->feed->q;
+      par.c_inlet = sim->feed->c_inlet;
+    }
+    if (sf_cg_create(&cg, &par) != SF_OK) goto fail;
+  }
   if (rc.vtk_every > 0) {
     char vdir[2 * SF_PATH_LEN], pvdpath[2 * SF_PATH_LEN];
     snprintf(vdir, sizeof vdir, "%s/vtk", rc.outdir);
@@ -159,6 +209,11 @@ int sf_cmd_run(int argc, char **argv) {
   if (resume) {
     if (sf_sim_setup_params(sim) != SF_OK) goto fail;
     if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    if (cg)
+      sf_log(SF_LOG_WARN,
+             "in-situ coarse-graining restarts at this resume (step %lld): for the average over the whole run "
+             "use 'segflux cg' on the dumps",
+             (long long)sim->step);
     if (pvd) {
       char pvdpath[2 * SF_PATH_LEN];
       snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
@@ -218,8 +273,8 @@ int sf_cmd_run(int argc, char **argv) {
   double particle_steps = 0.0;
   while (sim->step < end && !stop_requested) {
     int64_t next = end;
-    const int64_t ev[5] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every, rc.vtk_every};
-    for (int k = 0; k < 5; k++)
+    const int64_t ev[6] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every, rc.vtk_every, rc.cg_every};
+    for (int k = 0; k < 6; k++)
       if (ev[k] > 0) {
         int64_t t = (sim->step / ev[k] + 1) * ev[k];
         if (t < next) next = t;
@@ -294,6 +349,11 @@ int sf_cmd_run(int argc, char **argv) {
     if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
         write_dump(sim, &rc) != SF_OK)
       goto fail;
+    /* in-situ coarse-graining: heaps from steady state on (the paper's averaging), else always */
+    if (cg && sim->step % rc.cg_every == 0 && (!surf || surf->steady)) {
+      if (cg_add(cg, sim) != SF_OK) goto fail;
+      cg_frames++;
+    }
     if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
         write_vtk(sim, &rc, pvd) != SF_OK)
       goto fail;
@@ -316,6 +376,7 @@ int sf_cmd_run(int argc, char **argv) {
       rs.wall_used += now - t_ck;
       if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
       if (publish_file(th, thpath) != SF_OK) goto fail;
+      if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
       t_ck = now;
     }
   }
@@ -325,6 +386,10 @@ int sf_cmd_run(int argc, char **argv) {
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
       if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    }
+    if (cg && cg_frames > 0) {
+      if (cg_write(cg, &rc) != SF_OK) goto fail;
+      if (!quiet) printf("segflux run: coarse-grained %lld frames in situ into %s/cg/cg.csv\n", (long long)cg_frames, rc.outdir);
     }
     if (stop_requested)
       fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
@@ -356,6 +421,7 @@ int sf_cmd_run(int argc, char **argv) {
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
   rcode = stop_requested ? 130 : 0;
+  sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
   sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
@@ -366,6 +432,7 @@ fail:
     publish_file(th, thpath);
     sf_afile_abort(&thf);
   }
+  sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
   sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);

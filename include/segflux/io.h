@@ -28,6 +28,7 @@ typedef struct sf_run_config {
   char checkpoint_name[256];    /* in outdir */
   double checkpoint_every;      /* wall-clock seconds between checkpoints; < 0: only on a signal */
   int dump_start_steady;        /* dumps (and VTK frames) begin once the heap is steady */
+  int64_t cg_every;             /* steps between in-situ coarse-graining frames (cg/cg.csv), 0 = none */
   int64_t vtk_every;            /* steps between ParaView frames (vtk/particles_STEP.vtu), 0 = none */
   /* bounded heap ([heap]) */
   int is_heap;

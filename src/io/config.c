@@ -152,7 +152,8 @@ static const char *keys_particles[] = {"file", "format", "type_map", "create", "
 static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
                                  "max_overlap", NULL};
 static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
-                                    "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval",
+                                    "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval", "cg_every",
+                                    "cg_interval",
                                     "thermo", "thermo_every", NULL};
 
 static const char *keys_heap[] = {"mode", "w", "t", "h", "slope", "q", "c_inlet", "d_s", "d_l", "rho", "d", "rho_l",
@@ -836,6 +837,21 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     rc->thermo_every = (int64_t)te;
     TRY(get_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
     TRY(get_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
+    {
+      double ce = -1, ci = -1;
+      TRY(get_num(cp, "output", "cg_every", R_INT_NONNEG, &ce));
+      TRY(get_num(cp, "output", "cg_interval", R_NONNEG, &ci));
+      if (ce >= 0 && ci >= 0) {
+        st = cfg_err(cp, "output", "cg_interval", "give either cg_every or cg_interval, not both");
+        goto done;
+      }
+      rc->cg_every = ce >= 0 ? (int64_t)ce : 0;
+      if (ci > 0) {
+        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+        rc->cg_every = (int64_t)llround(ci / dt);
+        if (rc->cg_every < 1) rc->cg_every = 1;
+      }
+    }
     {
       double ve = -1, vi = -1;
       TRY(get_num(cp, "output", "vtk_every", R_INT_NONNEG, &ve));
