@@ -17,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "segflux/gnuplot.h"
 #include "segflux/continuum.h"
 #include "segflux/version.h"
 
@@ -212,63 +213,8 @@ sf_status sf_ads_write_summary_json(const sf_ads *a, const char *path) {
 
 /* ---- gnuplot ---- */
 
-/* The gnuplot program: $SEGFLUX_GNUPLOT, else "gnuplot" found on PATH. */
-static int find_gnuplot(char *out, size_t n) {
-  const char *env = getenv("SEGFLUX_GNUPLOT");
-  if (env && *env) {
-    if (strchr(env, '/')) {
-      snprintf(out, n, "%s", env);
-      return access(out, X_OK) == 0;
-    }
-  }
-  const char *prog = env && *env ? env : "gnuplot";
-  const char *path = getenv("PATH");
-  if (!path) return 0;
-  char buf[8192];
-  snprintf(buf, sizeof buf, "%s", path);
-  char *save = NULL;
-  for (char *d = strtok_r(buf, ":", &save); d; d = strtok_r(NULL, ":", &save)) {
-    snprintf(out, n, "%s/%s", *d ? d : ".", prog);
-    if (access(out, X_OK) == 0) return 1;
-  }
-  return 0;
-}
-
 sf_status sf_ads_gnuplot(const char *dir, const char *script, int *ran) {
-  *ran = 0;
-  char prog[4096];
-  if (!find_gnuplot(prog, sizeof prog)) {
-    sf_log(SF_LOG_WARN, "gnuplot not found (install gnuplot-nox, or set SEGFLUX_GNUPLOT): skipping %s; run "
-                        "'gnuplot %s' in %s later",
-           script, script, dir);
-    return SF_OK;
-  }
-  char logpath[SF_ADS_PATH_LEN + 32];
-  snprintf(logpath, sizeof logpath, "%s/gnuplot.log", dir);
-  fflush(NULL);
-  const pid_t pid = fork();
-  if (pid < 0) return SF_ERROR(SF_EIO, "cannot start gnuplot: %s", strerror(errno));
-  if (pid == 0) {
-    if (chdir(dir) != 0) _exit(126);
-    const int fd = open("gnuplot.log", O_WRONLY | O_CREAT | O_APPEND, 0666);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-      close(fd);
-    }
-    execl(prog, prog, script, (char *)NULL);
-    _exit(127);
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return SF_ERROR(SF_EIO, "waiting for gnuplot: %s", strerror(errno));
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    sf_log(SF_LOG_WARN, "gnuplot failed on %s/%s (exit %d; see %s): PNG skipped", dir, script,
-           WIFEXITED(status) ? WEXITSTATUS(status) : -1, logpath);
-    return SF_OK;
-  }
-  *ran = 1;
-  return SF_OK;
+  return sf_gnuplot_run(dir, script, "PNG", ran);
 }
 
 /* The terminal lines shared by every script: pngcairo when available, else png. */
