@@ -22,6 +22,8 @@ static void usage(FILE *out) {
           "  --out DIR          output directory (created)\n"
           "  --compare          run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\n"
           "                     velocity (steady; needs A_l and B_l or fit in [segregation])\n"
+          "  --from CG.csv      take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n"
+          "                     (segflux cg), and its deposition profile as the DEM overlay\n"
           "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H) to overlay and\n"
           "                     compare; with --compare give it per inlet as --dem 0.2=FILE (repeatable)\n"
           "  --convergence      grid-convergence study along x (nz fixed) and z (nx fixed), from the\n"
@@ -65,7 +67,7 @@ static const char *model_text(const sf_ads *a, char *buf, size_t n) {
 int sf_cmd_continuum(int argc, char **argv) {
   const char *config = NULL, *out = NULL;
   int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4;
-  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL};
+  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL}, *from = NULL;
   for (int i = 1; i < argc; i++) {
     const char *o = argv[i];
     if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
@@ -93,6 +95,8 @@ int sf_cmd_continuum(int argc, char **argv) {
         fprintf(stderr, "segflux continuum: error: --levels expects an integer in [2, %d]\n", SF_ADS_CONV_MAX);
         return 2;
       }
+    } else if (!strcmp(o, "--from") && i + 1 < argc) {
+      from = argv[++i];
     } else if (!strcmp(o, "--dem") && i + 1 < argc) {
       const char *v = argv[++i], *eq = strchr(v, '=');
       int k = -1;
@@ -148,6 +152,15 @@ int sf_cmd_continuum(int argc, char **argv) {
   hist_ctx hc = {NULL, 1};
   int rc = 1;
   if (sf_ads_config_load(config, &par) != SF_OK) return sf_app_fail();
+  int from_dep = 0;
+  if (from) {
+    if (sf_ads_from_cg(from, &par, (dem_single || compare) ? NULL : &one) != SF_OK) return sf_app_fail();
+    from_dep = !(dem_single || compare);
+    if (!quiet)
+      printf("segflux continuum: kinematics from %s: L = %.4g m, delta = %.4g m, q = %.4g m^2/s, alpha = %.2f deg, "
+             "c_inlet = %.3g\n",
+             from, par.L, par.delta, par.q, par.alpha * 180.0 / 3.14159265358979323846, par.c_inlet);
+  }
   if (nx) par.nx = nx;
   if (nz) par.nz = nz;
 
@@ -206,6 +219,7 @@ int sf_cmd_continuum(int argc, char **argv) {
   }
 
   if (dem_single && sf_ads_profile_read(dem_single, &one) != SF_OK) goto fail;
+  if (from_dep) dem_single = from; /* the CG file's deposition is the overlay */
   if (sf_ads_create(&a) != SF_OK) goto fail;
   a->par = par;
   if (sf_ads_setup(a) != SF_OK) goto fail;

@@ -143,6 +143,10 @@ typedef struct sf_ads_profile {
 } sf_ads_profile;
 sf_status sf_ads_profile_read(const char *path, sf_ads_profile *p);
 void sf_ads_profile_free(sf_ads_profile *p);
+/* Kinematics measured from a coarse-graining CSV of a DEM run (src/continuum/ads_fromcg.c):
+ * sets L, delta and, where the file gives them, q, alpha and c_inlet; dep (may be NULL)
+ * receives the DEM deposition profile (c1 at the bottom of the flowing layer). */
+sf_status sf_ads_from_cg(const char *path, sf_ads_params *p, sf_ads_profile *dep);
 /* Difference between the model's deposition (linearly interpolated at the profile's x in
  * [dx/2, L - dx/2]) and the profile: mean and max absolute difference over n_used points. */
 sf_status sf_ads_profile_diff(const sf_ads *a, const sf_ads_profile *p, double *l1, double *linf, int *n_used);
