@@ -3,6 +3,8 @@
 #ifndef SEGFLUX_INI_H
 #define SEGFLUX_INI_H
 
+#include <iniparser.h>
+
 #include "segflux/core.h"
 
 /* Line of "key = ..." inside "[sec]" of the file (case-insensitive); with key NULL the line
@@ -11,5 +13,9 @@ int sf_ini_locate(const char *path, const char *sec, const char *key);
 /* Record SF_ECONFIG "PATH:LINE: [sec] key: msg" (or "PATH:LINE: [sec]: msg" without a key);
  * the line is located with sf_ini_locate, falling back to the section header. */
 sf_status sf_ini_error(const char *path, const char *sec, const char *key, const char *msg);
+
+/* Check every key of section sec against the NULL-terminated schema (case-insensitive);
+ * an unknown key is an SF_ECONFIG error naming the file, line, key and the accepted keys. */
+sf_status sf_ini_check_keys(const dictionary *d, const char *path, const char *sec, const char *const *schema);
 
 #endif

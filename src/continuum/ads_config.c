@@ -240,29 +240,7 @@ static sf_status check_schema(const acfg *c) {
     const char *sec = iniparser_getsecname(c->d, s);
     const char **schema = schema_for(sec);
     if (!schema) return cerr(c, sec, NULL, "unknown section (expected heap, species, segregation, diffusion or grid)");
-    const int nk = iniparser_getsecnkeys(c->d, sec);
-    const char **keys = calloc((size_t)nk + 1, sizeof *keys);
-    if (!keys) return SF_ERROR(SF_ENOMEM, "out of memory");
-    iniparser_getseckeys(c->d, sec, keys);
-    for (int k = 0; k < nk; k++) {
-      const char *key = strchr(keys[k], ':');
-      key = key ? key + 1 : keys[k];
-      int ok = 0;
-      for (const char **q = schema; *q; q++)
-        if (!strcasecmp(*q, key)) ok = 1;
-      if (!ok) {
-        char known[512] = "";
-        for (const char **q = schema; *q; q++) {
-          strncat(known, *q, sizeof known - strlen(known) - 3);
-          if (q[1]) strncat(known, ", ", sizeof known - strlen(known) - 1);
-        }
-        char kc[128];
-        snprintf(kc, sizeof kc, "%s", key);
-        free(keys);
-        return cerr(c, sec, kc, "unknown key (this section accepts: %s)", known);
-      }
-    }
-    free(keys);
+    SF_CHECK(sf_ini_check_keys(c->d, c->path, sec, schema));
   }
   return SF_OK;
 }

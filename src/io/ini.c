@@ -7,6 +7,7 @@
 
 #include <ctype.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
@@ -56,4 +57,31 @@ sf_status sf_ini_error(const char *path, const char *sec, const char *key, const
   if (ln) snprintf(where, sizeof where, ":%d", ln);
   if (key) return SF_ERROR(SF_ECONFIG, "%s%s: [%s] %s: %s", path, where, sec, key, msg);
   return SF_ERROR(SF_ECONFIG, "%s%s: [%s]: %s", path, where, sec, msg);
+}
+
+sf_status sf_ini_check_keys(const dictionary *d, const char *path, const char *sec, const char *const *schema) {
+  const int nk = iniparser_getsecnkeys(d, sec);
+  const char **keys = calloc((size_t)nk + 1, sizeof *keys);
+  if (!keys) return SF_ERROR(SF_ENOMEM, "out of memory");
+  iniparser_getseckeys(d, sec, keys);
+  sf_status st = SF_OK;
+  for (int k = 0; k < nk && st == SF_OK; k++) {
+    const char *key = strchr(keys[k], ':');
+    key = key ? key + 1 : keys[k];
+    int ok = 0;
+    for (const char *const *q = schema; *q; q++)
+      if (!strcasecmp(*q, key)) ok = 1;
+    if (ok) continue;
+    char msg[768] = "unknown key (this section accepts: ";
+    for (const char *const *q = schema; *q; q++) {
+      strncat(msg, *q, sizeof msg - strlen(msg) - 4);
+      if (q[1]) strncat(msg, ", ", sizeof msg - strlen(msg) - 2);
+    }
+    strncat(msg, ")", sizeof msg - strlen(msg) - 1);
+    char kc[256];
+    snprintf(kc, sizeof kc, "%s", key);
+    st = sf_ini_error(path, sec, kc, msg);
+  }
+  free(keys);
+  return st;
 }
