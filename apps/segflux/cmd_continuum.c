@@ -21,7 +21,12 @@ static void usage(FILE *out) {
           "deposition.png and summary.json (history.csv in transient mode) in DIR.\n\n"
           "  --out DIR          output directory (created)\n"
           "  --compare          run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\n"
-          "                     velocity (steady; needs A_l and B_l or fit in [segregation])\n"
+          "                     velocity (steady; needs A_l and B_l or fit in [segregation]), and with\n"
+          "                     Savage-Lun too when its parameters or sl_fit are given\n"
+          "  --fit FILE         quadratic A_l, B_l from a fit.json of `segflux fit` (overrides the config)\n"
+          "  --sl-fit FILE      Savage-Lun parameters from an sl_fit.json of `segflux sl --fit` (the fit at\n"
+          "                     this R when the file has one, else its global fit; overrides the config)\n"
+          "  --model M          segregation model: none, linear, quadratic or savage-lun (overrides the config)\n"
           "  --from CG.csv      take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n"
           "                     (segflux cg), and its deposition profile as the DEM overlay\n"
           "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H) to overlay and\n"
@@ -60,6 +65,9 @@ static const char *model_text(const sf_ads *a, char *buf, size_t n) {
   const sf_ads_params *p = &a->par;
   if (p->seg == SF_ADS_SEG_LINEAR) snprintf(buf, n, "linear w_p (S = %.4g mm)", a->Ssc * 1e3);
   else if (p->seg == SF_ADS_SEG_QUADRATIC) snprintf(buf, n, "quadratic w_p (A_l = %.4g, B_l = %.4g)", p->A_l, p->B_l);
+  else if (p->seg == SF_ADS_SEG_SL)
+    snprintf(buf, n, "Savage-Lun w_p (Ebar = %.4g, M/N = %.4g, k_av = %.4g, k_LT = %.4g, %s scale)", p->sl.Ebar, p->sl.MN,
+             p->sl.kav, p->sl.klt, p->sl.scale_ds ? "d_s" : "d_l");
   else snprintf(buf, n, "no segregation");
   return buf;
 }
@@ -67,7 +75,8 @@ static const char *model_text(const sf_ads *a, char *buf, size_t n) {
 int sf_cmd_continuum(int argc, char **argv) {
   const char *config = NULL, *out = NULL;
   int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4;
-  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL}, *from = NULL;
+  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL}, *from = NULL, *fit = NULL, *slfit = NULL;
+  int model = -1;
   for (int i = 1; i < argc; i++) {
     const char *o = argv[i];
     if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
@@ -93,6 +102,19 @@ int sf_cmd_continuum(int argc, char **argv) {
     } else if (!strcmp(o, "--levels") && i + 1 < argc) {
       if (!parse_int(argv[++i], 2, SF_ADS_CONV_MAX, &levels)) {
         fprintf(stderr, "segflux continuum: error: --levels expects an integer in [2, %d]\n", SF_ADS_CONV_MAX);
+        return 2;
+      }
+    } else if (!strcmp(o, "--fit") && i + 1 < argc) {
+      fit = argv[++i];
+    } else if (!strcmp(o, "--sl-fit") && i + 1 < argc) {
+      slfit = argv[++i];
+    } else if (!strcmp(o, "--model") && i + 1 < argc) {
+      static const char *names[] = {"none", "linear", "quadratic", "savage-lun"};
+      const char *v = argv[++i];
+      for (int m = 0; m < 4; m++)
+        if (!strcmp(v, names[m])) model = m;
+      if (model < 0) {
+        fprintf(stderr, "segflux continuum: error: --model expects none, linear, quadratic or savage-lun, got '%s'\n", v);
         return 2;
       }
     } else if (!strcmp(o, "--from") && i + 1 < argc) {
@@ -163,6 +185,31 @@ int sf_cmd_continuum(int argc, char **argv) {
   }
   if (nx) par.nx = nx;
   if (nz) par.nz = nz;
+  if (fit) {
+    if (sf_ads_fit_load(fit, &par.A_l, &par.B_l) != SF_OK) return sf_app_fail();
+    if (!(par.A_l >= 0.0 && par.A_l + par.B_l >= 0.0)) {
+      fprintf(stderr, "segflux continuum: error: %s: A_l = %g, B_l = %g: need A_l >= 0 and A_l + B_l >= 0\n", fit,
+              par.A_l, par.B_l);
+      return 1;
+    }
+  }
+  if (slfit) {
+    if (par.kind != SF_ADS_SIZE) {
+      fprintf(stderr, "segflux continuum: error: --sl-fit: Savage-Lun is for size-bidisperse mixtures\n");
+      return 1;
+    }
+    double Ru;
+    if (sf_ads_slfit_load(slfit, par.d_l / par.d_s, &par.sl, &Ru) != SF_OK) return sf_app_fail();
+    par.have_sl = 1;
+    if (!quiet)
+      printf("segflux continuum: Savage-Lun parameters from %s (%s): Ebar = %.4g, M/N = %.4g, k_av = %.4g\n", slfit,
+             isfinite(Ru) ? "its fit at this R" : "its global fit", par.sl.Ebar, par.sl.MN, par.sl.kav);
+  }
+  if (model >= 0) {
+    static const sf_ads_seg segs[] = {SF_ADS_SEG_NONE, SF_ADS_SEG_LINEAR, SF_ADS_SEG_QUADRATIC, SF_ADS_SEG_SL};
+    par.seg = segs[model];
+    if (par.seg == SF_ADS_SEG_SL) par.have_sl = 1;
+  }
 
   if (compare) {
     const sf_ads_profile *dp[3] = {NULL, NULL, NULL};
@@ -171,16 +218,20 @@ int sf_cmd_continuum(int argc, char **argv) {
         if (sf_ads_profile_read(dem_by[k], &dem[k]) != SF_OK) goto fail;
         dp[k] = &dem[k];
       }
-    sf_ads_compare_row rows[6];
+    sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
+    int nrows = 0;
     const double t0 = sf_time_now();
-    if (sf_ads_compare(&par, out, dp, plot, rows) != SF_OK) goto fail;
+    if (sf_ads_compare(&par, out, dp, plot, rows, &nrows) != SF_OK) goto fail;
     if (!quiet) {
       printf("segflux continuum: comparison, grid %d x %d, %.3f s\n", par.nx, par.nz, sf_time_now() - t0);
       printf("%8s %10s %12s %10s %10s %10s %10s %10s\n", "c_inlet", "model", "mass_err", "dep_mean", "l1_other",
              "max_other", "l1_dem", "max_dem");
-      for (int r = 0; r < 6; r++) {
+      for (int r = 0; r < nrows; r++) {
         printf("%8.1f %10s %12.3e %10.4f %10.4f %10.4f", rows[r].c_inlet,
-               rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "linear", rows[r].mass_rel_err, rows[r].c_dep_mean,
+               rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic"
+               : rows[r].model == SF_ADS_SEG_SL      ? "savage-lun"
+                                                     : "linear",
+               rows[r].mass_rel_err, rows[r].c_dep_mean,
                rows[r].l1_vs_other, rows[r].linf_vs_other);
         if (isfinite(rows[r].l1_vs_dem)) printf(" %10.4f %10.4f\n", rows[r].l1_vs_dem, rows[r].linf_vs_dem);
         else printf(" %10s %10s\n", "-", "-");

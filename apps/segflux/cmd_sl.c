@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "segflux/analysis.h"
+#include "segflux/json.h"
 
 static void usage(FILE *out) {
   fprintf(out,
@@ -48,17 +49,17 @@ static int parse_double(const char *s, double *v) {
   return e != s && *e == 0 && errno == 0 && isfinite(*v);
 }
 
-static void print_params(const sf_analysis_json *j, const char *pre) {
+static void print_params(const sf_json *j, const char *pre) {
   static const char *names[3] = {"Ebar", "MN", "kav"}, *show[3] = {"Ebar", "M/N", "k_av"};
   for (int k = 0; k < 3; k++) {
     char key[128];
     double v = NAN, se = NAN, b = 0;
     snprintf(key, sizeof key, "%s.%s", pre, names[k]);
-    sf_analysis_json_number(j, key, &v);
+    sf_json_number(j, key, &v);
     snprintf(key, sizeof key, "%s.se.%s", pre, names[k]);
-    sf_analysis_json_number(j, key, &se);
+    sf_json_number(j, key, &se);
     snprintf(key, sizeof key, "%s.at_bound.%s", pre, names[k]);
-    sf_analysis_json_number(j, key, &b);
+    sf_json_number(j, key, &b);
     if (b != 0) printf("%s%s = %.4f (at its %s bound)", k ? ", " : "", show[k], v, b < 0 ? "lower" : "upper");
     else printf("%s%s = %.4f +- %.4f", k ? ", " : "", show[k], v, se);
   }
@@ -68,13 +69,13 @@ static void print_params(const sf_analysis_json *j, const char *pre) {
 static void print_fit(const char *out, int nr) {
   char path[4096];
   snprintf(path, sizeof path, "%s/sl_fit.json", out);
-  sf_analysis_json *j = NULL;
-  if (sf_analysis_json_load(path, &j) != SF_OK) {
+  sf_json *j = NULL;
+  if (sf_json_load(path, &j) != SF_OK) {
     sf_error_clear();
     return;
   }
   double rm = NAN;
-  sf_analysis_json_number(j, "global.rmse", &rm);
+  sf_json_number(j, "global.rmse", &rm);
   printf("  all ratios: ");
   print_params(j, "global");
   printf("; rmse %.4g\n", rm);
@@ -82,17 +83,17 @@ static void print_fit(const char *out, int nr) {
     char key[128];
     double R = NAN, rq = NAN, rg = NAN, rr = NAN, cq = NAN, cg = NAN;
     snprintf(key, sizeof key, "per_ratio[%d].R", i);
-    if (!sf_analysis_json_number(j, key, &R)) break;
+    if (!sf_json_number(j, key, &R)) break;
     snprintf(key, sizeof key, "per_ratio[%d].rmse.quadratic", i);
-    sf_analysis_json_number(j, key, &rq);
+    sf_json_number(j, key, &rq);
     snprintf(key, sizeof key, "per_ratio[%d].rmse.sl_global", i);
-    sf_analysis_json_number(j, key, &rg);
+    sf_json_number(j, key, &rg);
     snprintf(key, sizeof key, "per_ratio[%d].rmse.sl_ratio", i);
-    sf_analysis_json_number(j, key, &rr);
+    sf_json_number(j, key, &rr);
     snprintf(key, sizeof key, "per_ratio[%d].quadratic.cs_peak", i);
-    sf_analysis_json_number(j, key, &cq);
+    sf_json_number(j, key, &cq);
     snprintf(key, sizeof key, "per_ratio[%d].sl_global_peak.cs_peak", i);
-    sf_analysis_json_number(j, key, &cg);
+    sf_json_number(j, key, &cg);
     printf("  R = %.3g: rmse quadratic %.4g, SL (all R) %.4g, SL (this R) %.4g; c_s,peak quadratic %.3f, SL %.3f\n", R,
            rq, rg, rr, cq, cg);
     if (nr > 1) {
@@ -100,7 +101,7 @@ static void print_fit(const char *out, int nr) {
       snprintf(pre, sizeof pre, "per_ratio[%d].fit", i);
       snprintf(key, sizeof key, "%s.Ebar", pre);
       double v;
-      if (sf_analysis_json_number(j, key, &v)) {
+      if (sf_json_number(j, key, &v)) {
         printf("      this R: ");
         print_params(j, pre);
         printf("\n");
@@ -109,7 +110,7 @@ static void print_fit(const char *out, int nr) {
   }
   printf("  wrote %s/sl_fit.json, sl_fit_*.csv, sl_grid.csv, sl_peaks.csv; figures sl_fit, sl_flux_surface, sl_peaks\n",
          out);
-  sf_analysis_json_destroy(&j);
+  sf_json_destroy(&j);
 }
 
 int sf_cmd_sl(int argc, char **argv) {

@@ -283,13 +283,4 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
  * a warning (*ran = 0), never an error. */
 sf_status sf_analysis_gnuplot(const char *dir, const char *script, int *ran);
 
-/* ---- JSON (minimal reader used by the aggregate) ---- */
-typedef struct sf_analysis_json sf_analysis_json;
-sf_status sf_analysis_json_load(const char *path, sf_analysis_json **j);
-void sf_analysis_json_destroy(sf_analysis_json **j);
-/* Value at a dotted path ("quadratic.A_l", "inputs[0].path"); numbers: null reads as NaN.
- * Returns 0 when the path is absent or has another type. */
-int sf_analysis_json_number(const sf_analysis_json *j, const char *path, double *v);
-int sf_analysis_json_string(const sf_analysis_json *j, const char *path, const char **s);
-
 #endif

@@ -6,11 +6,11 @@
  * frame that rises with the heap, over the flowing layer 0 <= x <= L, -delta <= z <= 0,
  *
  *   dc/dt + d(u c)/dx + d(w c)/dz + d(Phi(c))/dz = d/dz (D dc/dz),
- *   Phi = c w_p = -gammadot Ssc c (1 - c) (A + B c)     (flux of the sinking species)
+ *   Phi = c w_p = -gammadot Ssc c (1 - c) h(c)     (flux of the sinking species)
  *
  * with the exponential kinematics of Fan et al. (2013, 2014) (sf_ads_u, sf_ads_w) and
- * Ssc, A, B from the linear (Ssc = S, A = 1, B = 0) or quadratic (Ssc = d_s, A = A_l,
- * B = B_l) segregation velocity. Units are SI throughout: m, s, kg; angles in radians.
+ * Ssc, h from the linear (Ssc = S, h = 1), quadratic (Ssc = d_s, h = A_l + B_l c) or
+ * Savage-Lun (Ssc = d_s, h = R (w*_s - w*_l) of the paper's eqs. 1-3) segregation velocity. Units are SI throughout: m, s, kg; angles in radians.
  *
  * Lifecycle: sf_ads_create (defaults) -> fill par (or sf_ads_config_load) -> sf_ads_setup
  * (validates, allocates, precomputes) -> sf_ads_solve -> outputs -> sf_ads_destroy. */
@@ -19,12 +19,13 @@
 
 #include <stdio.h>
 
+#include "segflux/analysis.h"
 #include "segflux/core.h"
 
 #define SF_ADS_PATH_LEN 4096
 
 typedef enum { SF_ADS_SIZE = 0, SF_ADS_DENSITY = 1 } sf_ads_kind;
-typedef enum { SF_ADS_SEG_NONE = 0, SF_ADS_SEG_LINEAR = 1, SF_ADS_SEG_QUADRATIC = 2 } sf_ads_seg;
+typedef enum { SF_ADS_SEG_NONE = 0, SF_ADS_SEG_LINEAR = 1, SF_ADS_SEG_QUADRATIC = 2, SF_ADS_SEG_SL = 3 } sf_ads_seg;
 typedef enum { SF_ADS_X_UPWIND = 0, SF_ADS_X_TVD = 1 } sf_ads_xscheme;
 typedef enum { SF_ADS_LIM_VANLEER = 0, SF_ADS_LIM_VANALBADA = 1 } sf_ads_limiter;
 typedef enum { SF_ADS_Z_UPWIND = 0, SF_ADS_Z_HYBRID = 1 } sf_ads_zscheme;
@@ -49,6 +50,8 @@ typedef struct sf_ads_params {
   double C;             /* linear: S = C d ln R; 0 selects the default (0.26 size, 0.081 density) */
   double S;             /* linear: S in m, overrides C when > 0 */
   double A_l, B_l;      /* quadratic: coefficients of the rising species (large or light) */
+  sf_sl_params sl;      /* Savage-Lun (size only): Ebar, M/N, k_av, k_LT, scale; default the paper's fit */
+  int have_sl;          /* sl was given (keys or sl_fit): --compare adds Savage-Lun runs */
   /* diffusion */
   double C_D;           /* D = C_D gammadot dbar^2 (used when D == 0), default 0.042 */
   double D;             /* constant diffusion coefficient, m^2/s; 0 selects the C_D law */
@@ -77,7 +80,7 @@ typedef struct sf_ads {
   double R;             /* size ratio d_l/d_s or density ratio rho_H/rho_L */
   double dref;          /* d_s (size) or d (density), m */
   double Ssc;           /* segregation length: S (linear) or dref (quadratic), m; 0 for none */
-  double A, B;          /* flux shape A + B c (linear: 1, 0) */
+  double A, B;          /* flux shape h = A + B c (linear: 1, 0; Savage-Lun: NAN, h tabulated) */
   double C_used;        /* the C actually used by the linear model */
   double Lambda, Pe;    /* S L/delta^2 and 2 q delta/(Dbar L) (docs/continuum.md) */
   /* solution: c[i*nz + j] is the cell average in column i (x), row j (j = 0 at z = -delta) */
@@ -133,6 +136,9 @@ sf_status sf_ads_column_solve(const sf_ads_params *par, int nz, double h, double
 sf_status sf_ads_config_load(const char *path, sf_ads_params *p);
 /* Quadratic coefficients from a fit.json ({"quadratic": {"A_l": .., "B_l": ..}}). */
 sf_status sf_ads_fit_load(const char *path, double *A_l, double *B_l);
+/* Savage-Lun parameters from an sl_fit.json (`segflux sl --fit`): the per-ratio fit at R when
+ * the file has one (*R_used = that R), else the global fit (*R_used = NAN). */
+sf_status sf_ads_slfit_load(const char *path, double R, sf_sl_params *p, double *R_used);
 
 /* A deposition profile c(x) (for example from DEM): CSV with '#' comments, a header naming
  * the columns x and one of c_s, c_H, c_dep or c. */
@@ -166,20 +172,23 @@ sf_status sf_ads_write_outputs(const sf_ads *a, const char *dir, int plot, const
 sf_status sf_ads_gnuplot(const char *dir, const char *script, int *ran);
 
 /* The paper's comparison: c_inlet 0.2, 0.5, 0.8, each with the linear and the quadratic
- * segregation velocity (steady). base must have A_l and B_l set (model quadratic or the
- * keys given). Writes dir/cin<c>_<model>/ outputs, dir/compare_deposition.csv,
- * dir/compare_summary.csv and the figure compare.png. dem[k] (k = 0, 1, 2 for 0.2, 0.5,
- * 0.8) may be NULL; when given, the model-to-DEM differences are added. */
+ * segregation velocity (steady), and Savage-Lun too when base->have_sl. base must have A_l
+ * and B_l set (model quadratic or the keys given). Writes dir/cin<c>_<model>/ outputs,
+ * dir/compare_deposition.csv, dir/compare_summary.csv and the figure compare.png. dem[k]
+ * (k = 0, 1, 2 for 0.2, 0.5, 0.8) may be NULL; when given, the model-to-DEM differences are
+ * added. rows receives *nrows (6 or 9) rows, c_inlet-major. */
+#define SF_ADS_COMPARE_MAX 9
 typedef struct sf_ads_compare_row {
   double c_inlet;
-  int model;             /* SF_ADS_SEG_LINEAR or SF_ADS_SEG_QUADRATIC */
+  int model;             /* SF_ADS_SEG_LINEAR, SF_ADS_SEG_QUADRATIC or SF_ADS_SEG_SL */
   double mass_rel_err, c_dep_mean, c_dep_min, c_dep_max;
-  double l1_vs_other, linf_vs_other; /* against the other model at the same c_inlet */
+  double l1_vs_other, linf_vs_other; /* against the linear model at the same c_inlet (the linear
+                                        row: against the quadratic) */
   double l1_vs_dem, linf_vs_dem;     /* NAN without DEM */
   double seconds;
 } sf_ads_compare_row;
 sf_status sf_ads_compare(const sf_ads_params *base, const char *dir, const sf_ads_profile *const dem[3], int plot,
-                         sf_ads_compare_row rows[6]);
+                         sf_ads_compare_row rows[SF_ADS_COMPARE_MAX], int *nrows);
 
 /* Grid convergence: refine along 'x' (nz fixed) or 'z' (nx fixed) from base's grid by
  * factors 2^l, l = 0..levels-1, against a reference refined by 2^(levels-1+ref_extra).

@@ -3,7 +3,7 @@
  * surface Phi_l(c_s, R) with the c_s = 0.5 and c_s,peak curves and Phi_max projected (Fig. 7;
  * Fig. 10 for density ratios).
  *
- * Algorithm: read every DIR/fit.json (sf_analysis_json), check that the modes agree, group the
+ * Algorithm: read every DIR/fit.json (sf_json, src/io/json.c), check that the modes agree, group the
  * entries into sets of equal (d_s, q) (1 % tolerance; the paper's four series of Fig. 6), sort by
  * set and ratio, and write aggregate.csv, aggregate.json, flux_surface.csv (Phi_l(c) =
  * c (1 - c)(A_l + B_l c) on 101 points per entry, blank-line separated blocks for gnuplot's
@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "an_internal.h"
+#include "segflux/json.h"
 
 typedef struct agg_entry {
   char dir[SF_ANALYSIS_PATH_LEN];
@@ -38,20 +39,20 @@ static int cmp_entry(const void *a, const void *b) {
 static sf_status load_entry(const char *dir, agg_entry *e, sf_analysis_mode *mode) {
   char path[SF_ANALYSIS_PATH_LEN + 64];
   SF_CHECK(sf_an_path(path, sizeof path, dir, "fit.json"));
-  sf_analysis_json *j = NULL;
-  SF_CHECK(sf_analysis_json_load(path, &j));
+  sf_json *j = NULL;
+  SF_CHECK(sf_json_load(path, &j));
   memset(e, 0, sizeof *e);
   snprintf(e->dir, sizeof e->dir, "%s", dir);
   sf_status st = SF_OK;
   const char *m = NULL;
-  if (!sf_analysis_json_string(j, "mode", &m) || (strcmp(m, "size") && strcmp(m, "density")))
+  if (!sf_json_string(j, "mode", &m) || (strcmp(m, "size") && strcmp(m, "density")))
     st = SF_ERROR(SF_EFORMAT, "%s: no \"mode\" (\"size\" or \"density\"): not a segflux fit.json", path);
   if (st == SF_OK) *mode = strcmp(m, "size") ? SF_ANALYSIS_DENSITY : SF_ANALYSIS_SIZE;
   static const char *req[] = {"ratio", "quadratic.A_l", "quadratic.B_l", "quadratic.A_s", "quadratic.B_s",
                               "quadratic.cs_peak", "quadratic.phi_max"};
   double *dst[] = {&e->ratio, &e->A_l, &e->B_l, &e->A_s, &e->B_s, &e->cs_peak, &e->phi_max};
   for (size_t k = 0; k < sizeof req / sizeof req[0] && st == SF_OK; k++)
-    if (!sf_analysis_json_number(j, req[k], dst[k]))
+    if (!sf_json_number(j, req[k], dst[k]))
       st = SF_ERROR(SF_EFORMAT, "%s: the number \"%s\" is missing", path, req[k]);
   static const char *opt[] = {"d_s", "q", "quadratic.se.A_l", "quadratic.se.B_l", "quadratic.se.A_s",
                               "quadratic.se.B_s", "quadratic.se.cs_peak", "quadratic.se.phi_max", "quadratic.phi_half",
@@ -59,8 +60,8 @@ static sf_status load_entry(const char *dir, agg_entry *e, sf_analysis_mode *mod
   double *odst[] = {&e->d_s, &e->q, &e->se_Al, &e->se_Bl, &e->se_As, &e->se_Bs, &e->se_cs,
                     &e->se_phi, &e->phi_half, &e->kappa, &e->S_prime, &e->S, &e->S_ref, &e->bins};
   for (size_t k = 0; k < sizeof opt / sizeof opt[0] && st == SF_OK; k++)
-    if (!sf_analysis_json_number(j, opt[k], odst[k])) *odst[k] = NAN;
-  sf_analysis_json_destroy(&j);
+    if (!sf_json_number(j, opt[k], odst[k])) *odst[k] = NAN;
+  sf_json_destroy(&j);
   return st;
 }
 

@@ -220,7 +220,8 @@ static sf_status get_word(const acfg *c, const char *sec, const char *key, const
 
 static const char *keys_heap[] = {"L", "delta", "q", "alpha", "k", NULL};
 static const char *keys_species[] = {"kind", "d_s", "d_l", "d", "rho_L", "rho_H", "c_inlet", NULL};
-static const char *keys_seg[] = {"model", "C", "S", "A_l", "B_l", "fit", NULL};
+static const char *keys_seg[] = {"model", "C", "S", "A_l", "B_l", "fit", "Ebar", "MN", "kav", "klt", "scale", "sl_fit",
+                                  NULL};
 static const char *keys_diff[] = {"C_D", "D", NULL};
 static const char *keys_grid[] = {"nx",  "nz", "scheme", "limiter",    "zscheme", "mode",
                                   "dt",  "t_end", "tol", "max_sweeps", NULL};
@@ -262,6 +263,47 @@ static void relative_path(const char *cfg, const char *file, char *out, size_t n
   else snprintf(out, n, "%s", file);
 }
 
+/* Savage-Lun parameters: sl_fit (an sl_fit.json; the per-ratio fit at this R if it has
+ * one) or the keys Ebar, MN, kav, klt, scale, each defaulting to the paper's global fit. */
+static sf_status load_sl(const acfg *c, sf_ads_params *p) {
+  static const char *keys[] = {"Ebar", "MN", "kav", "klt", "scale", NULL};
+  const char *slfit = get(c, "segregation", "sl_fit");
+  int any = 0;
+  for (const char **k = keys; *k; k++)
+    if (get(c, "segregation", *k)) {
+      if (slfit) return cerr(c, "segregation", *k, "give either sl_fit or the Savage-Lun parameters, not both");
+      any = 1;
+    }
+  if (slfit) {
+    if (p->kind != SF_ADS_SIZE) return cerr(c, "segregation", "sl_fit", "Savage-Lun is for kind = size only");
+    if (!*slfit) return cerr(c, "segregation", "sl_fit", "expected the path of an sl_fit.json file");
+    char fpath[SF_ADS_PATH_LEN + 64];
+    relative_path(c->path, slfit, fpath, sizeof fpath);
+    double Ru;
+    SF_CHECK(sf_ads_slfit_load(fpath, p->d_l / p->d_s, &p->sl, &Ru));
+    p->have_sl = 1;
+    return SF_OK;
+  }
+  if (any && p->kind != SF_ADS_SIZE)
+    return cerr(c, "segregation", "Ebar", "Savage-Lun parameters are for kind = size only");
+  SF_CHECK(get_q(c, "segregation", "Ebar", Q_NONE, R_ANY, &p->sl.Ebar, NULL));
+  SF_CHECK(get_q(c, "segregation", "MN", Q_NONE, R_ANY, &p->sl.MN, NULL));
+  SF_CHECK(get_q(c, "segregation", "kav", Q_NONE, R_ANY, &p->sl.kav, NULL));
+  SF_CHECK(get_q(c, "segregation", "klt", Q_NONE, R_POS, &p->sl.klt, NULL));
+  if (!(p->sl.Ebar > SF_SL_EM && p->sl.Ebar <= 1.0))
+    return cerr(c, "segregation", "Ebar", "expected a value in (E_m, 1] = (%.6f, 1], got %g", SF_SL_EM, p->sl.Ebar);
+  if (!(p->sl.MN >= 0.5 && p->sl.MN <= 2.0))
+    return cerr(c, "segregation", "MN", "expected a value in [0.5, 2], got %g", p->sl.MN);
+  if (!(p->sl.kav >= 0.466 && p->sl.kav <= 0.765))
+    return cerr(c, "segregation", "kav", "expected a value in [0.466, 0.765], got %g", p->sl.kav);
+  static const char *scales[] = {"d_l", "d_s", NULL};
+  int sc = p->sl.scale_ds;
+  SF_CHECK(get_word(c, "segregation", "scale", scales, &sc));
+  p->sl.scale_ds = sc;
+  p->have_sl = any || p->seg == SF_ADS_SEG_SL;
+  return SF_OK;
+}
+
 static sf_status load(const acfg *c, sf_ads_params *p) {
   /* [heap] */
   SF_CHECK(need_q(c, "heap", "L", Q_LENGTH, R_POS, &p->L));
@@ -300,10 +342,11 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   SF_CHECK(need_q(c, "species", "c_inlet", Q_NONE, R_UNIT, &p->c_inlet));
 
   /* [segregation] */
-  static const char *models[] = {"none", "linear", "quadratic", NULL};
+  static const char *models[] = {"none", "linear", "quadratic", "savage-lun", NULL};
   int model = 1;
   SF_CHECK(get_word(c, "segregation", "model", models, &model));
-  p->seg = model == 0 ? SF_ADS_SEG_NONE : model == 1 ? SF_ADS_SEG_LINEAR : SF_ADS_SEG_QUADRATIC;
+  static const sf_ads_seg segs[] = {SF_ADS_SEG_NONE, SF_ADS_SEG_LINEAR, SF_ADS_SEG_QUADRATIC, SF_ADS_SEG_SL};
+  p->seg = segs[model];
   int hc = 0, hs = 0, ha = 0, hb = 0;
   SF_CHECK(get_q(c, "segregation", "C", Q_NONE, R_POS, &p->C, &hc));
   SF_CHECK(get_q(c, "segregation", "S", Q_LENGTH, R_POS, &p->S, &hs));
@@ -332,6 +375,7 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   }
   if (p->seg == SF_ADS_SEG_QUADRATIC && !ha)
     return cerr(c, "segregation", "A_l", "required key is missing (model = quadratic needs A_l and B_l, or fit)");
+  SF_CHECK(load_sl(c, p));
 
   /* [diffusion] */
   int hcd = 0, hd = 0;

@@ -26,7 +26,7 @@ static const char *sink_name(const sf_ads *a) { return a->par.kind == SF_ADS_SIZ
 static const char *rise_name(const sf_ads *a) { return a->par.kind == SF_ADS_SIZE ? "l" : "L"; }
 
 static const char *seg_name(sf_ads_seg s) {
-  return s == SF_ADS_SEG_LINEAR ? "linear" : s == SF_ADS_SEG_QUADRATIC ? "quadratic" : "none";
+  return s == SF_ADS_SEG_LINEAR ? "linear" : s == SF_ADS_SEG_QUADRATIC ? "quadratic" : s == SF_ADS_SEG_SL ? "savage-lun" : "none";
 }
 
 static void write_meta(FILE *f, const sf_ads *a) {
@@ -47,6 +47,9 @@ static void write_meta(FILE *f, const sf_ads *a) {
   else if (p->seg == SF_ADS_SEG_QUADRATIC)
     fprintf(f, "# segregation: quadratic, A_%s = %.6g, B_%s = %.6g (A_%s = %.6g, B_%s = %.6g), scale d = %.6g m\n",
             rise_name(a), p->A_l, rise_name(a), p->B_l, sink_name(a), p->A_l + p->B_l, sink_name(a), -p->B_l, a->dref);
+  else if (p->seg == SF_ADS_SEG_SL)
+    fprintf(f, "# segregation: Savage-Lun, Ebar = %.6g, M/N = %.6g, k_av = %.6g, k_LT = %.6g, w_p scaled by %s gammadot\n",
+            p->sl.Ebar, p->sl.MN, p->sl.kav, p->sl.klt, p->sl.scale_ds ? "d_s" : "d_l");
   else
     fprintf(f, "# segregation: none\n");
   if (p->D > 0) fprintf(f, "# diffusion: constant D = %.6g m2/s\n", p->D);
@@ -189,6 +192,9 @@ sf_status sf_ads_write_summary_json(const sf_ads *a, const char *path) {
   json_num(f, p->A_l);
   fprintf(f, ", \"B_l\": ");
   json_num(f, p->B_l);
+  if (p->seg == SF_ADS_SEG_SL)
+    fprintf(f, ", \"Ebar\": %.10g, \"MN\": %.10g, \"kav\": %.10g, \"klt\": %.10g, \"scale\": \"%s\"", p->sl.Ebar,
+            p->sl.MN, p->sl.kav, p->sl.klt, p->sl.scale_ds ? "d_s" : "d_l");
   fprintf(f, "},\n  \"diffusion\": {\"C_D\": ");
   json_num(f, p->D > 0 ? NAN : p->C_D);
   fprintf(f, ", \"D\": ");

@@ -19,10 +19,14 @@
  *    the "convergence hang-up" of non-differentiable limiters, Venkatakrishnan, AIAA Paper
  *    93-0880); both limiters offered are differentiable for r > 0.
  *  - z (implicit: one tridiagonal Newton solve per column): advection w c, segregation
- *    Phi(c) = -gammadot Ssc c (1-c)(A + B c) and diffusion. zscheme upwind: w c upwind and
- *    the two-point segregation flux -gammadot Ssc c_above (1 - c_below)(A + B c_*) (small
- *    particles come from above, large from below; c_* is c_below when B < 0, c_above
- *    otherwise), which is a monotone flux when A >= 0 and A + B >= 0. zscheme hybrid:
+ *    Phi(c) = -gammadot Ssc c (1-c) h(c) and diffusion. zscheme upwind: w c upwind and
+ *    the two-point segregation flux -gammadot Ssc c_above (1 - c_below) H (small particles
+ *    come from above, large from below). For h = A + B c, H = h(c_*), c_* = c_below when
+ *    B < 0 and c_above otherwise, a monotone flux when A >= 0 and A + B >= 0. For the
+ *    tabulated Savage-Lun h (cubic Hermite on 1025 points), H = hd(c_below) + hi(c_above)
+ *    with h = hd + hi split into a non-increasing and a non-decreasing part (hi =
+ *    int_0^c max(h', 0)), monotone by the same argument and identical to the polynomial
+ *    choice when h is monotone. zscheme hybrid:
  *    central values at the faces where the cell Peclet number allows (Spalding's hybrid
  *    rule, checked with the smallest dbar so the switch does not depend on c), upwind
  *    elsewhere, and a second-order outflow value at z = -delta (linear extrapolation from
@@ -44,7 +48,24 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "segflux/analysis.h"
 #include "segflux/continuum.h"
+
+/* Tabulated segregation-flux shape h(c) for models that are not polynomials (Savage-Lun):
+ * values and derivatives at ADS_TAB_N + 1 equally spaced c in [0, 1], cubic Hermite between
+ * them, and the split h = hd + hi into a non-increasing part hd and a non-decreasing part
+ * hi = int_0^c max(h', 0) that makes the two-point flux monotone (see face_flux). */
+#define ADS_TAB_N 1024
+typedef struct ads_tab {
+  double h[ADS_TAB_N + 1], hp[ADS_TAB_N + 1];   /* h and dh/dc */
+  double hi[ADS_TAB_N + 1], hip[ADS_TAB_N + 1]; /* hi and dhi/dc */
+} ads_tab;
+
+/* The flux shape f(c) = c (1 - c) h(c): h = A + B c (t == NULL) or the table t. */
+typedef struct ads_shape {
+  double A, B;
+  const ads_tab *t;
+} ads_shape;
 
 /* Column problem: cell j has residual
  *   R_j = P_j c_j - S_j + G_{j+1} - G_j
@@ -58,7 +79,7 @@ typedef struct ads_col {
   const double *kap;         /* nz+1: K dx/dz at interior faces (K = C_D gammadot or D) */
   const unsigned char *cen;  /* nz+1: central (1) or upwind (0) at interior faces */
   int bottom_extrap;         /* second-order outflow value at the bottom face */
-  double A, B;               /* segregation flux shape */
+  ads_shape sh;              /* segregation flux shape */
   double p1, p2, p3;         /* Psi(c) = p1 c + p2 c^2 + p3 c^3 */
   int constrained;           /* closed column: last equation is sum_j c_j = mass */
   double mass;
@@ -77,7 +98,8 @@ struct sf_ads_work {
   unsigned char *cen;
   ads_buf b;
   double psimin;       /* min over c of Psi'(c) */
-  double fpmax;        /* max over c in [0,1] of |d/dc c(1-c)(A+Bc)| */
+  double fpmax;        /* max over c in [0,1] of |d/dc c(1-c)h(c)| */
+  ads_tab *tab;        /* Savage-Lun: the tabulated h(c); NULL otherwise */
   double p1, p2, p3;
 };
 
@@ -88,6 +110,7 @@ void sf_ads_params_default(sf_ads_params *p) {
   p->seg = SF_ADS_SEG_LINEAR;
   p->A_l = NAN;
   p->B_l = NAN;
+  sf_sl_params_paper(&p->sl);
   p->C_D = 0.042;
   p->nx = 200;
   p->nz = 50;
@@ -150,6 +173,7 @@ static void work_free(struct sf_ads_work *w) {
   sf_free(w->xal);
   sf_free(w->xbe);
   sf_free(w->cen);
+  free(w->tab);
   buf_free(&w->b);
   free(w);
 }
@@ -166,16 +190,97 @@ void sf_ads_destroy(sf_ads **pa) {
 
 /* ---- segregation flux shape f(c) = c (1 - c)(A + B c) and the diffusion transform ---- */
 
-static inline double seg_f(double A, double B, double c) { return c * (1.0 - c) * (A + B * c); }
-static inline double seg_fp(double A, double B, double c) { return A + 2.0 * (B - A) * c - 3.0 * B * c * c; }
+/* Cubic Hermite interpolation of the table (v, d) at c in [0, 1]; *dv receives the derivative. */
+static inline double herm(const double *v, const double *d, double c, double *dv) {
+  double t = c * ADS_TAB_N;
+  int k = (int)t;
+  if (k < 0) k = 0;
+  if (k > ADS_TAB_N - 1) k = ADS_TAB_N - 1;
+  t -= k;
+  const double hstep = 1.0 / ADS_TAB_N, t2 = t * t, t3 = t2 * t;
+  const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
+  *dv = ((6 * t2 - 6 * t) * (v[k] - v[k + 1]) / hstep + (3 * t2 - 4 * t + 1) * d[k] + (3 * t2 - 2 * t) * d[k + 1]);
+  return h00 * v[k] + h10 * hstep * d[k] + h01 * v[k + 1] + h11 * hstep * d[k + 1];
+}
 
-static double seg_fpmax(double A, double B) {
-  double m = fmax(fabs(seg_fp(A, B, 0.0)), fabs(seg_fp(A, B, 1.0)));
-  if (B != 0.0) {
-    const double cs = (B - A) / (3.0 * B);
-    if (cs > 0.0 && cs < 1.0) m = fmax(m, fabs(seg_fp(A, B, cs)));
+/* h(c) and h'(c). */
+static inline double shape_h(const ads_shape *s, double c, double *hp) {
+  if (!s->t) {
+    *hp = s->B;
+    return s->A + s->B * c;
   }
+  return herm(s->t->h, s->t->hp, c, hp);
+}
+
+static inline double seg_f(const ads_shape *s, double c) {
+  double hp;
+  return c * (1.0 - c) * shape_h(s, c, &hp);
+}
+static inline double seg_fp(const ads_shape *s, double c) {
+  double hp;
+  const double h = shape_h(s, c, &hp);
+  return (1.0 - 2.0 * c) * h + c * (1.0 - c) * hp;
+}
+
+static double seg_fpmax(const ads_shape *s) {
+  if (!s->t) {
+    const double A = s->A, B = s->B;
+    double m = fmax(fabs(seg_fp(s, 0.0)), fabs(seg_fp(s, 1.0)));
+    if (B != 0.0) {
+      const double cs = (B - A) / (3.0 * B);
+      if (cs > 0.0 && cs < 1.0) m = fmax(m, fabs(seg_fp(s, cs)));
+    }
+    return m;
+  }
+  double m = 0.0;
+  for (int k = 0; k <= 4 * ADS_TAB_N; k++) m = fmax(m, fabs(seg_fp(s, (double)k / (4 * ADS_TAB_N))));
   return m;
+}
+
+/* Savage-Lun shape: Phi_sink = -gammadot d_s c (1 - c) h(c) with h = scale (w*_s - w*_l),
+ * scale = R (eq. 1 with d_l gammadot) or 1 (d_s gammadot); sf_sl_eval gives f = w*_s - w*_l.
+ * Refused when the sinking species would rise somewhere (h < 0) or the monotone split fails
+ * (hd < 0), which does not happen over the paper's parameter box for R <= 3. */
+static double sl_h(const sf_sl_params *p, double R, double c) {
+  sf_sl_point pt;
+  sf_sl_eval(p, c, R, &pt);
+  return (p->scale_ds ? 1.0 : R) * pt.f;
+}
+
+static sf_status tab_build(const sf_sl_params *p, double R, ads_tab *t) {
+  const int N = ADS_TAB_N;
+  const double e = 1e-6;
+  for (int k = 0; k <= N; k++) {
+    const double c = (double)k / N;
+    t->h[k] = sl_h(p, R, c);
+    if (k == 0) t->hp[k] = (-3.0 * t->h[0] + 4.0 * sl_h(p, R, e) - sl_h(p, R, 2 * e)) / (2 * e);
+    else if (k == N) t->hp[k] = (3.0 * t->h[N] - 4.0 * sl_h(p, R, 1 - e) + sl_h(p, R, 1 - 2 * e)) / (2 * e);
+    else t->hp[k] = (sl_h(p, R, c + e) - sl_h(p, R, c - e)) / (2 * e);
+    if (!isfinite(t->h[k]) || !isfinite(t->hp[k]))
+      return SF_ERROR(SF_EINVAL, "continuum: the Savage-Lun segregation velocity is not finite at c_s = %g (R = %g)", c,
+                      R);
+    if (t->h[k] < 0.0)
+      return SF_ERROR(SF_EINVAL,
+                      "continuum: with these Savage-Lun parameters (Ebar %g, M/N %g, k_av %g, k_LT %g) small particles "
+                      "rise at c_s = %g, R = %g (w*_s - w*_l = %g < 0); the model needs them to sink",
+                      p->Ebar, p->MN, p->kav, p->klt, c, R, t->h[k]);
+  }
+  /* hi = int_0^c max(h', 0) dc by Simpson's rule per interval (h' at the midpoint by a
+   * central difference), hip = max(h', 0) */
+  t->hi[0] = 0.0;
+  for (int k = 0; k <= N; k++) t->hip[k] = fmax(t->hp[k], 0.0);
+  for (int k = 0; k < N; k++) {
+    const double cm = (k + 0.5) / N;
+    const double hm = fmax((sl_h(p, R, cm + e) - sl_h(p, R, cm - e)) / (2 * e), 0.0);
+    t->hi[k + 1] = t->hi[k] + (t->hip[k] + 4.0 * hm + t->hip[k + 1]) / (6.0 * N);
+  }
+  for (int k = 0; k <= N; k++)
+    if (t->h[k] - t->hi[k] < 0.0)
+      return SF_ERROR(SF_EINVAL,
+                      "continuum: the Savage-Lun segregation velocity for R = %g (Ebar %g, M/N %g, k_av %g) rises and "
+                      "falls with c_s so strongly that the monotone flux splitting fails at c_s = %g",
+                      R, p->Ebar, p->MN, p->kav, (double)k / N);
+  return SF_OK;
 }
 
 /* Kirchhoff coefficients of Psi(c) = int_0^c dbar(s)^2 ds (or c for constant D) and the
@@ -239,6 +344,12 @@ static sf_status validate(const sf_ads_params *p) {
                    "must not rise: A_s = A_l + B_l >= 0)",
                    p->A_l, p->B_l);
       break;
+    case SF_ADS_SEG_SL:
+      if (p->kind != SF_ADS_SIZE)
+        return BAD("continuum: the Savage-Lun segregation velocity is a kinetic-sieving model for size-bidisperse "
+                   "mixtures; use linear or quadratic for kind = density");
+      if (sf_sl_params_check(&p->sl) != SF_OK) return BAD("continuum: [segregation] %s", sf_error_message());
+      break;
     default: return BAD("continuum: unknown segregation model %d", (int)p->seg);
   }
   if (!(p->D >= 0.0) || !isfinite(p->D)) return BAD("continuum: [diffusion] D must be >= 0 m^2/s (got %g)", p->D);
@@ -275,6 +386,10 @@ static void seg_shape(const sf_ads_params *p, double dref, double R, double *Ssc
     *Ssc = dref;
     *A = p->A_l;
     *B = p->B_l;
+  } else if (p->seg == SF_ADS_SEG_SL) {
+    *Ssc = dref; /* h(c) is tabulated */
+    *A = *B = NAN;
+    (void)R;
   } else {
     *Ssc = 0.0;
     *A = 1.0;
@@ -336,12 +451,19 @@ sf_status sf_ads_setup(sf_ads *a) {
     w->wq[f] = a->dx * (p->q / p->L) * (E[f] - 1.0) / om;
     w->gz[f] = p->k * p->k * p->q / (p->delta * p->delta) * E[f] / om;
   }
-  w->fpmax = seg_fpmax(a->A, a->B);
+  if (p->seg == SF_ADS_SEG_SL) {
+    w->tab = malloc(sizeof *w->tab);
+    if (!w->tab) return SF_ERROR(SF_ENOMEM, "out of memory");
+    SF_CHECK(tab_build(&p->sl, a->R, w->tab));
+  }
+  const ads_shape sh = {a->A, a->B, w->tab};
+  w->fpmax = seg_fpmax(&sh);
   psi_coeffs(p, &w->p1, &w->p2, &w->p3, &w->psimin);
 
   /* Non-dimensional groups (docs/continuum.md): Lambda with the S of an equivalent linear
    * model at c = 1/2, Pe with D at the mean shear rate k q/(2 delta^2) and dbar(c_inlet). */
-  const double Seq = p->seg == SF_ADS_SEG_NONE ? 0.0 : a->Ssc * (a->A + 0.5 * a->B);
+  double hp_half;
+  const double Seq = p->seg == SF_ADS_SEG_NONE ? 0.0 : a->Ssc * shape_h(&sh, 0.5, &hp_half);
   a->Lambda = Seq * p->L / (p->delta * p->delta);
   const double gbar = p->k * p->q / (2.0 * p->delta * p->delta);
   a->Pe = 2.0 * p->q * p->delta / (sf_ads_diffusivity(a, gbar, p->c_inlet) * p->L);
@@ -378,8 +500,11 @@ void sf_ads_wp(const sf_ads *a, double gammadot, double c, double *wp_sink, doub
    * quadratic model this is wp_l = d_s gammadot [A_l + B_l (1 - c_l)](1 - c_l) and
    * wp_s = -d_s gammadot [A_s + B_s (1 - c_s)](1 - c_s), A_s = A_l + B_l, B_s = -B_l. */
   const double g = a->par.seg == SF_ADS_SEG_NONE ? 0.0 : gammadot * a->Ssc;
-  *wp_sink = -g * (1.0 - c) * (a->A + a->B * c);
-  *wp_rise = g * c * (a->A + a->B * c);
+  const ads_shape sh = {a->A, a->B, a->w ? a->w->tab : NULL};
+  double hp;
+  const double h = shape_h(&sh, c, &hp);
+  *wp_sink = -g * (1.0 - c) * h;
+  *wp_rise = g * c * h;
 }
 
 /* ---- one column: residual, Jacobian, Newton ---- */
@@ -392,8 +517,8 @@ static inline void face_flux(const ads_col *cl, int f, double a, double b, doubl
   const double wq = cl->wq ? cl->wq[f] : 0.0, sc = cl->segc[f], kp = cl->kap[f];
   double g, ga, gb;
   if (cl->cen[f]) {
-    const double m = 0.5 * (a + b), fp = seg_fp(cl->A, cl->B, m);
-    g = wq * m + sc * seg_f(cl->A, cl->B, m);
+    const double m = 0.5 * (a + b), fp = seg_fp(&cl->sh, m);
+    g = wq * m + sc * seg_f(&cl->sh, m);
     ga = gb = 0.5 * (wq + sc * fp);
   } else {
     if (wq >= 0.0) {
@@ -405,8 +530,18 @@ static inline void face_flux(const ads_col *cl, int f, double a, double b, doubl
       ga = 0.0;
       gb = wq;
     }
-    const double A = cl->A, B = cl->B;
-    if (B < 0.0) { /* b (1 - a)(A + B a) */
+    const double A = cl->sh.A, B = cl->sh.B;
+    if (cl->sh.t) { /* b (1 - a) H, H = hd(a) + hi(b): monotone since hd' <= 0 <= hi', hd, hi >= 0 */
+      const ads_tab *t = cl->sh.t;
+      double hpa, hda_p, hib_p;
+      const double ha = herm(t->h, t->hp, a, &hpa), hia = herm(t->hi, t->hip, a, &hda_p);
+      const double hib = herm(t->hi, t->hip, b, &hib_p);
+      hda_p = hpa - hda_p; /* hd' = h' - hi' */
+      const double H = ha - hia + hib;
+      g += sc * b * (1.0 - a) * H;
+      ga += sc * b * (-H + (1.0 - a) * hda_p);
+      gb += sc * (1.0 - a) * (H + b * hib_p);
+    } else if (B < 0.0) { /* b (1 - a)(A + B a) */
       g += sc * b * (1.0 - a) * (A + B * a);
       ga += sc * b * (B * (1.0 - 2.0 * a) - A);
       gb += sc * (1.0 - a) * (A + B * a);
@@ -593,7 +728,7 @@ static sf_status march(sf_ads *a, double inv_h, const double *cn, int guess_prev
   const int nx = p->nx, nz = p->nz;
   const double V = a->dx * a->dz, cin = p->c_inlet;
   ads_col cl = {.nz = nz, .P = w->P, .S = w->S, .wq = w->wq, .segc = w->segc, .kap = w->kap, .cen = w->cen,
-                .bottom_extrap = p->zscheme == SF_ADS_Z_HYBRID, .A = a->A, .B = a->B, .p1 = w->p1, .p2 = w->p2,
+                .bottom_extrap = p->zscheme == SF_ADS_Z_HYBRID, .sh = {a->A, a->B, w->tab}, .p1 = w->p1, .p2 = w->p2,
                 .p3 = w->p3};
   for (int j = 0; j < nz; j++) w->Fx[j] = w->Qx[j] * cin;
   for (int i = 0; i < nx; i++) {
@@ -901,7 +1036,18 @@ sf_status sf_ads_column_solve(const sf_ads_params *par, int nz, double h, double
   seg_shape(&p, dref, R, &Ssc, &A, &B, &Cu);
   double p1, p2, p3, pmin;
   psi_coeffs(&p, &p1, &p2, &p3, &pmin);
-  const double dz = h / nz, fpmax = seg_fpmax(A, B);
+  ads_tab *tab = NULL;
+  if (p.seg == SF_ADS_SEG_SL) {
+    tab = malloc(sizeof *tab);
+    if (!tab) return SF_ERROR(SF_ENOMEM, "out of memory");
+    const sf_status ts = tab_build(&p.sl, R, tab);
+    if (ts != SF_OK) {
+      free(tab);
+      return ts;
+    }
+  }
+  const ads_shape sh = {A, B, tab};
+  const double dz = h / nz, fpmax = seg_fpmax(&sh);
   double *P = sf_calloc((size_t)nz, sizeof(double)), *S = sf_calloc((size_t)nz, sizeof(double));
   double *segc = sf_calloc((size_t)nz + 1, sizeof(double)), *kap = sf_calloc((size_t)nz + 1, sizeof(double));
   unsigned char *cen = sf_calloc((size_t)nz + 1, 1);
@@ -916,7 +1062,7 @@ sf_status sf_ads_column_solve(const sf_ads_params *par, int nz, double h, double
       cen[f] = p.zscheme == SF_ADS_Z_HYBRID && 2.0 * kap[f] * pmin >= fabs(segc[f]) * fpmax;
     }
     ads_col cl = {.nz = nz, .P = P, .S = S, .wq = NULL, .segc = segc, .kap = kap, .cen = cen, .bottom_extrap = 0,
-                  .A = A, .B = B, .p1 = p1, .p2 = p2, .p3 = p3};
+                  .sh = sh, .p1 = p1, .p2 = p2, .p3 = p3};
     long its = 0;
     for (int j = 0; j < nz; j++) c[j] = c_mean;
     if (nsteps == 0) {
@@ -940,5 +1086,6 @@ sf_status sf_ads_column_solve(const sf_ads_params *par, int nz, double h, double
   sf_free(segc);
   sf_free(kap);
   sf_free(cen);
+  free(tab);
   return st;
 }

@@ -17,6 +17,7 @@
 
 #include "an_synth.h"
 #include "segflux/analysis.h"
+#include "segflux/json.h"
 #include "segflux/continuum.h"
 #include "sf_test.h"
 
@@ -157,24 +158,24 @@ static void test_quadratic(void) {
           "continuum reader (sf_ads_fit_load) reads quadratic.A_l, B_l from fit.json", "%s: %g %g",
           ls == SF_OK ? "ok" : sf_error_message(), Al, Bl);
   sf_error_clear();
-  sf_analysis_json *j = NULL;
-  SF_TEST_REQUIRE(sf_analysis_json_load(p, &j) == SF_OK, "json: %s", sf_error_message());
+  sf_json *j = NULL;
+  SF_TEST_REQUIRE(sf_json_load(p, &j) == SF_OK, "json: %s", sf_error_message());
   double v;
   const char *s = NULL;
-  sf_test(sf_analysis_json_number(j, "R", &v) && fabs(v - 2.2) < 1e-9, "fit.json R", "%g", v);
-  sf_test(sf_analysis_json_string(j, "mode", &s) && !strcmp(s, "size"), "fit.json mode", "%s", s ? s : "?");
+  sf_test(sf_json_number(j, "R", &v) && fabs(v - 2.2) < 1e-9, "fit.json R", "%g", v);
+  sf_test(sf_json_string(j, "mode", &s) && !strcmp(s, "size"), "fit.json mode", "%s", s ? s : "?");
   const char *keys[] = {"linear.S_prime", "linear.S", "linear.S_ref", "quadratic.A_s", "quadratic.B_s",
                         "quadratic.se.A_l", "quadratic.se.B_l", "quadratic.se.A_s", "quadratic.se.B_s",
                         "quadratic.cs_peak", "quadratic.phi_max", "quadratic.beta", "quadratic.kappa",
                         "quadratic.mass_conservation.dA", "quadratic.sum_flux.max_abs_binned", "inputs[2].c_inlet"};
   int nmiss = 0;
   for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
-    if (!sf_analysis_json_number(j, keys[k], &v) || !isfinite(v)) {
+    if (!sf_json_number(j, keys[k], &v) || !isfinite(v)) {
       nmiss++;
       sf_test_note("missing or null: %s", keys[k]);
     }
   sf_test(nmiss == 0, "fit.json has every documented key", "%d missing", nmiss);
-  sf_analysis_json_destroy(&j);
+  sf_json_destroy(&j);
   const char *tables[] = {"points.csv", "binned.csv", "binned_sum.csv", "curves.csv", "wp_vs_complement.gp",
                           "wp_flux_vs_c.gp"};
   int nt = 0;
@@ -227,16 +228,16 @@ static void test_quadratic(void) {
   const sf_status as = sf_analysis_aggregate(agg, dirs, 2, 0);
   sf_test(as == SF_OK, "aggregate of two fit directories", "%s", sf_error_message());
   snprintf(p, sizeof p, "%s/aggregate.json", agg);
-  if (as == SF_OK && sf_analysis_json_load(p, &j) == SF_OK) {
+  if (as == SF_OK && sf_json_load(p, &j) == SF_OK) {
     double r0 = NAN, r1 = NAN, a0 = NAN, c1 = NAN;
-    sf_analysis_json_number(j, "entries[0].ratio", &r0);
-    sf_analysis_json_number(j, "entries[1].ratio", &r1);
-    sf_analysis_json_number(j, "entries[0].A_l", &a0);
-    sf_analysis_json_number(j, "entries[1].cs_peak", &c1);
+    sf_json_number(j, "entries[0].ratio", &r0);
+    sf_json_number(j, "entries[1].ratio", &r1);
+    sf_json_number(j, "entries[0].A_l", &a0);
+    sf_json_number(j, "entries[1].cs_peak", &c1);
     sf_test(fabs(r0 - 1.6) < 1e-9 && fabs(r1 - 2.2) < 1e-9, "aggregate sorted by R", "%g %g", r0, r1);
     sf_test(fabs(a0 - q16.A_l) < 1e-9 && fabs(c1 - q.cs_peak) < 1e-9, "aggregate carries A_l and c_s,peak", "%g %g", a0,
             c1);
-    sf_analysis_json_destroy(&j);
+    sf_json_destroy(&j);
   }
   sf_test_abs(q16.A_l, 0.15, 0.02, "R = 1.6: A_l recovered");
   sf_test_abs(q16.B_l, -0.08, 0.04, "R = 1.6: B_l recovered");
@@ -275,16 +276,16 @@ static void test_density(void) {
   path_in(dir, sizeof dir, "fit_dens");
   SF_TEST_REQUIRE(sf_analysis_write_fit(dir, d, &o, &b, &lin, &q, 0) == SF_OK, "write: %s", sf_error_message());
   snprintf(p, sizeof p, "%s/fit.json", dir);
-  sf_analysis_json *j = NULL;
-  SF_TEST_REQUIRE(sf_analysis_json_load(p, &j) == SF_OK, "json");
+  sf_json *j = NULL;
+  SF_TEST_REQUIRE(sf_json_load(p, &j) == SF_OK, "json");
   double v = NAN, ch = NAN;
   const char *m = NULL;
-  sf_analysis_json_number(j, "R_D", &v);
-  sf_analysis_json_number(j, "quadratic.cH_peak", &ch);
-  sf_analysis_json_string(j, "mode", &m);
+  sf_json_number(j, "R_D", &v);
+  sf_json_number(j, "quadratic.cH_peak", &ch);
+  sf_json_string(j, "mode", &m);
   sf_test(fabs(v - 6) < 1e-9 && m && !strcmp(m, "density") && fabs(ch - q.cs_peak) < 1e-9,
           "density fit.json: mode, R_D, cH_peak", "%g %s %g", v, m ? m : "?", ch);
-  sf_analysis_json_destroy(&j);
+  sf_json_destroy(&j);
   sf_analysis_bins_free(&b);
   sf_analysis_data_destroy(&d);
 }

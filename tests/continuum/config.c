@@ -148,7 +148,7 @@ int main(void) {
   refused("bad kind", buf, SF_ECONFIG, "[species] kind", "expected size or density, got 'sizes'", NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nmodel = cubic\n");
   refused("bad model", buf, SF_ECONFIG, "case.ini:10: [segregation] model",
-          "expected none, linear or quadratic, got 'cubic'", NULL);
+          "expected none, linear, quadratic or savage-lun, got 'cubic'", NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nmodel = quadratic\n");
   refused("quadratic without coefficients", buf, SF_ECONFIG, "[segregation] A_l: required key is missing",
           "needs A_l and B_l, or fit", NULL);
@@ -166,17 +166,67 @@ int main(void) {
   refused("missing fit file", buf, SF_EIO, "cannot open fit file", "nothere.json", NULL);
   SF_TEST_REQUIRE(ct_write(dir, "bad.json", "{\"quadratic\": {\"A_l\": 0.29 \"B_l\": 1}}", path, sizeof path), "w");
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nfit = bad.json\n");
-  refused("malformed fit.json", buf, SF_EFORMAT, "bad.json:1:28: invalid JSON", "expected ',' or '}'", NULL);
+  refused("malformed fit.json", buf, SF_EFORMAT, "bad.json:1:32: invalid JSON", "'}' expected", NULL);
   SF_TEST_REQUIRE(ct_write(dir, "nob.json", "{\n\"quadratic\":\n {\"A_l\": 0.29}}\n", path, sizeof path), "w");
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nfit = nob.json\n");
-  refused("fit.json without B_l", buf, SF_EFORMAT, "nob.json:3", "needs the numbers \"A_l\" and \"B_l\" (B_l missing)",
-          NULL);
+  refused("fit.json without B_l", buf, SF_EFORMAT, "nob.json: quadratic.B_l is missing", "expected a number", NULL);
   SF_TEST_REQUIRE(ct_write(dir, "str.json", "{\"quadratic\": {\"A_l\": \"0.29\", \"B_l\": 1}}", path, sizeof path), "w");
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nfit = str.json\n");
-  refused("fit.json with a string coefficient", buf, SF_EFORMAT, "quadratic.A_l must be a number", NULL, NULL);
+  refused("fit.json with a string coefficient", buf, SF_EFORMAT, "quadratic.A_l must be a finite number", NULL, NULL);
   SF_TEST_REQUIRE(ct_write(dir, "noq.json", "{\"linear\": {\"S\": 1}}", path, sizeof path), "w");
   cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nfit = noq.json\n");
   refused("fit.json without quadratic", buf, SF_EFORMAT, "no \"quadratic\" object", NULL, NULL);
+  /* Savage-Lun */
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nmodel = savage-lun\n");
+  SF_TEST_REQUIRE(load_text(buf, &p, path, sizeof path) == SF_OK, "savage-lun: %s", sf_error_message());
+  sf_test(p.seg == SF_ADS_SEG_SL && p.have_sl && p.sl.Ebar == 0.477 && p.sl.MN == 0.781 && p.sl.kav == 0.466 &&
+              p.sl.klt == 1.0 && !p.sl.scale_ds,
+          "model = savage-lun defaults to the paper's global fit, d_l scale", "Ebar %g MN %g kav %g", p.sl.Ebar, p.sl.MN,
+          p.sl.kav);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nmodel = savage-lun\nEbar = 0.6\nMN = 1.2\nkav = 0.7\nscale = d_s\n");
+  SF_TEST_REQUIRE(load_text(buf, &p, path, sizeof path) == SF_OK, "savage-lun keys: %s", sf_error_message());
+  sf_test(p.sl.Ebar == 0.6 && p.sl.MN == 1.2 && p.sl.kav == 0.7 && p.sl.scale_ds, "Savage-Lun keys read", "%g %g %g %d",
+          p.sl.Ebar, p.sl.MN, p.sl.kav, p.sl.scale_ds);
+  SF_TEST_REQUIRE(ct_write(dir, "sl_fit.json",
+                           "{\"scale\": \"d_l\", \"global\": {\"Ebar\": 0.5, \"MN\": 0.9, \"kav\": 0.5, \"klt\": 1},\n"
+                           " \"per_ratio\": [{\"R\": 1.5, \"fit\": {\"Ebar\": 0.3}},\n"
+                           "   {\"R\": 2.2, \"fit\": {\"Ebar\": 0.55, \"MN\": 1.1, \"kav\": 0.6, \"klt\": 1}}]}\n",
+                           path, sizeof path),
+                  "w");
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nsl_fit = sl_fit.json\n");
+  SF_TEST_REQUIRE(load_text(buf, &p, path, sizeof path) == SF_OK, "sl_fit: %s", sf_error_message());
+  sf_test(p.have_sl && p.sl.Ebar == 0.55 && p.sl.MN == 1.1 && p.sl.kav == 0.6,
+          "sl_fit.json: the per-ratio fit at R = 2.2 is taken", "Ebar %g MN %g", p.sl.Ebar, p.sl.MN);
+  cat3(buf, sizeof buf, HEAP, "[species]\nd_s = 2 mm\nd_l = 6 mm\nc_inlet = 0.5\n", "[segregation]\nsl_fit = sl_fit.json\n");
+  SF_TEST_REQUIRE(load_text(buf, &p, path, sizeof path) == SF_OK, "sl_fit R=3: %s", sf_error_message());
+  sf_test(p.sl.Ebar == 0.5 && p.sl.MN == 0.9, "sl_fit.json: the global fit where no per-ratio fit matches R", "Ebar %g",
+          p.sl.Ebar);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nmodel = savage-lun\nEbar = 0.1\n");
+  refused("Ebar below E_m", buf, SF_ECONFIG, "case.ini:11: [segregation] Ebar", "expected a value in (E_m, 1]", NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nMN = 3\n");
+  refused("M/N out of range", buf, SF_ECONFIG, "[segregation] MN", "[0.5, 2], got 3", NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nkav = 0.9\n");
+  refused("k_av out of range", buf, SF_ECONFIG, "[segregation] kav", "[0.466, 0.765], got 0.9", NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nscale = d_x\n");
+  refused("bad scale", buf, SF_ECONFIG, "[segregation] scale", "expected d_l or d_s, got 'd_x'", NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nsl_fit = sl_fit.json\nEbar = 0.5\n");
+  refused("sl_fit and Ebar", buf, SF_ECONFIG, "[segregation] Ebar", "either sl_fit or the Savage-Lun parameters", NULL);
+  cat3(buf, sizeof buf, HEAP, "[species]\nkind = density\nd = 3 mm\nrho_L = 1000\nrho_H = 3000\nc_inlet = 0.5\n",
+       "[segregation]\nmodel = savage-lun\n");
+  SF_TEST_REQUIRE(load_text(buf, &p, path, sizeof path) == SF_OK, "density + savage-lun loads: %s", sf_error_message());
+  {
+    sf_ads *a = NULL;
+    SF_TEST_REQUIRE(sf_ads_create(&a) == SF_OK, "create");
+    a->par = p;
+    sf_test(sf_ads_setup(a) == SF_EINVAL && strstr(sf_error_message(), "kinetic-sieving model for size-bidisperse"),
+            "setup refuses Savage-Lun for a density mixture", "%s", sf_error_message());
+    sf_ads_destroy(&a);
+  }
+  SF_TEST_REQUIRE(ct_write(dir, "slbad.json", "{\"scale\": \"d_l\", \"global\": {\"Ebar\": 0.5, \"MN\": 0.9}}", path,
+                           sizeof path),
+                  "w");
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[segregation]\nsl_fit = slbad.json\n");
+  refused("sl_fit without kav", buf, SF_EFORMAT, "slbad.json: global.kav is missing", NULL, NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[diffusion]\nC_D = 0.042\nD = 1e-5\n");
   refused("C_D and D", buf, SF_ECONFIG, "case.ini:11: [diffusion] D", "give either C_D or D, not both", NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[diffusion]\nD = -1e-5\n");
