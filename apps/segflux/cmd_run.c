@@ -22,6 +22,7 @@
 #include "segflux/heap.h"
 #include "segflux/io.h"
 #include "segflux/nbr.h"
+#include "segflux/version.h"
 #include "segflux/vtk.h"
 
 #ifndef M_PI
@@ -126,6 +127,46 @@ static sf_status cg_write(const sf_cg *cg, const sf_run_config *rc) {
   return sf_cg_write_vtk(cg, path);
 }
 
+/* OUTDIR/run.json: what the run did, for scripts, `segflux demo` and `segflux sweep` (a run
+ * that reached its end has "completed": true; one stopped by a signal false). */
+static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const sf_run_config *rc, const char *config,
+                                int completed, double wall, double ptps, double particle_steps, long long cg_frames) {
+  char path[2 * SF_PATH_LEN];
+  snprintf(path, sizeof path, "%s/run.json", rc->outdir);
+  sf_afile af;
+  SF_CHECK(sf_afile_open(&af, path, "w"));
+  FILE *f = af.fp;
+  fprintf(f, "{\n  \"segflux_run\": 1,\n  \"version\": \"%s\",\n  \"config\": \"", SF_VERSION_STRING);
+  for (const char *c = config; *c; c++) {
+    if (*c == '"' || *c == '\\') fputc('\\', f);
+    if ((unsigned char)*c >= 0x20) fputc(*c, f);
+  }
+  fprintf(f, "\",\n  \"completed\": %s,\n  \"step\": %lld,\n  \"time\": %.10g,\n  \"dt\": %.10g,\n  \"n\": %zu,\n",
+          completed ? "true" : "false", (long long)sim->step, sim->time, sim->dt, sim->p.n);
+  fprintf(f, "  \"wall_s\": %.6g,\n  \"ptps\": %.6g,\n  \"particle_steps\": %.6g,\n  \"threads\": %d,\n  \"lost\": %lld,\n",
+          wall, ptps, particle_steps, sf_threads_get(), (long long)sim->nlost);
+  fprintf(f, "  \"cg_frames\": %lld", cg_frames);
+  if (sim->feed) {
+    const sf_feed *fd = sim->feed;
+    fprintf(f, ",\n  \"feed\": {\"q\": %.10g, \"c_inlet\": %.10g, \"fed_volume\": %.10g, \"requested_volume\": %.10g, "
+               "\"c_inlet_fed\": %.10g, \"n_fed\": %lld}",
+            fd->q, fd->c_inlet, fd->vol_fed, sf_feed_target(fd, sim->time), fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0,
+            (long long)fd->n_fed);
+  }
+  if (rc->is_heap)
+    fprintf(f, ",\n  \"heap\": {\"W\": %.10g, \"T\": %.10g, \"slope_deg\": %.10g, \"d_ref\": %.10g}", rc->heap_W, rc->heap_T,
+            rc->heap_slope * 180.0 / M_PI, rc->heap_dref);
+  if (surf) {
+    fprintf(f, ",\n  \"surface\": {\"steady\": %s, \"t_steady\": ", surf->steady ? "true" : "false");
+    if (surf->steady) fprintf(f, "%.10g", surf->t_steady);
+    else fputs("null", f);
+    fprintf(f, ", \"v_r\": %.10g, \"v_r_cv\": %.10g, \"alpha_deg\": %.10g}", isfinite(surf->vr_mean) ? surf->vr_mean : 0.0,
+            isfinite(surf->vr_cv) ? surf->vr_cv : 0.0, isfinite(surf->alpha) ? surf->alpha * 180.0 / M_PI : 0.0);
+  }
+  fputs("\n}\n", f);
+  return sf_afile_commit(&af);
+}
+
 static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
 
 int sf_cmd_run(int argc, char **argv) {
@@ -169,7 +210,7 @@ int sf_cmd_run(int argc, char **argv) {
   FILE *th = NULL;
   sf_afile thf = {0};
   int rcode = 1;
-  char ckpath[2 * SF_PATH_LEN], thpath[2 * SF_PATH_LEN];
+  char ckpath[2 * SF_PATH_LEN], thpath[2 * SF_PATH_LEN], cgstate[2 * SF_PATH_LEN];
   if (sf_sim_create(&sim) != SF_OK) return sf_app_fail();
   if (sf_config_load(config, sim, &rc) != SF_OK) goto fail;
   if (steps_override >= 0) rc.steps = steps_override;
@@ -177,6 +218,7 @@ int sf_cmd_run(int argc, char **argv) {
   if (rc.threads > 0) sf_threads_set(rc.threads);
   snprintf(ckpath, sizeof ckpath, "%s/%s", rc.outdir, rc.checkpoint_name);
   snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
+  snprintf(cgstate, sizeof cgstate, "%s/%s.cg", rc.outdir, rc.checkpoint_name);
   if (rc.is_heap) {
     if (sf_surface_create(&surf, 0.0, rc.heap_W, rc.surface_bin, 0.5 * rc.heap_dref, 0.0, rc.heap_T) != SF_OK) goto fail;
     /* v_r statistics between the feed zone and the end wall */
@@ -209,11 +251,20 @@ int sf_cmd_run(int argc, char **argv) {
   if (resume) {
     if (sf_sim_setup_params(sim) != SF_OK) goto fail;
     if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
-    if (cg)
-      sf_log(SF_LOG_WARN,
-             "in-situ coarse-graining restarts at this resume (step %lld): for the average over the whole run "
-             "use 'segflux cg' on the dumps",
-             (long long)sim->step);
+    if (cg) {
+      if (access(cgstate, F_OK) == 0 && sf_cg_state_read(cg, cgstate, sim->step) == SF_OK) {
+        sf_cg_info ci;
+        sf_cg_info_get(cg, &ci);
+        cg_frames = ci.frames;
+      } else {
+        sf_log(SF_LOG_WARN,
+               "in-situ coarse-graining restarts at this resume (step %lld)%s%s: for the average over the whole run "
+               "use 'segflux cg' on the dumps",
+               (long long)sim->step, access(cgstate, F_OK) == 0 ? ": " : " (no saved state)",
+               access(cgstate, F_OK) == 0 ? sf_error_message() : "");
+        sf_error_clear();
+      }
+    }
     if (pvd) {
       char pvdpath[2 * SF_PATH_LEN];
       snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
@@ -375,6 +426,7 @@ int sf_cmd_run(int argc, char **argv) {
     if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
       rs.wall_used += now - t_ck;
       if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
       if (publish_file(th, thpath) != SF_OK) goto fail;
       if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
       t_ck = now;
@@ -386,6 +438,7 @@ int sf_cmd_run(int argc, char **argv) {
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
       if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
     }
     if (cg && cg_frames > 0) {
       if (cg_write(cg, &rc) != SF_OK) goto fail;
@@ -420,6 +473,12 @@ int sf_cmd_run(int argc, char **argv) {
   }
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
+  {
+    const double wall = sf_time_now() - t_start;
+    if (write_run_json(sim, surf, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
+                       particle_steps, (long long)cg_frames) != SF_OK)
+      goto fail;
+  }
   rcode = stop_requested ? 130 : 0;
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);

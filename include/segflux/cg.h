@@ -92,6 +92,11 @@ sf_status sf_cg_write_csv(const sf_cg *cg, const char *path);
 /* Write the fields as a legacy VTK STRUCTURED_GRID (binary), one cell per bin, placed in the
  * lab frame at the mean surface of the frames, atomically. */
 sf_status sf_cg_write_vtk(const sf_cg *cg, const char *path);
+/* The accumulator's whole state, tagged with the DEM step it belongs to (src/cg/cg_state.c):
+ * written next to a run's checkpoint, read back on --resume into a fresh accumulator made
+ * with the same parameters; a state of another step or layout is refused. */
+sf_status sf_cg_state_write(const sf_cg *cg, const char *path, int64_t step);
+sf_status sf_cg_state_read(sf_cg *cg, const char *path, int64_t step);
 
 /* The bin grid (after the first frame): bin (k, m), k = 0..nx-1 along the surface, m =
  * 0..nz-1 upward, covers [xi0 + k dx, xi0 + (k+1) dx] x [y0, y1] x [zeta0 + m dz, ...]. */

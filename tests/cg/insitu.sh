@@ -48,5 +48,16 @@ check "offline segflux cg on the same dumps runs" test $? -eq 0
 check "same number of frames" \
   bash -c "[ \"\$(grep '^# frames' '$tmp/out/cg/cg.csv')\" = \"\$(grep '^# frames' '$tmp/off/cg.csv')\" ]"
 check "in-situ and offline fields identical (dumps carry 17 digits)" cmp -s "$tmp/out/cg/cg.csv" "$tmp/off/cg.csv"
+check "run.json says completed" grep -q '"completed": true' "$tmp/out/run.json"
+# interrupted after the averaging began, then resumed: the accumulator is restored from the
+# state saved with the checkpoint, so the average is that of the uninterrupted run
+sed "s|dir = $tmp/out|dir = $tmp/res|" "$tmp/t.ini" > "$tmp/r.ini"
+"$bin" run "$tmp/r.ini" --steps 64000 --quiet > "$tmp/r1.log" 2>&1
+check "first part (64000 steps) runs" test $? -eq 0
+check "coarse-graining state saved with the checkpoint" test -s "$tmp/res/checkpoint.sfck.cg"
+"$bin" run "$tmp/r.ini" --resume --quiet > "$tmp/r2.log" 2>&1
+check "resumed run completes" test $? -eq 0
+check "no restart warning on resume" bash -c "! grep -q 'restarts at this resume' '$tmp/r2.log'"
+check "resumed in-situ average identical to the uninterrupted one" cmp -s "$tmp/out/cg/cg.csv" "$tmp/res/cg/cg.csv"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
