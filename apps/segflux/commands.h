@@ -14,6 +14,8 @@ int sf_cmd_continuum(int argc, char **argv);
 int sf_cmd_cg(int argc, char **argv);
 int sf_cmd_fit(int argc, char **argv);
 int sf_cmd_sl(int argc, char **argv);
+int sf_cmd_demo(int argc, char **argv);
+int sf_cmd_sweep(int argc, char **argv);
 
 /* Print the library's last error as "segflux: error: ..." and return exit status 1 (2 for
  * usage errors). */

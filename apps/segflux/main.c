@@ -10,6 +10,7 @@
 #include "segflux/version.h"
 
 static const sf_command commands[] = {
+    {"demo", "the whole system on a reduced bounded heap study (R = 2.2), with a report", sf_cmd_demo},
     {"run", "run a DEM simulation from an INI configuration", sf_cmd_run},
     {"continuum", "continuum advection-diffusion-segregation model of the bounded heap", sf_cmd_continuum},
     {"cg", "coarse-grain dump files: concentration, velocities, shear rate, segregation velocity", sf_cmd_cg},

@@ -1,0 +1,549 @@
+/* `segflux demo [--out DIR]`: the whole system on one reduced bounded heap study, particles
+ * to fluxes to continuum, with a report (docs/demo.md).
+ *
+ * Stages, each resumable (a finished stage is skipped when the demo is run again with the same
+ * DIR; an interrupted heap run continues from its checkpoint):
+ *   1. three DEM bounded heaps at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm, q = 40 cm^2/s) for
+ *      c_inlet = 0.2, 0.5, 0.8 (`segflux run`, in-situ coarse-graining from the steady state);
+ *   2. the segregation-velocity fits on the three CG tables (`segflux fit`);
+ *   3. the Savage-Lun model evaluated (`segflux sl`) and fitted (`segflux sl --fit`);
+ *   4. the continuum model with the linear, quadratic and fitted Savage-Lun w_p, kinematics
+ *      measured from the three runs' CG (mean L, delta, q, alpha), compared with the DEM
+ *      depositions (the library's sf_ads_compare, as `segflux continuum --compare`);
+ *   5. DIR/report.md and a self-contained DIR/report.html with the figures, compared with the
+ *      paper (A_l = 0.29, B_l = -0.22 at R = 2.2, c_s,peak 0.35-0.38).
+ * The stages call the subcommands' entry points in this process, so their progress lines and
+ * messages are what a user sees running them by hand. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "report.h"
+#include "segflux/continuum.h"
+#include "segflux/gnuplot.h"
+#include "segflux/json.h"
+#include "segflux/version.h"
+
+/* DIR is at most 3000 characters (checked), every path built from it fits its buffer */
+#pragma GCC diagnostic ignored "-Wformat-truncation"
+
+#define NCASE 3
+static const double cins[NCASE] = {0.2, 0.5, 0.8};
+
+typedef struct demo_scale {
+  const char *name;
+  double W_dl, T_dl, q_cm2, t_after, t_end, cg_dt;
+  double est_min; /* estimated minutes for the three heaps on 2 cores */
+  double tol;     /* steady_tol_x and _t (0: the defaults) */
+} demo_scale;
+
+static const demo_scale scales[] = {
+    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 12, 0},
+    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 35, 0},
+    /* too small for a real steady state: declared after one window with loose tolerances */
+    {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
+};
+
+static void usage(FILE *out) {
+  fprintf(out,
+          "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|tiny] [--no-plot] [--quiet]\n\n"
+          "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
+          "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
+          "segregation-velocity fits, the Savage-Lun model (evaluated and fitted), the continuum model with\n"
+          "linear, quadratic and Savage-Lun w_p compared with the DEM, and a report (DIR/report.md and a\n"
+          "self-contained DIR/report.html). Rerunning with the same DIR skips finished stages and resumes an\n"
+          "interrupted heap from its checkpoint (Ctrl-C stops cleanly).\n\n"
+          "  --out DIR       output directory (default out/demo)\n"
+          "  --threads N     OpenMP threads for the DEM (default: all cores)\n"
+          "  --scale S       demo (default: W = 40 d_l, T = 6 d_l, about 12 min on 2 cores), reduced\n"
+          "                  (W = 50 d_l, about 35 min) or tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\n"
+          "                  a 2-minute smoke test whose fits are not meaningful)\n"
+          "  --no-plot       write the gnuplot scripts but do not run gnuplot\n"
+          "  --quiet         stage lines, warnings and errors only\n");
+}
+
+/* Call a subcommand entry point with a printf-built, space-separated argument list (no
+ * argument contains a space: the paths are built here from DIR, which is checked). */
+static int call(int (*fn)(int, char **), const char *fmt, ...) {
+  char line[16384];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(line, sizeof line, fmt, ap);
+  va_end(ap);
+  char *argv[128];
+  int argc = 0;
+  for (char *t = strtok(line, " "); t && argc < 127; t = strtok(NULL, " ")) argv[argc++] = t;
+  argv[argc] = NULL;
+  sf_error_clear();
+  fflush(stdout);
+  const int rc = fn(argc, argv);
+  fflush(stdout);
+  return rc;
+}
+
+static int exists(const char *fmt, ...) {
+  char p[8192];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(p, sizeof p, fmt, ap);
+  va_end(ap);
+  struct stat st;
+  return stat(p, &st) == 0 && st.st_size > 0;
+}
+
+static double now_s(void) { return sf_time_now(); }
+
+static void stage(int quiet, const char *fmt, ...) {
+  (void)quiet;
+  char buf[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  time_t t = time(NULL);
+  struct tm tm;
+  localtime_r(&t, &tm);
+  printf("\n[segflux demo %02d:%02d:%02d] %s\n", tm.tm_hour, tm.tm_min, tm.tm_sec, buf);
+  fflush(stdout);
+}
+
+static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/heap.ini", dir);
+  char tol[128] = "";
+  if (s->tol > 0)
+    snprintf(tol, sizeof tol, "; loose steadiness tolerances: this heap is too small for a true steady state\n"
+                              "steady_tol_x = %g\nsteady_tol_t = %g\n", s->tol, s->tol);
+  sf_afile af;
+  SF_CHECK(sf_afile_open(&af, path, "w"));
+  fprintf(af.fp,
+          "; segflux demo (%s scale): bounded heap, R = 2.2, c_inlet = %.1f. Written by `segflux demo`;\n"
+          "; run it alone with `segflux run %s`. Keys: docs/config.md, docs/heap.md.\n"
+          "[heap]\nmode = size\nd_s = 2 mm\nd_l = 4.4 mm\nW = %g dl\nT = %g dl\nslope = 20\nq = %g cm2/s\n"
+          "c_inlet = %.1f\n"
+          "; stop %g s after the steady state (uniform, constant rise velocity), at the latest at t_end\n"
+          "t_end = %g\nt_after_steady = %g\nseed = %d\n%s"
+          "[run]\n; the feed's impacts compress the paper's soft contacts (t_c = 1 ms) by 15-20 %% of d_s\n"
+          "max_overlap = 0.3\n"
+          "[output]\ndir = %s\n; in-situ coarse-graining from the steady state on\ncg_interval = %g\n"
+          "; a few dumps and ParaView frames of the steady heap\ndump_interval = %g\ndump_start = steady\n"
+          "vtk_interval = %g\nthermo_every = 4000\n",
+          s->name, cin, path, s->W_dl, s->T_dl, s->q_cm2, cin, s->t_after, s->t_end, s->t_after, 1 + (int)(10 * cin), tol,
+          dir, s->cg_dt, s->t_after / 3.0, s->t_after / 3.0);
+  return sf_afile_commit(&af);
+}
+
+/* A run is done when its run.json says completed and its CG table exists. */
+static int heap_done(const char *dir) {
+  char p[4200];
+  snprintf(p, sizeof p, "%s/run.json", dir);
+  sf_json *j = NULL;
+  if (sf_json_load(p, &j) != SF_OK) {
+    sf_error_clear();
+    return 0;
+  }
+  double c = 0;
+  const int ok = sf_json_number(j, "completed", &c) && c == 1.0;
+  sf_json_destroy(&j);
+  return ok && exists("%s/cg/cg.csv", dir);
+}
+
+/* Gnuplot picture of the last dump of a heap run: particles in the x-z plane coloured by
+ * species. */
+static void heap_picture(const char *dir, int plot, const char *png) {
+  char p[4300];
+  snprintf(p, sizeof p, "%s/heap.gp", dir);
+  FILE *f = fopen(p, "w");
+  if (!f) return;
+  fprintf(f,
+          "# last dump of the heap run: small (blue) and large (orange) particles of the front layer, x-z plane\n"
+          "dumps = system('ls -1 dump.*.lammpstrj 2>/dev/null | sort -t. -k2 -n | tail -1')\n"
+          "if (strlen(dumps) == 0) exit\n"
+          "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n  set terminal pngcairo size 1000,800 font ',10'\n} else {\n"
+          "  set terminal png size 1000,800\n}\n"
+          "set output '%s'\nset size ratio -1\nset xlabel 'x (m)'\nset ylabel 'z (m)'\nunset key\n"
+          "set title sprintf('%s', dumps)\n"
+          "set style fill solid 1.0 noborder\n"
+          "# the particles that touch the front wall's layer (y < d_l), as seen through a glass front wall\n"
+          "front(y) = y < 0.0044\n"
+          "plot dumps every ::9 using 3:($2 == 2 && front($4) ? $5 : 1/0):12 with circles lc rgb '#ff7f0e', \\\n"
+          "     dumps every ::9 using 3:($2 == 1 && front($4) ? $5 : 1/0):12 with circles lc rgb '#1f77b4'\n",
+          png, "bounded heap, last frame (%s), front layer (y < d_l): small blue, large orange");
+  fclose(f);
+  if (plot) {
+    int ran;
+    sf_gnuplot_run(dir, "heap.gp", "heap picture", &ran);
+    sf_error_clear();
+  }
+}
+
+static void fmt(char *b, size_t n, const char *f, double v) {
+  if (isfinite(v)) snprintf(b, n, f, v);
+  else snprintf(b, n, "-");
+}
+
+static double jnum(const sf_json *j, const char *path) {
+  double v = NAN;
+  if (!j || !sf_json_number(j, path, &v)) return NAN;
+  return v;
+}
+
+int sf_cmd_demo(int argc, char **argv) {
+  const char *out = "out/demo";
+  int threads = 0, plot = 1, quiet = 0;
+  const demo_scale *sc = &scales[0];
+  for (int i = 1; i < argc; i++) {
+    const char *o = argv[i];
+    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!strcmp(o, "--out") && i + 1 < argc) {
+      out = argv[++i];
+    } else if (!strcmp(o, "--threads") && i + 1 < argc) {
+      char *e;
+      const long v = strtol(argv[++i], &e, 10);
+      if (*e || v < 1 || v > 4096) {
+        fprintf(stderr, "segflux demo: error: --threads expects an integer in [1, 4096], got '%s'\n", argv[i]);
+        return 2;
+      }
+      threads = (int)v;
+    } else if (!strcmp(o, "--scale") && i + 1 < argc) {
+      const char *v = argv[++i];
+      sc = NULL;
+      for (size_t k = 0; k < sizeof scales / sizeof scales[0]; k++)
+        if (!strcmp(v, scales[k].name)) sc = &scales[k];
+      if (!sc) {
+        fprintf(stderr, "segflux demo: error: --scale expects demo, reduced or tiny, got '%s'\n", v);
+        return 2;
+      }
+    } else if (!strcmp(o, "--no-plot")) {
+      plot = 0;
+    } else if (!strcmp(o, "--quiet")) {
+      quiet = 1;
+    } else {
+      fprintf(stderr, "segflux demo: error: unknown argument '%s'\n", o);
+      usage(stderr);
+      return 2;
+    }
+  }
+  if (strchr(out, ' ') || strlen(out) > 3000) {
+    fprintf(stderr, "segflux demo: error: --out DIR must not contain spaces and be under 3000 characters\n");
+    return 2;
+  }
+  if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
+  if (threads > 0) sf_threads_set(threads);
+  const int nth = sf_threads_get();
+  const double t0 = now_s();
+  const char *q = quiet ? " --quiet" : "";
+  const char *np = plot ? "" : " --no-plot";
+  char hd[NCASE][3200], cg[NCASE][3300];
+  double wall_heap[NCASE];
+
+  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, nth, out);
+  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores; the rest about a minute\n", sc->est_min);
+
+  /* 1. DEM heaps */
+  for (int k = 0; k < NCASE; k++) {
+    snprintf(hd[k], sizeof hd[k], "%s/heap_cin%.1f", out, cins[k]);
+    snprintf(cg[k], sizeof cg[k], "%s/cg/cg.csv", hd[k]);
+    wall_heap[k] = NAN;
+    if (heap_done(hd[k])) {
+      stage(quiet, "stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], hd[k]);
+      continue;
+    }
+    if (sf_mkdir_p(hd[k]) != SF_OK) return sf_app_fail();
+    const int resume = exists("%s/checkpoint.sfck", hd[k]);
+    if (!resume && write_heap_ini(hd[k], sc, cins[k]) != SF_OK) return sf_app_fail();
+    stage(quiet, "stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k],
+          sc->W_dl, sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
+    const double ts = now_s();
+    const int rc = call(sf_cmd_run, "run %s/heap.ini --threads %d%s%s", hd[k], nth, resume ? " --resume" : "", q);
+    wall_heap[k] = now_s() - ts;
+    if (rc == 130) {
+      fprintf(stderr, "segflux demo: interrupted; run the same command again to resume\n");
+      return 130;
+    }
+    if (rc != 0) {
+      fprintf(stderr, "segflux demo: error: the heap run for c_inlet = %.1f failed (see above; its files are in %s)\n",
+              cins[k], hd[k]);
+      return 1;
+    }
+    if (!exists("%s", cg[k])) {
+      fprintf(stderr,
+              "segflux demo: error: the heap for c_inlet = %.1f did not reach a steady state by t_end, so there is no "
+              "coarse-grained average (%s); see %s/run.json\n",
+              cins[k], cg[k], hd[k]);
+      return 1;
+    }
+  }
+  for (int k = 0; k < NCASE; k++)
+    if (!exists("%s/heap.png", hd[k])) heap_picture(hd[k], plot, "heap.png");
+
+  /* 2. fits */
+  char fitd[3200], sld[3200], slfd[3200], cond[3200];
+  snprintf(fitd, sizeof fitd, "%s/fit", out);
+  snprintf(sld, sizeof sld, "%s/sl", out);
+  snprintf(slfd, sizeof slfd, "%s/sl_fit", out);
+  snprintf(cond, sizeof cond, "%s/continuum", out);
+  stage(quiet, "stage 2/5: segregation-velocity fits (segflux fit) -> %s", fitd);
+  if (call(sf_cmd_fit, "fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], fitd, np, q) != 0) {
+    fprintf(stderr, "segflux demo: error: segflux fit failed\n");
+    return 1;
+  }
+  /* 3. Savage-Lun */
+  stage(quiet, "stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
+        slfd);
+  if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", sld, np, q) != 0 ||
+      call(sf_cmd_sl, "sl --fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
+    fprintf(stderr, "segflux demo: error: segflux sl failed\n");
+    return 1;
+  }
+
+  /* 4. continuum */
+  stage(quiet, "stage 4/5: continuum model, linear / quadratic / Savage-Lun w_p against the DEM -> %s", cond);
+  sf_ads_params par;
+  sf_ads_params_default(&par);
+  par.d_s = 2e-3;
+  par.d_l = 4.4e-3;
+  sf_ads_profile dem[NCASE];
+  memset(dem, 0, sizeof dem);
+  double Lm = 0, dm = 0, qm = 0, am = 0;
+  sf_status st = SF_OK;
+  for (int k = 0; k < NCASE && st == SF_OK; k++) {
+    sf_ads_params pk = par;
+    st = sf_ads_from_cg(cg[k], &pk, &dem[k]);
+    Lm += pk.L / NCASE;
+    dm += pk.delta / NCASE;
+    qm += pk.q / NCASE;
+    am += pk.alpha / NCASE;
+  }
+  char fitjson[3300], slfitjson[3300];
+  snprintf(fitjson, sizeof fitjson, "%s/fit.json", fitd);
+  snprintf(slfitjson, sizeof slfitjson, "%s/sl_fit.json", slfd);
+  double Ru = NAN;
+  if (st == SF_OK) {
+    par.L = Lm;
+    par.delta = dm;
+    par.q = qm;
+    par.alpha = am;
+    st = sf_ads_fit_load(fitjson, &par.A_l, &par.B_l);
+  }
+  if (st == SF_OK) {
+    st = sf_ads_slfit_load(slfitjson, par.d_l / par.d_s, &par.sl, &Ru);
+    par.have_sl = 1;
+  }
+  if (st == SF_OK && !(par.A_l >= 0 && par.A_l + par.B_l >= 0))
+    st = SF_ERROR(SF_EINVAL, "the fitted quadratic (A_l = %g, B_l = %g) lets the small particles rise somewhere", par.A_l,
+                  par.B_l);
+  snprintf(par.source, sizeof par.source, "segflux demo (kinematics from the three runs' CG)");
+  sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
+  int nrows = 0;
+  const sf_ads_profile *dp[NCASE] = {&dem[0], &dem[1], &dem[2]};
+  if (st == SF_OK) st = sf_ads_compare(&par, cond, dp, plot, rows, &nrows);
+  for (int k = 0; k < NCASE; k++) sf_ads_profile_free(&dem[k]);
+  if (st != SF_OK) {
+    fprintf(stderr, "segflux demo: continuum stage failed\n");
+    return sf_app_fail();
+  }
+  if (!quiet) {
+    printf("segflux demo: continuum kinematics (mean of the three runs): L = %.4g m, delta = %.4g m, q = %.4g m^2/s, "
+           "alpha = %.2f deg\n",
+           par.L, par.delta, par.q, par.alpha * 180 / 3.14159265358979323846);
+    for (int r = 0; r < nrows; r++)
+      printf("  c_inlet %.1f %-10s mean |c_dep - DEM| = %.4f, max %.4f\n", rows[r].c_inlet,
+             rows[r].model == SF_ADS_SEG_LINEAR ? "linear" : rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "savage-lun",
+             rows[r].l1_vs_dem, rows[r].linf_vs_dem);
+  }
+
+  /* 5. report */
+  stage(quiet, "stage 5/5: report -> %s/report.md, %s/report.html", out, out);
+  sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL;
+  char p[3400];
+  for (int k = 0; k < NCASE; k++) {
+    snprintf(p, sizeof p, "%s/run.json", hd[k]);
+    if (sf_json_load(p, &run[k]) != SF_OK) sf_error_clear();
+  }
+  if (sf_json_load(fitjson, &fit) != SF_OK) sf_error_clear();
+  if (sf_json_load(slfitjson, &slf) != SF_OK) sf_error_clear();
+  sf_report r;
+  if (sf_report_open(&r, out, "segflux demo: size segregation in a bounded heap, R = 2.2") != SF_OK) return sf_app_fail();
+  {
+    time_t t = time(NULL);
+    char when[64];
+    strftime(when, sizeof when, "%Y-%m-%d %H:%M %Z", localtime(&t));
+    sf_report_p(&r,
+                "segflux %s, %s, `segflux demo --scale %s` with %d thread(s). Everything below was computed in this "
+                "run, from particles to fluxes to the continuum model; the paper's values are quoted for comparison "
+                "(Jones et al., *Asymmetric concentration dependence of segregation fluxes in granular flows*).",
+                SF_VERSION_STRING, when, sc->name, nth);
+  }
+  sf_report_h2(&r, "1. What was run");
+  sf_report_p(&r,
+              "Three quasi-2D bounded heaps of size-bidisperse glass-like spheres (d_s = 2 mm, d_l = 4.4 mm, R = 2.2, "
+              "each size uniform in ±10 %%, rho = 2500 kg/m³, t_c = 1 ms, e = 0.8, mu = 0.4, dt = t_c/40), fed at "
+              "q = %g cm²/s with c_s,inlet = 0.2, 0.5 and 0.8 by volume, on a sticking rough base sloped at 20°. "
+              "**Scale:** the heap is W = %g d_l long and T = %g d_l wide (the paper: W = 200 d_l, T = 6 d_l), so "
+              "the rise velocity is about %.0f× the paper's and the steady state comes after a few seconds of feed "
+              "instead of about a minute. Coarse-graining ran in situ from the steady state on (every %g s, "
+              "bins of 3 d_l × 1.25 d_l following the free surface) for %g s.",
+              sc->q_cm2, sc->W_dl, sc->T_dl, 200.0 / sc->W_dl * sc->q_cm2 / 40.0, sc->cg_dt, sc->t_after);
+  {
+    const char *head[] = {"c_s,inlet", "particles", "simulated (s)", "steady at (s)", "CG frames", "v_r (mm/s)",
+                          "alpha (deg)", "wall (s)", "PTPS"};
+    sf_report_table_begin(&r, 9, head);
+    for (int k = 0; k < NCASE; k++) {
+      char c[9][64];
+      snprintf(c[0], 64, "%.1f", cins[k]);
+      fmt(c[1], 64, "%.0f", jnum(run[k], "n"));
+      fmt(c[2], 64, "%.3f", jnum(run[k], "time"));
+      fmt(c[3], 64, "%.2f", jnum(run[k], "surface.t_steady"));
+      fmt(c[4], 64, "%.0f", jnum(run[k], "cg_frames"));
+      fmt(c[5], 64, "%.2f", 1e3 * jnum(run[k], "surface.v_r"));
+      fmt(c[6], 64, "%.1f", jnum(run[k], "surface.alpha_deg"));
+      fmt(c[7], 64, "%.0f", isfinite(wall_heap[k]) ? wall_heap[k] : jnum(run[k], "wall_s"));
+      fmt(c[8], 64, "%.3g", jnum(run[k], "ptps"));
+      const char *cells[9] = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]};
+      sf_report_row(&r, cells);
+    }
+    sf_report_table_end(&r);
+  }
+  sf_report_p(&r, "v_r is the heap's rise velocity along x (uniform at steady state; q/(phi W) expected), alpha the "
+                  "fitted angle of the free surface. Wall time and PTPS (particle-timesteps per second) are those of "
+                  "the last session of each run.");
+  for (int k = 0; k < NCASE; k++) {
+    char rel[64], cap[160];
+    snprintf(rel, sizeof rel, "heap_cin%.1f/heap.png", cins[k]);
+    snprintf(cap, sizeof cap, "Heap with c_s,inlet = %.1f at the end of the run (small blue, large orange).", cins[k]);
+    sf_report_figure(&r, rel, cap);
+  }
+
+  sf_report_h2(&r, "2. Segregation velocity and flux");
+  const double Al = jnum(fit, "quadratic.A_l"), Bl = jnum(fit, "quadratic.B_l"), As = jnum(fit, "quadratic.A_s"),
+               Bs = jnum(fit, "quadratic.B_s"), csp = jnum(fit, "quadratic.cs_peak"),
+               phim = jnum(fit, "quadratic.phi_max"), Sp = jnum(fit, "linear.S_prime"),
+               Cfit = jnum(fit, "linear.C");
+  sf_report_p(&r,
+              "Robust (bisquare) quadratic fits of w_p,i/(d_s gammadot) against 1 − c_i on the flowing bins of all "
+              "three runs (`segflux fit`, `%s/fit.json`), and the linear fit on the c_s,inlet = 0.5 run.",
+              "fit");
+  {
+    const char *head[] = {"quantity", "segflux (this run)", "paper (R = 2.2)"};
+    sf_report_table_begin(&r, 3, head);
+    char v[8][64];
+    fmt(v[0], 64, "%.3f", Al);
+    fmt(v[1], 64, "%.3f", Bl);
+    fmt(v[2], 64, "%.3f", As);
+    fmt(v[3], 64, "%.3f", Bs);
+    fmt(v[4], 64, "%.3f", csp);
+    fmt(v[5], 64, "%.4f", phim);
+    fmt(v[6], 64, "%.3f", Sp);
+    fmt(v[7], 64, "%.3f", Cfit);
+    const char *rows_q[][3] = {{"A_l", v[0], "0.29"},
+                               {"B_l", v[1], "−0.22"},
+                               {"A_s", v[2], "≈ A_l + B_l = 0.07"},
+                               {"B_s", v[3], "≈ −B_l = 0.22"},
+                               {"c_s,peak (flux maximum)", v[4], "0.35–0.38"},
+                               {"Phi_max/(d_s gammadot)", v[5], "-"},
+                               {"linear S/d_s (c_inlet 0.5)", v[6], "0.26 ln R = 0.205"},
+                               {"linear C = S/(d_s ln R)", v[7], "0.26 (Schlick et al. 2015)"}};
+    for (size_t k = 0; k < sizeof rows_q / sizeof rows_q[0]; k++) sf_report_row(&r, rows_q[k]);
+    sf_report_table_end(&r);
+  }
+  if (isfinite(csp))
+    sf_report_p(&r,
+                "**Flux asymmetry.** The small-particle flux c_s(1 − c_s)(A_l + B_l c_s) peaks at c_s = %.3f, %s 0.5: "
+                "%s The paper finds the peak at c_s ≈ 0.35–0.38 for R = 2.2 — large particles segregate faster "
+                "through a mostly-large mixture than small ones through a mostly-small one.",
+                csp, csp < 0.5 ? "below" : "above",
+                csp < 0.5 ? "the flux is asymmetric in the same sense as in the paper."
+                          : "the opposite sense to the paper's; at this reduced scale and averaging time the fit is "
+                            "uncertain (see the standard errors in fit.json).");
+  sf_report_figure(&r, "fit/wp_vs_complement.png",
+                   "Segregation velocity of each species against the complementary concentration, with the fits.");
+  sf_report_figure(&r, "fit/wp_flux_vs_c.png", "Segregation velocity and flux against c_s.");
+
+  sf_report_h2(&r, "3. Savage–Lun kinetic sieving model");
+  {
+    char v[6][64];
+    fmt(v[0], 64, "%.3f", jnum(slf, "global.Ebar"));
+    fmt(v[1], 64, "%.3f", jnum(slf, "global.MN"));
+    fmt(v[2], 64, "%.3f", jnum(slf, "global.kav"));
+    fmt(v[3], 64, "%.4f", jnum(slf, "global.rmse"));
+    double cs_sl = NAN, phi_sl = NAN, cs_slp = NAN, phi_slp = NAN;
+    sf_sl_peak(&par.sl, 2.2, &cs_sl, &phi_sl);
+    sf_sl_params pp;
+    sf_sl_params_paper(&pp);
+    sf_sl_peak(&pp, 2.2, &cs_slp, &phi_slp);
+    sf_error_clear();
+    fmt(v[4], 64, "%.3f", cs_sl);
+    fmt(v[5], 64, "%.3f", cs_slp);
+    sf_report_p(&r,
+                "Eqs. (1)–(3) of the paper fitted to the same flowing bins (`segflux sl --fit`, nonlinear least "
+                "squares over Ebar, M/N, k_av with k_LT = 1; `sl_fit/sl_fit.json`).");
+    const char *head[] = {"parameter", "fitted here", "paper (global fit)"};
+    sf_report_table_begin(&r, 3, head);
+    const char *rr[][3] = {{"Ebar", v[0], "0.477"},
+                           {"M/N", v[1], "0.781"},
+                           {"k_av", v[2], "0.466"},
+                           {"rms residual of w_p/(d_s gammadot)", v[3], "-"},
+                           {"c_s,peak of the large-particle flux at R = 2.2", v[4], v[5]}};
+    for (size_t k = 0; k < sizeof rr / sizeof rr[0]; k++) sf_report_row(&r, rr[k]);
+    sf_report_table_end(&r);
+  }
+  sf_report_figure(&r, "sl_fit/sl_fit.png", "Savage–Lun fit against the measured segregation velocities.");
+  sf_report_figure(&r, "sl/sl_peaks.png",
+                   "Savage–Lun model with the paper's parameters: c_s,peak and Phi_max against R, with the range over "
+                   "the paper's parameter box.");
+  sf_report_figure(&r, "sl/sl_flux_surface.png", "Savage–Lun large-particle flux over (c_s, R).");
+
+  sf_report_h2(&r, "4. Continuum model against the DEM");
+  sf_report_p(&r,
+              "Advection–diffusion–segregation model of the bounded heap (`segflux continuum`), with the kinematics "
+              "measured from the three runs' coarse-graining (mean L = %.3f m, delta = %.1f mm, q = %.3g m²/s), "
+              "D = 0.042 gammadot d̄², and the segregation velocity linear (S = 0.26 d_s ln R), quadratic (the fit "
+              "above) or Savage–Lun (the fit above). The numbers are the mean and max absolute difference of the "
+              "deposited c_s(x) to the DEM's (c_s in the lowest flowing bin of each column).",
+              par.L, par.delta * 1e3, par.q);
+  {
+    const char *head[] = {"c_s,inlet", "w_p model", "mean |c_dep − DEM|", "max |c_dep − DEM|"};
+    sf_report_table_begin(&r, 4, head);
+    for (int k = 0; k < nrows; k++) {
+      char c[4][64];
+      snprintf(c[0], 64, "%.1f", rows[k].c_inlet);
+      snprintf(c[1], 64, "%s",
+               rows[k].model == SF_ADS_SEG_LINEAR ? "linear" : rows[k].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "Savage–Lun");
+      fmt(c[2], 64, "%.3f", rows[k].l1_vs_dem);
+      fmt(c[3], 64, "%.3f", rows[k].linf_vs_dem);
+      const char *cells[4] = {c[0], c[1], c[2], c[3]};
+      sf_report_row(&r, cells);
+    }
+    sf_report_table_end(&r);
+  }
+  sf_report_figure(&r, "continuum/compare.png",
+                   "Continuum c_s fields (one row per w_p model) and deposition profiles with the DEM (last row).");
+  sf_report_h2(&r, "5. Files and how to go further");
+  sf_report_p(&r,
+              "Each heap's files are in `heap_cin*/` (heap.ini, thermo.csv, run.json, dumps, ParaView series "
+              "`particles.pvd`, the CG table `cg/cg.csv` and `cg/cg.vtk`); the fits in `fit/`, `sl/`, `sl_fit/`; the "
+              "continuum runs in `continuum/`. The paper-scale study is `segflux sweep examples/paper/size.ini` "
+              "(see docs/sweep.md). Total time of this demo: %.0f s.",
+              now_s() - t0);
+  for (int k = 0; k < NCASE; k++) sf_json_destroy(&run[k]);
+  sf_json_destroy(&fit);
+  sf_json_destroy(&slf);
+  if (sf_report_close(&r) != SF_OK) return sf_app_fail();
+  printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n", now_s() - t0, out,
+         out);
+  if (isfinite(Al))
+    printf("segflux demo: A_l = %.3f (paper 0.29), B_l = %.3f (paper -0.22), c_s,peak = %.3f (paper 0.35-0.38)\n", Al, Bl,
+           csp);
+  return 0;
+}

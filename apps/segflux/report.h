@@ -1,0 +1,27 @@
+/* Markdown + self-contained HTML report (apps/segflux/report.c). */
+#ifndef SEGFLUX_APP_REPORT_H
+#define SEGFLUX_APP_REPORT_H
+
+#include "segflux/core.h"
+
+typedef struct sf_report {
+  char dir[4096];
+  sf_afile md, html;
+  int ncol;
+} sf_report;
+
+/* Opens DIR/report.md and DIR/report.html (temporary files until sf_report_close). */
+sf_status sf_report_open(sf_report *r, const char *dir, const char *title);
+void sf_report_h2(sf_report *r, const char *title);
+/* A paragraph (printf format); `code` and **bold** are rendered in the HTML. */
+void sf_report_p(sf_report *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void sf_report_table_begin(sf_report *r, int ncol, const char *const *head);
+void sf_report_row(sf_report *r, const char *const *cells);
+void sf_report_table_end(sf_report *r);
+/* A PNG at DIR/relpath: linked in Markdown, embedded in HTML. Returns 0 (and writes a note)
+ * when the file is missing. */
+int sf_report_figure(sf_report *r, const char *relpath, const char *caption);
+sf_status sf_report_close(sf_report *r);
+void sf_report_abort(sf_report *r);
+
+#endif
