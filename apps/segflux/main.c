@@ -11,6 +11,7 @@
 
 static const sf_command commands[] = {
     {"demo", "the whole system on a reduced bounded heap study (R = 2.2), with a report", sf_cmd_demo},
+    {"sweep", "a study over R (or R_D), c_inlet and size/flow sets, here or on a SLURM cluster; collect", sf_cmd_sweep},
     {"run", "run a DEM simulation from an INI configuration", sf_cmd_run},
     {"continuum", "continuum advection-diffusion-segregation model of the bounded heap", sf_cmd_continuum},
     {"cg", "coarse-grain dump files: concentration, velocities, shear rate, segregation velocity", sf_cmd_cg},

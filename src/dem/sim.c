@@ -131,7 +131,10 @@ long sf_sim_find(const sf_sim *sim, int64_t id) {
 static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
   const sf_particles *p = &sim->p;
   const sf_nbr *nb = sim->nbr;
-  for (size_t i = 0; i < p->n; i++) {
+  /* the list covers the particles present at the last build; particles inserted since (the
+   * feed places them where nothing is near) have no entries until the next one */
+  const size_t nl = nb->nbuilt < p->n ? nb->nbuilt : p->n;
+  for (size_t i = 0; i < nl; i++) {
     for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
       const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
       const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
@@ -284,7 +287,8 @@ double sf_sim_elastic_energy(const sf_sim *sim) {
   const sf_particles *p = &sim->p;
   const sf_nbr *nb = sim->nbr;
   double u = 0.0;
-  for (size_t i = 0; i < p->n; i++) {
+  const size_t nl = nb->nbuilt < p->n ? nb->nbuilt : p->n; /* see check_overlaps */
+  for (size_t i = 0; i < nl; i++) {
     for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
       const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
       const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
