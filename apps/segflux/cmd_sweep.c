@@ -352,8 +352,10 @@ static sf_status sw_prepare(const sw_study *s, sw_case *c) {
   }
   iniparser_freedict(d);
   if (st != SF_OK) return st;
-  /* cost: N_s = q t_s T n_v particles at the steady state t_s ~ W^2 (tan 27 deg - tan slope)/(2 q) + 0.5 s;
-   * particle-steps ~ N_s (t_s/2 + t_after)/dt */
+  /* cost: the steady state comes when the wedge between the base and a 27 deg surface and a
+   * deposit 10 d_ref deep are filled, t_s ~ (W^2 (tan 27 deg - tan slope)/2 + 10 d_ref W)/q + 0.5 s
+   * (0.5 s: the surface window); N_s = q t_s T n_v particles then (n_v particles per unit
+   * solid volume); particle-steps ~ N_s (t_s/2 + t_after)/dt */
   sf_sim *sim = NULL;
   sf_run_config rc;
   SF_CHECK(sf_sim_create(&sim));
@@ -361,7 +363,10 @@ static sf_status sw_prepare(const sw_study *s, sw_case *c) {
   if (st == SF_OK && !(rc.is_heap && sim->feed)) st = SF_ERROR(SF_ECONFIG, "%s: not a heap configuration", c->ini);
   if (st == SF_OK) {
     const double q = sim->feed->q, W = rc.heap_W, T = rc.heap_T;
-    const double ts = W * W * fmax(tan(27.0 * 3.14159265358979323846 / 180.0) - tan(rc.heap_slope), 0.05) / (2 * q) + 0.5;
+    const double ts =
+        (0.5 * W * W * fmax(tan(27.0 * 3.14159265358979323846 / 180.0) - tan(rc.heap_slope), 0.0) + 10.0 * rc.heap_dref * W) /
+            q +
+        0.5;
     const double d0 = sim->species[0].diameter, d1 = sim->species[1].diameter;
     const double v0 = 3.14159265358979323846 / 6 * d0 * d0 * d0, v1 = 3.14159265358979323846 / 6 * d1 * d1 * d1;
     const double nv = c->c_inlet / v0 + (1 - c->c_inlet) / v1;
