@@ -29,8 +29,9 @@ static void usage(FILE *out) {
           "  --model M          segregation model: none, linear, quadratic or savage-lun (overrides the config)\n"
           "  --from CG.csv      take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n"
           "                     (segflux cg), and its deposition profile as the DEM overlay\n"
-          "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H) to overlay and\n"
-          "                     compare; with --compare give it per inlet as --dem 0.2=FILE (repeatable)\n"
+          "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\n"
+          "                     segflux cg) to overlay and compare; with --compare give it per inlet as\n"
+          "                     --dem 0.2=FILE (repeatable)\n"
           "  --convergence      grid-convergence study along x (nz fixed) and z (nx fixed), from the\n"
           "                     configured grid: writes convergence_x.csv and convergence_z.csv\n"
           "  --levels N         refinement levels for --convergence (default 4, at most 8)\n"
@@ -59,6 +60,21 @@ static int parse_int(const char *s, int lo, int hi, int *out) {
   if (e == s || *e || errno || v < lo || v > hi) return 0;
   *out = (int)v;
   return 1;
+}
+
+/* A DEM deposition profile: a profile CSV (x and c_s, c_H, c_dep or c), or a coarse-graining
+ * table of `segflux cg` / in-situ CG, whose deposition (c of the lowest flowing bin of each
+ * column) is taken as sf_ads_from_cg does for --from. */
+static sf_status read_dem(const char *path, sf_ads_profile *prof) {
+  if (sf_ads_profile_read(path, prof) == SF_OK) return SF_OK;
+  char first[1024];
+  snprintf(first, sizeof first, "%s", sf_error_message());
+  sf_error_clear();
+  sf_ads_params scratch;
+  sf_ads_params_default(&scratch);
+  if (sf_ads_from_cg(path, &scratch, prof) == SF_OK) return SF_OK;
+  sf_error_clear();
+  return SF_ERROR(SF_EFORMAT, "%s (nor is it a coarse-graining table)", first);
 }
 
 static const char *model_text(const sf_ads *a, char *buf, size_t n) {
@@ -215,7 +231,7 @@ int sf_cmd_continuum(int argc, char **argv) {
     const sf_ads_profile *dp[3] = {NULL, NULL, NULL};
     for (int k = 0; k < 3; k++)
       if (dem_by[k]) {
-        if (sf_ads_profile_read(dem_by[k], &dem[k]) != SF_OK) goto fail;
+        if (read_dem(dem_by[k], &dem[k]) != SF_OK) goto fail;
         dp[k] = &dem[k];
       }
     sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
@@ -269,7 +285,7 @@ int sf_cmd_continuum(int argc, char **argv) {
     goto done;
   }
 
-  if (dem_single && sf_ads_profile_read(dem_single, &one) != SF_OK) goto fail;
+  if (dem_single && read_dem(dem_single, &one) != SF_OK) goto fail;
   if (from_dep) dem_single = from; /* the CG file's deposition is the overlay */
   if (sf_ads_create(&a) != SF_OK) goto fail;
   a->par = par;

@@ -35,6 +35,10 @@ check "L = 0.1 m from the flowing columns" grep -q "L = 0.1 m" "$tmp/log"
 check "delta = 0.022 m from the flowing depth" grep -q "delta = 0.022 m" "$tmp/log"
 check "q, alpha, c_inlet from the metadata" grep -q "q = 0.003 m^2/s, alpha = 26.00 deg, c_inlet = 0.4" "$tmp/log"
 check "DEM deposition overlay from the CG file (10 points)" grep -q "against the DEM deposition (10 points)" "$tmp/log"
+"$bin" continuum "$src/examples/continuum/heap_size.ini" --out "$tmp/cmp" --compare --from "$tmp/cg.csv" \
+  --dem 0.5="$tmp/cg.csv" --model savage-lun --no-plot > "$tmp/logc" 2>&1
+check "--compare with a CG table as the DEM profile and Savage-Lun as the third model" \
+  bash -c "grep -Eq '^ +0.5 +savage-lun .* [0-9.]+ +[0-9.]+$' '$tmp/logc' && [ \$(grep -c '^ *0\.[258] ' '$tmp/logc') -eq 9 ]"
 printf 'x,z\n1,2\n' > "$tmp/bad.csv"
 "$bin" continuum "$src/examples/continuum/heap_size.ini" --out "$tmp/out2" --from "$tmp/bad.csv" --no-plot > "$tmp/log2" 2>&1
 check "a file that is not a CG CSV is refused with file and line" bash -c "grep -q 'bad.csv:1: not a segflux CG file' '$tmp/log2'"
