@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # In-situ coarse-graining during `segflux run` ([output] cg_interval) against `segflux cg` on
 # the dumps written at the same steps: the two must agree exactly (same frames, same code).
+# One thread per run: ctest runs tests side by side, and OpenMP threads that share a busy core
+# slow down many times over (results do not depend on the thread count: tests/physics/threads.c).
 # Usage: insitu.sh SEGFLUX_BIN SOURCE_DIR
 set -u
 bin=$1
@@ -37,7 +39,7 @@ dump_start = steady
 cg_interval = 0.05
 thermo_every = 4000
 CFG
-"$bin" run "$tmp/t.ini" > "$tmp/run.log" 2>&1
+"$bin" run "$tmp/t.ini" --threads 1 > "$tmp/run.log" 2>&1
 check "heap with in-situ coarse-graining runs" test $? -eq 0
 check "in-situ cg.csv written" test -s "$tmp/out/cg/cg.csv"
 check "in-situ cg.vtk written" test -s "$tmp/out/cg/cg.vtk"
@@ -52,10 +54,10 @@ check "run.json says completed" grep -q '"completed": true' "$tmp/out/run.json"
 # interrupted after the averaging began, then resumed: the accumulator is restored from the
 # state saved with the checkpoint, so the average is that of the uninterrupted run
 sed "s|dir = $tmp/out|dir = $tmp/res|" "$tmp/t.ini" > "$tmp/r.ini"
-"$bin" run "$tmp/r.ini" --steps 64000 --quiet > "$tmp/r1.log" 2>&1
+"$bin" run "$tmp/r.ini" --steps 64000 --threads 1 --quiet > "$tmp/r1.log" 2>&1
 check "first part (64000 steps) runs" test $? -eq 0
 check "coarse-graining state saved with the checkpoint" test -s "$tmp/res/checkpoint.sfck.cg"
-"$bin" run "$tmp/r.ini" --resume --quiet > "$tmp/r2.log" 2>&1
+"$bin" run "$tmp/r.ini" --resume --threads 1 --quiet > "$tmp/r2.log" 2>&1
 check "resumed run completes" test $? -eq 0
 check "no restart warning on resume" bash -c "! grep -q 'restarts at this resume' '$tmp/r2.log'"
 check "resumed in-situ average identical to the uninterrupted one" cmp -s "$tmp/out/cg/cg.csv" "$tmp/res/cg/cg.csv"
