@@ -58,6 +58,8 @@ struct sf_nbr {
   int32_t *off;
   size_t offcap;
   uint32_t *jl;
+  int32_t *li;    /* the particle i of each entry (the flat force scan runs across particles) */
+  uint8_t *lp;    /* the entry's species pair, SF_MAX_SPECIES * species[i] + species[j] */
   double *hist;
   uint8_t *tflag; /* 1 when the pair touched at the last force evaluation; 0 implies hist = 0,
                    * so the force loop clears a spring only when a contact ends */
@@ -86,6 +88,9 @@ void sf_nbr_destroy(sf_nbr **nb);
 /* Wrap periodic positions, drop particles outside the box, sort by cell, rebuild the lists
  * and carry the contact history over. */
 sf_status sf_nbr_build(sf_sim *sim);
+/* Recompute the per-entry owners and species pairs (li, lp) from off, jl and the species,
+ * after the list was restored from a checkpoint. */
+sf_status sf_nbr_fill_owners(sf_sim *sim);
 size_t sf_nbr_bytes(const sf_nbr *nb);
 /* 1 when a sphere of radius r at x keeps at least `clearance` from every particle and wall
  * (current positions; uses the cell grids of the last build plus the particles added since). */

@@ -358,6 +358,8 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, vo
       if ((size_t)nb->sidx[k] >= nb->nbuilt) goto bad;
     for (size_t i = 0; i < sim->p.n; i++)
       if (sim->p.species[i] >= sim->nspecies) goto bad;
+    /* the per-entry owners and species pairs are derived, not stored */
+    if ((st = sf_nbr_fill_owners(sim)) != SF_OK) goto out;
   }
   {
     const uint64_t has_feed = rd_u64(&r);

@@ -18,7 +18,8 @@
  *     j and the periodic image code; the pair's own cutoff r_i + r_j + skin is tested before
  *     listing. Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
  *  5. History is looked up in the compacted table through the sort permutation (the pair may
- *     have been stored under the other particle: then the spring is negated).
+ *     have been stored under the other particle: then the spring is negated). Each entry also
+ *     records its owner i and species pair (li, lp) for the flat vector scan of forces.c.
  *  6. Wall candidates (particles within r + skin of a wall) get their own list and history.
  *
  * Slabs: x is cut into nslab slabs at least one stencil reach wide, so a pair's particles lie
@@ -147,6 +148,8 @@ void sf_nbr_destroy(sf_nbr **pnb) {
     for (int b = 0; b < SF_MAX_SPECIES; b++) free(nb->st[a][b]);
   sf_free(nb->off);
   sf_free(nb->jl);
+  sf_free(nb->li);
+  sf_free(nb->lp);
   sf_free(nb->hist);
   sf_free(nb->tflag);
   sf_free(nb->slab_start);
@@ -170,7 +173,7 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
   size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
-  b += nb->entcap * (4 + 24 + 1) + nb->wcap * (4 + 1 + 24);
+  b += nb->entcap * (4 + 4 + 1 + 24 + 1) + nb->wcap * (4 + 1 + 24);
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   return b;
@@ -209,6 +212,29 @@ static void permute_particles(sf_particles *p, const int32_t *perm, size_t nnew,
   memcpy(p->species, tb, nnew);
   for (size_t i = 0; i < nnew; i++) tb[i] = p->flags[perm[i]];
   memcpy(p->flags, tb, nnew);
+}
+
+/* Entry owners and species pairs (li, lp) of the list entries of particles [ia, ib). */
+static void fill_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib) {
+  for (size_t i = ia; i < ib; i++) {
+    const int spi = SF_MAX_SPECIES * p->species[i];
+    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
+      nb->li[k] = (int32_t)i;
+      nb->lp[k] = (uint8_t)(spi + p->species[nb->jl[k] & SF_NBR_INDEX_MASK]);
+    }
+  }
+}
+
+sf_status sf_nbr_fill_owners(sf_sim *sim) {
+  sf_nbr *nb = sim->nbr;
+  sf_free(nb->li);
+  sf_free(nb->lp);
+  const size_t cap = nb->entcap > 0 ? nb->entcap : 1;
+  nb->li = sf_calloc(cap, sizeof(int32_t));
+  nb->lp = sf_calloc(cap, 1);
+  if (!nb->li || !nb->lp) return SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
+  fill_owners(nb, &sim->p, 0, nb->nbuilt);
+  return SF_OK;
 }
 
 static int cell_of(double x, double lo, double invh, int nc) {
@@ -753,12 +779,16 @@ sf_status sf_nbr_build(sf_sim *sim) {
     if (nent > nb->entcap) {
       size_t cap = nent + nent / 32 + 256;
       sf_free(nb->jl);
+      sf_free(nb->li);
+      sf_free(nb->lp);
       sf_free(nb->hist);
       sf_free(nb->tflag);
       nb->jl = sf_calloc(cap, sizeof(uint32_t));
+      nb->li = sf_calloc(cap, sizeof(int32_t));
+      nb->lp = sf_calloc(cap, 1);
       nb->hist = sf_calloc(3 * cap, sizeof(double));
       nb->tflag = sf_calloc(cap, 1);
-      if (!nb->jl || !nb->hist || !nb->tflag) {
+      if (!nb->jl || !nb->li || !nb->lp || !nb->hist || !nb->tflag) {
         nb->entcap = 0;
         nb->nent = 0;
         st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
@@ -777,8 +807,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
       double *restrict hh = nb->hist + 3 * k0;
       memset(hh, 0, 3 * c->n * sizeof(double));
       memset(nb->tflag + k0, 0, c->n);
-      if (!have_ht) continue;
       const size_t ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
+      fill_owners(nb, p, ia, ib);
+      if (!have_ht) continue;
       for (size_t i = ia; i < ib; i++) {
         const int32_t oi = nb->perm[i];
         if (ht.off[oi] == ht.off[oi + 1]) {
