@@ -52,6 +52,8 @@ struct sf_nbr {
   size_t sidxcap;
   int nst[SF_MAX_SPECIES][SF_MAX_SPECIES];
   int16_t *st[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* stencil offsets, 3 per cell */
+  int nrow[SF_MAX_SPECIES][SF_MAX_SPECIES];
+  int16_t *row[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* the stencil as z-rows: ox, oy, oz_lo, oz_hi */
   /* half neighbour list: entries of particle i are off[i] .. off[i+1]-1; each entry packs the
    * neighbour index (low 27 bits) and the periodic image code (high 5 bits); hist holds the
    * tangential spring, 3 doubles per entry. */

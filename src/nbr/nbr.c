@@ -14,9 +14,13 @@
  *     by (cell, species) with cells in x-major order: memory order follows space, and each
  *     x-slab is a contiguous index range.
  *  4. The half list keeps each pair once: same-species pairs through a half stencil (plus the
- *     own cell with j > i), cross-species pairs from the lower species' side. Each entry packs
- *     j and the periodic image code; the pair's own cutoff r_i + r_j + skin is tested before
- *     listing. Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
+ *     own cell with j > i), cross-species pairs from one side only (the cheaper one by a cost
+ *     estimate). The search walks each stencil as z-rows: the cells of a row are consecutive
+ *     in the x-major cell order, so a row's candidates are one contiguous range of the sorted
+ *     grid (a row that crosses a periodic z boundary is split); the order of the candidates
+ *     is the stencil's, cell by cell. Each entry packs j and the periodic image code; the
+ *     pair's own cutoff r_i + r_j + skin is tested before listing. Frozen-frozen pairs are
+ *     never listed. Count and fill passes run in parallel.
  *  5. History is looked up in the compacted table through the sort permutation (the pair may
  *     have been stored under the other particle: then the spring is negated). Each entry also
  *     records its owner i and species pair (li, lp) for the flat vector scan of forces.c.
@@ -145,7 +149,10 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->perm);
   sf_free(nb->scratch);
   for (int a = 0; a < SF_MAX_SPECIES; a++)
-    for (int b = 0; b < SF_MAX_SPECIES; b++) free(nb->st[a][b]);
+    for (int b = 0; b < SF_MAX_SPECIES; b++) {
+      free(nb->st[a][b]);
+      free(nb->row[a][b]);
+    }
   sf_free(nb->off);
   sf_free(nb->jl);
   sf_free(nb->li);
@@ -270,6 +277,27 @@ static sf_status make_stencil(sf_nbr *nb, int a, int b, double cut, const double
   nb->st[a][b] = st;
   nb->nst[a][b] = n;
   nb->reach[a][b] = R[0];
+  /* the same cells as z-rows (ox, oy, oz_lo, oz_hi): cells of a row are consecutive in the
+   * x-major cell order, so a row's particles are one range of the sorted grid. A half
+   * stencil's first row also takes the home cell (oz_lo = 0), which list_one lists first. */
+  free(nb->row[a][b]);
+  int16_t *row = malloc(4 * (size_t)(n + 1) * sizeof(int16_t));
+  if (!row) return SF_ERROR(SF_ENOMEM, "out of memory (stencil)");
+  int nr = 0;
+  for (int q = 0; q < n; q++) {
+    const int16_t ox = st[3 * q], oy = st[3 * q + 1], oz = st[3 * q + 2];
+    if (nr > 0 && row[4 * (nr - 1)] == ox && row[4 * (nr - 1) + 1] == oy && row[4 * (nr - 1) + 3] == oz - 1) {
+      row[4 * (nr - 1) + 3] = oz;
+      continue;
+    }
+    row[4 * nr] = ox;
+    row[4 * nr + 1] = oy;
+    row[4 * nr + 2] = (half && nr == 0) ? 0 : oz; /* half: (0, 0, 1..) starts the stencil */
+    row[4 * nr + 3] = oz;
+    nr++;
+  }
+  nb->row[a][b] = row;
+  nb->nrow[a][b] = nr;
   return SF_OK;
 }
 
@@ -301,18 +329,15 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
     const int cx = cell_of(xi, g->lo[0], sg->invh[0], sg->nc[0]);
     const int cy = cell_of(yi, g->lo[1], sg->invh[1], sg->nc[1]);
     const int cz = cell_of(zi, g->lo[2], sg->invh[2], sg->nc[2]);
-    const int16_t *st = nb->st[a][b];
-    const int nst = nb->nst[a][b];
-    /* own cell first for same species (j > i), then the stencil */
-    for (int s = (b == a ? -1 : 0); s < nst; s++) {
-      int ox = 0, oy = 0, oz = 0;
-      if (s >= 0) {
-        ox = st[3 * s];
-        oy = st[3 * s + 1];
-        oz = st[3 * s + 2];
-      }
-      int c[3] = {cx + ox, cy + oy, cz + oz}, w[3] = {0, 0, 0}, skip = 0;
-      for (int d = 0; d < 3; d++) {
+    const int16_t *rw = nb->row[a][b];
+    const int nrw = nb->nrow[a][b];
+    const int ncz = sg->nc[2];
+    /* z-rows of the stencil in order (for the same species the first row starts with the
+     * home cell, whose candidates count only with j > i); a row that crosses a periodic z
+     * boundary is split, its lower part first, so candidates come in the stencil's order */
+    for (int s = 0; s < nrw; s++) {
+      int c[3] = {cx + rw[4 * s], cy + rw[4 * s + 1], 0}, w[3] = {0, 0, 0}, skip = 0;
+      for (int d = 0; d < 2; d++) {
         if (c[d] < 0) {
           if (!g->per[d]) skip = 1;
           c[d] += sg->nc[d];
@@ -324,39 +349,66 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
         }
       }
       if (skip) continue;
-      const size_t key = ((size_t)c[0] * sg->nc[1] + c[1]) * sg->nc[2] + c[2];
-      const int32_t k0 = sg->start[key], k1 = sg->start[key + 1];
-      if (k0 == k1) continue;
-      const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
-      const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin + nb->fmargin;
-      const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
-      const float *restrict ps = sg->pos + 4 * (size_t)k0;
-      /* candidates stream through the cell's packed float copies (x, y, z, r), and the
-       * cutoff carries a margin for their rounding, so no pair within r_i + r_j + skin is
-       * missed (a few more just outside it may be listed, which is harmless) */
-      const int32_t lo_j = s < 0 ? (int32_t)i + 1 : 0; /* own cell: j > i only */
-      const uint32_t tag = code << SF_NBR_CODE_SHIFT;
-      if (cnt + (k1 - k0) <= cap) {
-        /* branch-free: whether a candidate is a neighbour is unpredictable; write it always
-         * and advance the count only when it is */
+      const int za = cz + rw[4 * s + 2], zb = cz + rw[4 * s + 3];
+      const size_t base = ((size_t)c[0] * sg->nc[1] + c[1]) * ncz;
+      /* up to three pieces: below 0 (image -1), inside, above ncz - 1 (image +1) */
+      int plo[3], phi[3], pw[3], np = 0;
+      if (za < 0 && g->per[2]) {
+        plo[np] = za + ncz;
+        phi[np] = zb < 0 ? zb + ncz : ncz - 1;
+        pw[np++] = -1;
+      }
+      {
+        const int lo = za < 0 ? 0 : za, hi = zb >= ncz ? ncz - 1 : zb;
+        if (lo <= hi) {
+          plo[np] = lo;
+          phi[np] = hi;
+          pw[np++] = 0;
+        }
+      }
+      if (zb >= ncz && g->per[2]) {
+        plo[np] = za >= ncz ? za - ncz : 0;
+        phi[np] = zb - ncz;
+        pw[np++] = 1;
+      }
+      for (int piece = 0; piece < np; piece++) {
+        const int32_t k0 = sg->start[base + plo[piece]], k1 = sg->start[base + phi[piece] + 1];
+        if (k0 == k1) continue;
+        w[2] = pw[piece];
+        /* the home cell: the first cell of the first row of a same-species search */
+        const int32_t own_end =
+            (b == a && s == 0 && pw[piece] == 0 && plo[piece] == cz) ? sg->start[base + cz + 1] : k0;
+        const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
+        const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin + nb->fmargin;
+        const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
+        const float *restrict ps = sg->pos + 4 * (size_t)k0;
+        /* candidates stream through the cells' packed float copies (x, y, z, r), and the
+         * cutoff carries a margin for their rounding, so no pair within r_i + r_j + skin is
+         * missed (a few more just outside it may be listed, which is harmless) */
+        const int32_t lo_j = (int32_t)i + 1; /* home cell: j > i only */
+        const uint32_t tag = code << SF_NBR_CODE_SHIFT;
+        if (cnt + (k1 - k0) <= cap) {
+          /* branch-free: whether a candidate is a neighbour is unpredictable; write it
+           * always and advance the count only when it is */
+          for (int32_t q = k0; q < k1; q++, ps += 4) {
+            const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
+            const double cut = rs + ps[3];
+            const int32_t j = sg->idx[q];
+            const int ok = (dx * dx + dy * dy + dz * dz < cut * cut) & ((q >= own_end) | (j >= lo_j)) & !(fixi & pf[j]);
+            out[cnt] = (uint32_t)j | tag;
+            cnt += ok;
+          }
+          continue;
+        }
         for (int32_t q = k0; q < k1; q++, ps += 4) {
           const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
           const double cut = rs + ps[3];
+          if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
           const int32_t j = sg->idx[q];
-          const int ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (j >= lo_j) & !(fixi & pf[j]);
-          out[cnt] = (uint32_t)j | tag;
-          cnt += ok;
+          if ((q < own_end && j < lo_j) || (fixi & pf[j])) continue;
+          if (cnt < cap) out[cnt] = (uint32_t)j | tag;
+          cnt++;
         }
-        continue;
-      }
-      for (int32_t q = k0; q < k1; q++, ps += 4) {
-        const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
-        const double cut = rs + ps[3];
-        if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
-        const int32_t j = sg->idx[q];
-        if (j < lo_j || (fixi & pf[j])) continue;
-        if (cnt < cap) out[cnt] = (uint32_t)j | tag;
-        cnt++;
       }
     }
   }
