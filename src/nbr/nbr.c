@@ -18,8 +18,9 @@
  *     estimate). The search walks each stencil as z-rows: the cells of a row are consecutive
  *     in the x-major cell order, so a row's candidates are one contiguous range of the sorted
  *     grid (a row that crosses a periodic z boundary is split); the order of the candidates
- *     is the stencil's, cell by cell. Each entry packs j and the periodic image code; the
- *     pair's own cutoff r_i + r_j + skin is tested before listing. Frozen-frozen pairs are
+ *     is the stencil's, cell by cell. With AVX-512 the candidates of a row are tested 8 at a
+ *     time (the same operations as the scalar loop). Each entry packs j and the periodic
+ *     image code; the pair's own cutoff r_i + r_j + skin is tested before listing. Frozen-frozen pairs are
  *     never listed. Count and fill passes run in parallel.
  *  5. History is looked up in the compacted table through the sort permutation (the pair may
  *     have been stored under the other particle: then the spring is negated). Each entry also
@@ -39,6 +40,10 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define SF_NBR_AVX512 1
+#endif
 
 /* Compacted contact history keyed by old particle index. */
 typedef struct sf_htab {
@@ -388,6 +393,46 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
         const int32_t lo_j = (int32_t)i + 1; /* home cell: j > i only */
         const uint32_t tag = code << SF_NBR_CODE_SHIFT;
         if (cnt + (k1 - k0) <= cap) {
+#ifdef SF_NBR_AVX512
+          if (!fixi) {
+            /* 8 candidates at a time: the packed floats transposed to x, y, z, r, widened,
+             * and the same operations in the same order as the scalar loop (same bits); the
+             * neighbours are compressed into out in candidate order */
+            const __m512d xs8 = _mm512_set1_pd(xs), ys8 = _mm512_set1_pd(ys), zs8 = _mm512_set1_pd(zs);
+            const __m512d rs8 = _mm512_set1_pd(rs);
+            const __m512i tx = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 0, 0, 0, 0, 0, 0, 0, 0);
+            const __m512i ty = _mm512_add_epi32(tx, _mm512_set1_epi32(1));
+            const __m512i tz = _mm512_add_epi32(tx, _mm512_set1_epi32(2));
+            const __m512i tr = _mm512_add_epi32(tx, _mm512_set1_epi32(3));
+            const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            const __m256i own8 = _mm256_set1_epi32(own_end), lo8 = _mm256_set1_epi32(lo_j);
+            const __m256i tag8 = _mm256_set1_epi32((int)tag);
+            for (int32_t q = k0; q < k1; q += 8) {
+              const int nleft = k1 - q;
+              const __mmask8 m = nleft >= 8 ? (__mmask8)0xff : (__mmask8)((1u << nleft) - 1u);
+              const __mmask16 ma = nleft >= 4 ? (__mmask16)0xffff : (__mmask16)((1u << (4 * nleft)) - 1u);
+              const __mmask16 mb = nleft >= 8 ? (__mmask16)0xffff
+                                   : nleft > 4 ? (__mmask16)((1u << (4 * (nleft - 4))) - 1u)
+                                               : (__mmask16)0;
+              const float *pq = sg->pos + 4 * (size_t)q;
+              const __m512 A = _mm512_maskz_loadu_ps(ma, pq), B = _mm512_maskz_loadu_ps(mb, pq + 16);
+              const __m512d px = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tx, B)));
+              const __m512d py = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, ty, B)));
+              const __m512d pz = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tz, B)));
+              const __m512d pr = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tr, B)));
+              const __m512d dx = _mm512_sub_pd(xs8, px), dy = _mm512_sub_pd(ys8, py), dz = _mm512_sub_pd(zs8, pz);
+              const __m512d cut = _mm512_add_pd(rs8, pr);
+              const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+              const __m256i jv = _mm256_maskz_loadu_epi32(m, sg->idx + q);
+              const __mmask8 notown = _mm256_cmp_epi32_mask(_mm256_add_epi32(_mm256_set1_epi32(q), iota), own8, _MM_CMPINT_NLT);
+              const __mmask8 above = _mm256_cmp_epi32_mask(jv, lo8, _MM_CMPINT_NLT);
+              const __mmask8 ok = (__mmask8)(_mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ) & (notown | above));
+              _mm256_mask_compressstoreu_epi32(out + cnt, ok, _mm256_or_si256(jv, tag8));
+              cnt += __builtin_popcount(ok);
+            }
+            continue;
+          }
+#endif
           /* branch-free: whether a candidate is a neighbour is unpredictable; write it
            * always and advance the count only when it is */
           for (int32_t q = k0; q < k1; q++, ps += 4) {
