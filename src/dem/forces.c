@@ -50,13 +50,16 @@ typedef struct sf_pairtab {
   double kfac[SF_MAX_SPECIES * SF_MAX_SPECIES], gfac[SF_MAX_SPECIES * SF_MAX_SPECIES];
   double kt[SF_MAX_SPECIES * SF_MAX_SPECIES], gt[SF_MAX_SPECIES * SF_MAX_SPECIES];
   double mu[SF_MAX_SPECIES * SF_MAX_SPECIES], ikt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  int uniform; /* every pair of the species present has the parameters of entry 0 */
 } sf_pairtab;
 
 /* The contact law over a batch: every lane gathers its pair's kinematics straight from the
  * particle arrays (vector gathers), runs sf_contact_eval and stores force, torque per unit
  * radius and spring into the batch. */
-/* kept out of line: inlined into the scatter loop, GCC 12 no longer vectorises it */
-__attribute__((noinline)) static void batch_eval(const sf_sim *restrict sim, const sf_pairtab *restrict pt, sf_cbatch *restrict b) {
+/* uniform (a constant): the parameters are the same for every pair, read once instead of
+ * gathered per lane (the same values, so the same bits). */
+static inline __attribute__((always_inline)) void batch_eval_body(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
+                                                                  sf_cbatch *restrict b, const int uniform) {
   const sf_particles *p = &sim->p;
   const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
   const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
@@ -65,8 +68,11 @@ __attribute__((noinline)) static void batch_eval(const sf_sim *restrict sim, con
   const double *restrict hist = sim->nbr->hist;
   const double dt = sim->dt;
   const int n = b->n;
+  /* read before the loop: GCC 12 does not vectorise it when they are loaded inside */
+  const double kfac0 = pt->kfac[0], gfac0 = pt->gfac[0], kt0 = pt->kt[0], gt0 = pt->gt[0];
+  const double mu0 = pt->mu[0], ikt0 = pt->ikt[0];
   for (int c = 0; c < n; c++) {
-    const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = b->pp[c];
+    const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = uniform ? 0 : b->pp[c];
     const double im = invm[i] + invm[j];
     /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
     const int ok = im > 0.0;
@@ -87,12 +93,12 @@ __attribute__((noinline)) static void batch_eval(const sf_sim *restrict sim, con
     kin.rsum = ri + rj;
     kin.invm = ok ? im : 1.0;
     sf_pairp pp;
-    pp.kfac = ok ? pt->kfac[q] : 0.0;
-    pp.gfac = ok ? pt->gfac[q] : 0.0;
-    pp.kt = pt->kt[q];
-    pp.gt = pt->gt[q];
-    pp.mu = ok ? pt->mu[q] : 0.0;
-    pp.ikt = pt->ikt[q];
+    pp.kfac = ok ? (uniform ? kfac0 : pt->kfac[q]) : 0.0;
+    pp.gfac = ok ? (uniform ? gfac0 : pt->gfac[q]) : 0.0;
+    pp.kt = uniform ? kt0 : pt->kt[q];
+    pp.gt = uniform ? gt0 : pt->gt[q];
+    pp.mu = ok ? (uniform ? mu0 : pt->mu[q]) : 0.0;
+    pp.ikt = uniform ? ikt0 : pt->ikt[q];
     const double rinv = 1.0 / sqrt(b->r2[c]);
     const double rr = b->r2[c] * rinv;
     double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
@@ -109,6 +115,16 @@ __attribute__((noinline)) static void batch_eval(const sf_sim *restrict sim, con
   }
 }
 
+/* kept out of line: inlined into the scatter loop, GCC 12 no longer vectorises it */
+__attribute__((noinline)) static void batch_eval_pairs(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
+                                                       sf_cbatch *restrict b) {
+  batch_eval_body(sim, pt, b, 0);
+}
+__attribute__((noinline)) static void batch_eval_uniform(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
+                                                         sf_cbatch *restrict b) {
+  batch_eval_body(sim, pt, b, 1);
+}
+
 /* Evaluate the batch and scatter forces, torques and springs in list order. */
 static void batch_flush(sf_sim *sim, const sf_pairtab *pt, sf_cbatch *restrict b) {
   sf_particles *p = &sim->p;
@@ -117,7 +133,10 @@ static void batch_flush(sf_sim *sim, const sf_pairtab *pt, sf_cbatch *restrict b
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   double *restrict hist = sim->nbr->hist;
   const int m = b->n;
-  batch_eval(sim, pt, b);
+  if (pt->uniform)
+    batch_eval_uniform(sim, pt, b);
+  else
+    batch_eval_pairs(sim, pt, b);
   for (int c = 0; c < m; c++) {
     const int32_t i = b->i[c], j = b->j[c];
     const double ri = r[i], rj = r[j];
@@ -344,6 +363,14 @@ void sf_forces_compute(sf_sim *sim) {
       pt.gt[k] = q->gt;
       pt.mu[k] = q->mu;
       pt.ikt[k] = q->ikt;
+    }
+  pt.uniform = 1;
+  for (int a = 0; a < sim->nspecies; a++)
+    for (int c = 0; c < sim->nspecies; c++) {
+      const int k = a * SF_MAX_SPECIES + c;
+      if (pt.kfac[k] != pt.kfac[0] || pt.gfac[k] != pt.gfac[0] || pt.kt[k] != pt.kt[0] || pt.gt[k] != pt.gt[0] ||
+          pt.mu[k] != pt.mu[0] || pt.ikt[k] != pt.ikt[0])
+        pt.uniform = 0;
     }
   for (int phase = 0; phase < 3; phase++) {
 #pragma omp parallel for schedule(dynamic, 1) if (sim->p.n >= SF_PAR_MIN)
