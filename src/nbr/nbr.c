@@ -11,8 +11,9 @@
  *     2 r_max + skin, so wide size ratios do not fill every cell with small particles. Every
  *     species pair (a, b) has its own stencil: the cells whose box distance is within
  *     r_max,a + r_max,b + skin (LAMMPS' "neighbor multi" idea). Particles are counting-sorted
- *     by (cell, species) with cells in x-major order: memory order follows space, and each
- *     x-slab is a contiguous index range.
+ *     by cell, cells in x-major order: memory order follows space, and each
+ *     x-slab is a contiguous index range. The keys, the per-species cells and the
+ *     permutation of the particle arrays run in parallel; only the histograms are serial.
  *  4. The half list keeps each pair once: same-species pairs through a half stencil (plus the
  *     own cell with j > i), cross-species pairs from one side only (the cheaper one by a cost
  *     estimate). The search walks each stencil as z-rows: the cells of a row are consecutive
@@ -20,12 +21,13 @@
  *     grid (a row that crosses a periodic z boundary is split); the order of the candidates
  *     is the stencil's, cell by cell. With AVX-512 the candidates of a row are tested 8 at a
  *     time (the same operations as the scalar loop). Each entry packs j and the periodic
- *     image code; the pair's own cutoff r_i + r_j + skin is tested before listing. Frozen-frozen pairs are
- *     never listed. Count and fill passes run in parallel.
+ *     image code; the pair's own cutoff r_i + r_j + skin is tested before listing.
+ *     Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
  *  5. History is looked up in the compacted table through the sort permutation (the pair may
  *     have been stored under the other particle: then the spring is negated). Each entry also
  *     records its owner i and species pair (li, lp) for the flat vector scan of forces.c.
- *  6. Wall candidates (particles within r + skin of a wall) get their own list and history.
+ *  6. Wall candidates (particles within r + skin of a wall) get their own list and history
+ *     (the tests in parallel, the list in particle order).
  *
  * Slabs: x is cut into nslab slabs at least one stencil reach wide, so a pair's particles lie
  * in the same or adjacent slabs; slabs with equal s mod 3 can then be processed concurrently
@@ -202,28 +204,52 @@ static sf_status grow_raw(void **p, size_t *cap, size_t n, size_t size) {
   return SF_OK;
 }
 
-/* Apply the permutation perm (new -> old) to the first nnew elements of every array. */
-static void permute_d(double *a, const int32_t *perm, size_t nnew, double *tmp) {
-#pragma omp parallel for schedule(static) if (nnew >= SF_PAR_MIN)
-  for (size_t i = 0; i < nnew; i++) tmp[i] = a[perm[i]];
-  memcpy(a, tmp, nnew * sizeof(double));
-}
-
-static void permute_particles(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch) {
+/* Apply the permutation perm (new -> old) to the first nnew elements of every array, in one
+ * parallel region: each array is gathered into the scratch, then copied back (the static
+ * schedule gives every thread the same range in both loops and for every array, so only the
+ * gathers need a barrier after them). The force and torque accumulators are dead at a build
+ * (zeroed by the drift before it, and by the set-up after the first one): they are zeroed,
+ * not permuted. */
+static void permute_particles(sf_particles *p, const int32_t *restrict perm, size_t nnew, void *scratch) {
   if (nnew == 0) return;
-  double *td = scratch;
-  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,  p->wz,
-                    p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI, p->fx, p->fy,
-                    p->fz, p->tx, p->ty, p->tz};
-  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++) permute_d(arrs[k], perm, nnew, td);
-  int64_t *ti = scratch;
-  for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
-  memcpy(p->id, ti, nnew * sizeof(int64_t));
-  uint8_t *tb = scratch;
-  for (size_t i = 0; i < nnew; i++) tb[i] = p->species[perm[i]];
-  memcpy(p->species, tb, nnew);
-  for (size_t i = 0; i < nnew; i++) tb[i] = p->flags[perm[i]];
-  memcpy(p->flags, tb, nnew);
+  double *restrict td = scratch;
+  int64_t *restrict ti = scratch;
+  uint8_t *restrict tb = scratch;
+  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy,   p->vz,  p->wx, p->wy,
+                    p->wz, p->px, p->py, p->pz, p->r,    p->m,   p->invm, p->invI};
+  double *zero[] = {p->fx, p->fy, p->fz, p->tx, p->ty, p->tz};
+  const int na = (int)(sizeof arrs / sizeof arrs[0]);
+#pragma omp parallel if (nnew >= SF_PAR_MIN)
+  {
+    for (int k = 0; k < na; k++) {
+      double *restrict a = arrs[k];
+#pragma omp for schedule(static)
+      for (size_t i = 0; i < nnew; i++) td[i] = a[perm[i]];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = td[i];
+    }
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
+    /* (a barrier: the bytes below overlap other threads' ranges of ti) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) p->id[i] = ti[i];
+    /* species and flags side by side in the scratch (8 bytes per particle) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) {
+      tb[i] = p->species[perm[i]];
+      tb[nnew + i] = p->flags[perm[i]];
+    }
+#pragma omp for schedule(static) nowait
+    for (size_t i = 0; i < nnew; i++) {
+      p->species[i] = tb[i];
+      p->flags[i] = tb[nnew + i];
+    }
+    for (int k = 0; k < 6; k++) {
+      double *restrict a = zero[k];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = 0.0;
+    }
+  }
 }
 
 /* Entry owners and species pairs (li, lp) of the list entries of particles [ia, ib). */
@@ -670,6 +696,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
     int32_t *cs = nb->cell_start;
     memset(cs, 0, (nkeys + 1) * sizeof(int32_t));
     size_t nlost = 0;
+    /* keys in parallel, then the histogram (and the count of lost particles) in order */
+    uint32_t *restrict key = nb->key;
+#pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN)
     for (size_t i = 0; i < nold; i++) {
       int out = 0;
       for (int d = 0; d < 3; d++) {
@@ -679,17 +708,23 @@ sf_status sf_nbr_build(sf_sim *sim) {
       uint32_t k;
       if (out) {
         k = (uint32_t)nkeys;
-        nlost++;
-        sim->nlost++;
-        sim->nlost_species[p->species[i]]++;
       } else {
         const int cx = cell_of(p->x[i], g.lo[0], g.invh[0], g.nc[0]);
         const int cy = cell_of(p->y[i], g.lo[1], g.invh[1], g.nc[1]);
         const int cz = cell_of(p->z[i], g.lo[2], g.invh[2], g.nc[2]);
         k = (uint32_t)(((size_t)cx * g.nc[1] + cy) * g.nc[2] + cz);
+      }
+      key[i] = k;
+    }
+    for (size_t i = 0; i < nold; i++) {
+      const uint32_t k = key[i];
+      if (k == nkeys) {
+        nlost++;
+        sim->nlost++;
+        sim->nlost_species[p->species[i]]++;
+      } else {
         cs[k + 1]++;
       }
-      nb->key[i] = k;
     }
     for (size_t k = 0; k < nkeys; k++) cs[k + 1] += cs[k];
     /* stable scatter; cs[k] then holds the end of bucket k, shifted back afterwards */
@@ -746,14 +781,17 @@ sf_status sf_nbr_build(sf_sim *sim) {
   {
     uint32_t *ck = nb->key; /* reuse: cell of particle i in its own species grid */
     size_t count[SF_MAX_SPECIES] = {0};
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
     for (size_t i = 0; i < n; i++) {
-      const int b = p->species[i];
-      const sf_sgrid *sg = &nb->sg[b];
+      const sf_sgrid *sg = &nb->sg[p->species[i]];
       const int cx = cell_of(p->x[i], g.lo[0], sg->invh[0], sg->nc[0]);
       const int cy = cell_of(p->y[i], g.lo[1], sg->invh[1], sg->nc[1]);
       const int cz = cell_of(p->z[i], g.lo[2], sg->invh[2], sg->nc[2]);
       ck[i] = (uint32_t)(((size_t)cx * sg->nc[1] + cy) * sg->nc[2] + cz);
-      sg->start[ck[i] + 1]++;
+    }
+    for (size_t i = 0; i < n; i++) {
+      const int b = p->species[i];
+      nb->sg[b].start[ck[i] + 1]++;
       count[b]++;
     }
     size_t base = 0;
@@ -942,12 +980,18 @@ sf_status sf_nbr_build(sf_sim *sim) {
     for (int e = 0; e < 3; e++) nb->shift[d][e] = w[e] * L[e];
   }
 
-  /* 6. wall candidates */
+  /* 6. wall candidates: a bit per wall and particle in parallel (the sort keys are dead
+   * now), then the list in particle order */
   {
     size_t nw = 0;
+    uint32_t *restrict wbits = nb->key;
+#pragma omp parallel for schedule(static) reduction(+ : nw) if (n >= SF_PAR_MIN)
     for (size_t i = 0; i < n; i++) {
-      if (p->flags[i] & SF_PFLAG_FIXED) continue;
-      for (int w = 0; w < sim->nwalls; w++) nw += (size_t)wall_candidate(sim, p, i, w);
+      uint32_t bits = 0;
+      if (!(p->flags[i] & SF_PFLAG_FIXED))
+        for (int w = 0; w < sim->nwalls; w++) bits |= (uint32_t)wall_candidate(sim, p, i, w) << w;
+      wbits[i] = bits;
+      nw += (size_t)__builtin_popcount(bits);
     }
     if (nw > nb->wcap || !nb->wi) {
       size_t cap = nw + nw / 4 + 64;
@@ -969,9 +1013,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
     int s = 0;
     for (size_t i = 0; i < n; i++) {
       while (s < nb->nslab && (size_t)nb->slab_start[s] <= i) nb->wslab_start[s++] = (int32_t)k;
-      if (p->flags[i] & SF_PFLAG_FIXED) continue;
+      if (!wbits[i]) continue;
       for (int w = 0; w < sim->nwalls; w++) {
-        if (!wall_candidate(sim, p, i, w)) continue;
+        if (!(wbits[i] >> w & 1u)) continue;
         nb->wi[k] = (int32_t)i;
         nb->ww[k] = (uint8_t)w;
         double *h = nb->wh + 3 * k;
