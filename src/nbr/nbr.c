@@ -11,15 +11,23 @@
  *     2 r_max + skin, so wide size ratios do not fill every cell with small particles. Every
  *     species pair (a, b) has its own stencil: the cells whose box distance is within
  *     r_max,a + r_max,b + skin (LAMMPS' "neighbor multi" idea). Particles are counting-sorted
- *     by (cell, species) with cells in x-major order: memory order follows space, and each
- *     x-slab is a contiguous index range.
+ *     by cell, cells in x-major order: memory order follows space, and each
+ *     x-slab is a contiguous index range. The keys, the per-species cells and the
+ *     permutation of the particle arrays run in parallel; only the histograms are serial.
  *  4. The half list keeps each pair once: same-species pairs through a half stencil (plus the
- *     own cell with j > i), cross-species pairs from the lower species' side. Each entry packs
- *     j and the periodic image code; the pair's own cutoff r_i + r_j + skin is tested before
- *     listing. Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
+ *     own cell with j > i), cross-species pairs from one side only (the cheaper one by a cost
+ *     estimate). The search walks each stencil as z-rows: the cells of a row are consecutive
+ *     in the x-major cell order, so a row's candidates are one contiguous range of the sorted
+ *     grid (a row that crosses a periodic z boundary is split); the order of the candidates
+ *     is the stencil's, cell by cell. With AVX-512 the candidates of a row are tested 8 at a
+ *     time (the same operations as the scalar loop). Each entry packs j and the periodic
+ *     image code; the pair's own cutoff r_i + r_j + skin is tested before listing.
+ *     Frozen-frozen pairs are never listed. Count and fill passes run in parallel.
  *  5. History is looked up in the compacted table through the sort permutation (the pair may
- *     have been stored under the other particle: then the spring is negated).
- *  6. Wall candidates (particles within r + skin of a wall) get their own list and history.
+ *     have been stored under the other particle: then the spring is negated). Each entry also
+ *     records its owner i and species pair (li, lp) for the flat vector scan of forces.c.
+ *  6. Wall candidates (particles within r + skin of a wall) get their own list and history
+ *     (the tests in parallel, the list in particle order).
  *
  * Slabs: x is cut into nslab slabs at least one stencil reach wide, so a pair's particles lie
  * in the same or adjacent slabs; slabs with equal s mod 3 can then be processed concurrently
@@ -34,6 +42,10 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#define SF_NBR_AVX512 1
+#endif
 
 /* Compacted contact history keyed by old particle index. */
 typedef struct sf_htab {
@@ -144,9 +156,14 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->perm);
   sf_free(nb->scratch);
   for (int a = 0; a < SF_MAX_SPECIES; a++)
-    for (int b = 0; b < SF_MAX_SPECIES; b++) free(nb->st[a][b]);
+    for (int b = 0; b < SF_MAX_SPECIES; b++) {
+      free(nb->st[a][b]);
+      free(nb->row[a][b]);
+    }
   sf_free(nb->off);
   sf_free(nb->jl);
+  sf_free(nb->li);
+  sf_free(nb->lp);
   sf_free(nb->hist);
   sf_free(nb->tflag);
   sf_free(nb->slab_start);
@@ -170,7 +187,7 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
   size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
-  b += nb->entcap * (4 + 24 + 1) + nb->wcap * (4 + 1 + 24);
+  b += nb->entcap * (4 + 4 + 1 + 24 + 1) + nb->wcap * (4 + 1 + 24);
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   return b;
@@ -187,28 +204,75 @@ static sf_status grow_raw(void **p, size_t *cap, size_t n, size_t size) {
   return SF_OK;
 }
 
-/* Apply the permutation perm (new -> old) to the first nnew elements of every array. */
-static void permute_d(double *a, const int32_t *perm, size_t nnew, double *tmp) {
-#pragma omp parallel for schedule(static) if (nnew >= SF_PAR_MIN)
-  for (size_t i = 0; i < nnew; i++) tmp[i] = a[perm[i]];
-  memcpy(a, tmp, nnew * sizeof(double));
+/* Apply the permutation perm (new -> old) to the first nnew elements of every array, in one
+ * parallel region: each array is gathered into the scratch, then copied back (the static
+ * schedule gives every thread the same range in both loops and for every array, so only the
+ * gathers need a barrier after them). The force and torque accumulators are dead at a build
+ * (zeroed by the drift before it, and by the set-up after the first one): they are zeroed,
+ * not permuted. */
+static void permute_particles(sf_particles *p, const int32_t *restrict perm, size_t nnew, void *scratch) {
+  if (nnew == 0) return;
+  double *restrict td = scratch;
+  int64_t *restrict ti = scratch;
+  uint8_t *restrict tb = scratch;
+  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy,   p->vz,  p->wx, p->wy,
+                    p->wz, p->px, p->py, p->pz, p->r,    p->m,   p->invm, p->invI};
+  double *zero[] = {p->fx, p->fy, p->fz, p->tx, p->ty, p->tz};
+  const int na = (int)(sizeof arrs / sizeof arrs[0]);
+#pragma omp parallel if (nnew >= SF_PAR_MIN)
+  {
+    for (int k = 0; k < na; k++) {
+      double *restrict a = arrs[k];
+#pragma omp for schedule(static)
+      for (size_t i = 0; i < nnew; i++) td[i] = a[perm[i]];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = td[i];
+    }
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
+    /* (a barrier: the bytes below overlap other threads' ranges of ti) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) p->id[i] = ti[i];
+    /* species and flags side by side in the scratch (8 bytes per particle) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) {
+      tb[i] = p->species[perm[i]];
+      tb[nnew + i] = p->flags[perm[i]];
+    }
+#pragma omp for schedule(static) nowait
+    for (size_t i = 0; i < nnew; i++) {
+      p->species[i] = tb[i];
+      p->flags[i] = tb[nnew + i];
+    }
+    for (int k = 0; k < 6; k++) {
+      double *restrict a = zero[k];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = 0.0;
+    }
+  }
 }
 
-static void permute_particles(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch) {
-  if (nnew == 0) return;
-  double *td = scratch;
-  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,  p->wz,
-                    p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI, p->fx, p->fy,
-                    p->fz, p->tx, p->ty, p->tz};
-  for (size_t k = 0; k < sizeof arrs / sizeof arrs[0]; k++) permute_d(arrs[k], perm, nnew, td);
-  int64_t *ti = scratch;
-  for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
-  memcpy(p->id, ti, nnew * sizeof(int64_t));
-  uint8_t *tb = scratch;
-  for (size_t i = 0; i < nnew; i++) tb[i] = p->species[perm[i]];
-  memcpy(p->species, tb, nnew);
-  for (size_t i = 0; i < nnew; i++) tb[i] = p->flags[perm[i]];
-  memcpy(p->flags, tb, nnew);
+/* Entry owners and species pairs (li, lp) of the list entries of particles [ia, ib). */
+static void fill_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib) {
+  for (size_t i = ia; i < ib; i++) {
+    const int spi = SF_MAX_SPECIES * p->species[i];
+    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
+      nb->li[k] = (int32_t)i;
+      nb->lp[k] = (uint8_t)(spi + p->species[nb->jl[k] & SF_NBR_INDEX_MASK]);
+    }
+  }
+}
+
+sf_status sf_nbr_fill_owners(sf_sim *sim) {
+  sf_nbr *nb = sim->nbr;
+  sf_free(nb->li);
+  sf_free(nb->lp);
+  const size_t cap = nb->entcap > 0 ? nb->entcap : 1;
+  nb->li = sf_calloc(cap, sizeof(int32_t));
+  nb->lp = sf_calloc(cap, 1);
+  if (!nb->li || !nb->lp) return SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
+  fill_owners(nb, &sim->p, 0, nb->nbuilt);
+  return SF_OK;
 }
 
 static int cell_of(double x, double lo, double invh, int nc) {
@@ -244,6 +308,27 @@ static sf_status make_stencil(sf_nbr *nb, int a, int b, double cut, const double
   nb->st[a][b] = st;
   nb->nst[a][b] = n;
   nb->reach[a][b] = R[0];
+  /* the same cells as z-rows (ox, oy, oz_lo, oz_hi): cells of a row are consecutive in the
+   * x-major cell order, so a row's particles are one range of the sorted grid. A half
+   * stencil's first row also takes the home cell (oz_lo = 0), which list_one lists first. */
+  free(nb->row[a][b]);
+  int16_t *row = malloc(4 * (size_t)(n + 1) * sizeof(int16_t));
+  if (!row) return SF_ERROR(SF_ENOMEM, "out of memory (stencil)");
+  int nr = 0;
+  for (int q = 0; q < n; q++) {
+    const int16_t ox = st[3 * q], oy = st[3 * q + 1], oz = st[3 * q + 2];
+    if (nr > 0 && row[4 * (nr - 1)] == ox && row[4 * (nr - 1) + 1] == oy && row[4 * (nr - 1) + 3] == oz - 1) {
+      row[4 * (nr - 1) + 3] = oz;
+      continue;
+    }
+    row[4 * nr] = ox;
+    row[4 * nr + 1] = oy;
+    row[4 * nr + 2] = (half && nr == 0) ? 0 : oz; /* half: (0, 0, 1..) starts the stencil */
+    row[4 * nr + 3] = oz;
+    nr++;
+  }
+  nb->row[a][b] = row;
+  nb->nrow[a][b] = nr;
   return SF_OK;
 }
 
@@ -275,18 +360,15 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
     const int cx = cell_of(xi, g->lo[0], sg->invh[0], sg->nc[0]);
     const int cy = cell_of(yi, g->lo[1], sg->invh[1], sg->nc[1]);
     const int cz = cell_of(zi, g->lo[2], sg->invh[2], sg->nc[2]);
-    const int16_t *st = nb->st[a][b];
-    const int nst = nb->nst[a][b];
-    /* own cell first for same species (j > i), then the stencil */
-    for (int s = (b == a ? -1 : 0); s < nst; s++) {
-      int ox = 0, oy = 0, oz = 0;
-      if (s >= 0) {
-        ox = st[3 * s];
-        oy = st[3 * s + 1];
-        oz = st[3 * s + 2];
-      }
-      int c[3] = {cx + ox, cy + oy, cz + oz}, w[3] = {0, 0, 0}, skip = 0;
-      for (int d = 0; d < 3; d++) {
+    const int16_t *rw = nb->row[a][b];
+    const int nrw = nb->nrow[a][b];
+    const int ncz = sg->nc[2];
+    /* z-rows of the stencil in order (for the same species the first row starts with the
+     * home cell, whose candidates count only with j > i); a row that crosses a periodic z
+     * boundary is split, its lower part first, so candidates come in the stencil's order */
+    for (int s = 0; s < nrw; s++) {
+      int c[3] = {cx + rw[4 * s], cy + rw[4 * s + 1], 0}, w[3] = {0, 0, 0}, skip = 0;
+      for (int d = 0; d < 2; d++) {
         if (c[d] < 0) {
           if (!g->per[d]) skip = 1;
           c[d] += sg->nc[d];
@@ -298,39 +380,106 @@ static int32_t list_one(const sf_sim *sim, const sf_nbr *nb, const sf_grid *g, s
         }
       }
       if (skip) continue;
-      const size_t key = ((size_t)c[0] * sg->nc[1] + c[1]) * sg->nc[2] + c[2];
-      const int32_t k0 = sg->start[key], k1 = sg->start[key + 1];
-      if (k0 == k1) continue;
-      const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
-      const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin + nb->fmargin;
-      const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
-      const float *restrict ps = sg->pos + 4 * (size_t)k0;
-      /* candidates stream through the cell's packed float copies (x, y, z, r), and the
-       * cutoff carries a margin for their rounding, so no pair within r_i + r_j + skin is
-       * missed (a few more just outside it may be listed, which is harmless) */
-      const int32_t lo_j = s < 0 ? (int32_t)i + 1 : 0; /* own cell: j > i only */
-      const uint32_t tag = code << SF_NBR_CODE_SHIFT;
-      if (cnt + (k1 - k0) <= cap) {
-        /* branch-free: whether a candidate is a neighbour is unpredictable; write it always
-         * and advance the count only when it is */
+      const int za = cz + rw[4 * s + 2], zb = cz + rw[4 * s + 3];
+      const size_t base = ((size_t)c[0] * sg->nc[1] + c[1]) * ncz;
+      /* up to three pieces: below 0 (image -1), inside, above ncz - 1 (image +1) */
+      int plo[3], phi[3], pw[3], np = 0;
+      if (za < 0 && g->per[2]) {
+        plo[np] = za + ncz;
+        phi[np] = zb < 0 ? zb + ncz : ncz - 1;
+        pw[np++] = -1;
+      }
+      {
+        const int lo = za < 0 ? 0 : za, hi = zb >= ncz ? ncz - 1 : zb;
+        if (lo <= hi) {
+          plo[np] = lo;
+          phi[np] = hi;
+          pw[np++] = 0;
+        }
+      }
+      if (zb >= ncz && g->per[2]) {
+        plo[np] = za >= ncz ? za - ncz : 0;
+        phi[np] = zb - ncz;
+        pw[np++] = 1;
+      }
+      for (int piece = 0; piece < np; piece++) {
+        const int32_t k0 = sg->start[base + plo[piece]], k1 = sg->start[base + phi[piece] + 1];
+        if (k0 == k1) continue;
+        w[2] = pw[piece];
+        /* the home cell: the first cell of the first row of a same-species search */
+        const int32_t own_end =
+            (b == a && s == 0 && pw[piece] == 0 && plo[piece] == cz) ? sg->start[base + cz + 1] : k0;
+        const double sx = w[0] * g->L[0], sy = w[1] * g->L[1], sz = w[2] * g->L[2];
+        const double xs = xi - sx, ys = yi - sy, zs = zi - sz, rs = ri + skin + nb->fmargin;
+        const uint32_t code = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1));
+        const float *restrict ps = sg->pos + 4 * (size_t)k0;
+        /* candidates stream through the cells' packed float copies (x, y, z, r), and the
+         * cutoff carries a margin for their rounding, so no pair within r_i + r_j + skin is
+         * missed (a few more just outside it may be listed, which is harmless) */
+        const int32_t lo_j = (int32_t)i + 1; /* home cell: j > i only */
+        const uint32_t tag = code << SF_NBR_CODE_SHIFT;
+        if (cnt + (k1 - k0) <= cap) {
+#ifdef SF_NBR_AVX512
+          if (!fixi) {
+            /* 8 candidates at a time: the packed floats transposed to x, y, z, r, widened,
+             * and the same operations in the same order as the scalar loop (same bits); the
+             * neighbours are compressed into out in candidate order */
+            const __m512d xs8 = _mm512_set1_pd(xs), ys8 = _mm512_set1_pd(ys), zs8 = _mm512_set1_pd(zs);
+            const __m512d rs8 = _mm512_set1_pd(rs);
+            const __m512i tx = _mm512_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28, 0, 0, 0, 0, 0, 0, 0, 0);
+            const __m512i ty = _mm512_add_epi32(tx, _mm512_set1_epi32(1));
+            const __m512i tz = _mm512_add_epi32(tx, _mm512_set1_epi32(2));
+            const __m512i tr = _mm512_add_epi32(tx, _mm512_set1_epi32(3));
+            const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            const __m256i own8 = _mm256_set1_epi32(own_end), lo8 = _mm256_set1_epi32(lo_j);
+            const __m256i tag8 = _mm256_set1_epi32((int)tag);
+            for (int32_t q = k0; q < k1; q += 8) {
+              const int nleft = k1 - q;
+              const __mmask8 m = nleft >= 8 ? (__mmask8)0xff : (__mmask8)((1u << nleft) - 1u);
+              const __mmask16 ma = nleft >= 4 ? (__mmask16)0xffff : (__mmask16)((1u << (4 * nleft)) - 1u);
+              const __mmask16 mb = nleft >= 8 ? (__mmask16)0xffff
+                                   : nleft > 4 ? (__mmask16)((1u << (4 * (nleft - 4))) - 1u)
+                                               : (__mmask16)0;
+              const float *pq = sg->pos + 4 * (size_t)q;
+              const __m512 A = _mm512_maskz_loadu_ps(ma, pq), B = _mm512_maskz_loadu_ps(mb, pq + 16);
+              const __m512d px = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tx, B)));
+              const __m512d py = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, ty, B)));
+              const __m512d pz = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tz, B)));
+              const __m512d pr = _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_permutex2var_ps(A, tr, B)));
+              const __m512d dx = _mm512_sub_pd(xs8, px), dy = _mm512_sub_pd(ys8, py), dz = _mm512_sub_pd(zs8, pz);
+              const __m512d cut = _mm512_add_pd(rs8, pr);
+              const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+              const __m256i jv = _mm256_maskz_loadu_epi32(m, sg->idx + q);
+              const __mmask8 notown = _mm256_cmp_epi32_mask(_mm256_add_epi32(_mm256_set1_epi32(q), iota), own8, _MM_CMPINT_NLT);
+              const __mmask8 above = _mm256_cmp_epi32_mask(jv, lo8, _MM_CMPINT_NLT);
+              const __mmask8 ok = (__mmask8)(_mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ) & (notown | above));
+              _mm256_mask_compressstoreu_epi32(out + cnt, ok, _mm256_or_si256(jv, tag8));
+              cnt += __builtin_popcount(ok);
+            }
+            continue;
+          }
+#endif
+          /* branch-free: whether a candidate is a neighbour is unpredictable; write it
+           * always and advance the count only when it is */
+          for (int32_t q = k0; q < k1; q++, ps += 4) {
+            const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
+            const double cut = rs + ps[3];
+            const int32_t j = sg->idx[q];
+            const int ok = (dx * dx + dy * dy + dz * dz < cut * cut) & ((q >= own_end) | (j >= lo_j)) & !(fixi & pf[j]);
+            out[cnt] = (uint32_t)j | tag;
+            cnt += ok;
+          }
+          continue;
+        }
         for (int32_t q = k0; q < k1; q++, ps += 4) {
           const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
           const double cut = rs + ps[3];
+          if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
           const int32_t j = sg->idx[q];
-          const int ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (j >= lo_j) & !(fixi & pf[j]);
-          out[cnt] = (uint32_t)j | tag;
-          cnt += ok;
+          if ((q < own_end && j < lo_j) || (fixi & pf[j])) continue;
+          if (cnt < cap) out[cnt] = (uint32_t)j | tag;
+          cnt++;
         }
-        continue;
-      }
-      for (int32_t q = k0; q < k1; q++, ps += 4) {
-        const double dx = xs - ps[0], dy = ys - ps[1], dz = zs - ps[2];
-        const double cut = rs + ps[3];
-        if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
-        const int32_t j = sg->idx[q];
-        if (j < lo_j || (fixi & pf[j])) continue;
-        if (cnt < cap) out[cnt] = (uint32_t)j | tag;
-        cnt++;
       }
     }
   }
@@ -547,6 +696,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
     int32_t *cs = nb->cell_start;
     memset(cs, 0, (nkeys + 1) * sizeof(int32_t));
     size_t nlost = 0;
+    /* keys in parallel, then the histogram (and the count of lost particles) in order */
+    uint32_t *restrict key = nb->key;
+#pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN)
     for (size_t i = 0; i < nold; i++) {
       int out = 0;
       for (int d = 0; d < 3; d++) {
@@ -556,17 +708,23 @@ sf_status sf_nbr_build(sf_sim *sim) {
       uint32_t k;
       if (out) {
         k = (uint32_t)nkeys;
-        nlost++;
-        sim->nlost++;
-        sim->nlost_species[p->species[i]]++;
       } else {
         const int cx = cell_of(p->x[i], g.lo[0], g.invh[0], g.nc[0]);
         const int cy = cell_of(p->y[i], g.lo[1], g.invh[1], g.nc[1]);
         const int cz = cell_of(p->z[i], g.lo[2], g.invh[2], g.nc[2]);
         k = (uint32_t)(((size_t)cx * g.nc[1] + cy) * g.nc[2] + cz);
+      }
+      key[i] = k;
+    }
+    for (size_t i = 0; i < nold; i++) {
+      const uint32_t k = key[i];
+      if (k == nkeys) {
+        nlost++;
+        sim->nlost++;
+        sim->nlost_species[p->species[i]]++;
+      } else {
         cs[k + 1]++;
       }
-      nb->key[i] = k;
     }
     for (size_t k = 0; k < nkeys; k++) cs[k + 1] += cs[k];
     /* stable scatter; cs[k] then holds the end of bucket k, shifted back afterwards */
@@ -623,14 +781,17 @@ sf_status sf_nbr_build(sf_sim *sim) {
   {
     uint32_t *ck = nb->key; /* reuse: cell of particle i in its own species grid */
     size_t count[SF_MAX_SPECIES] = {0};
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
     for (size_t i = 0; i < n; i++) {
-      const int b = p->species[i];
-      const sf_sgrid *sg = &nb->sg[b];
+      const sf_sgrid *sg = &nb->sg[p->species[i]];
       const int cx = cell_of(p->x[i], g.lo[0], sg->invh[0], sg->nc[0]);
       const int cy = cell_of(p->y[i], g.lo[1], sg->invh[1], sg->nc[1]);
       const int cz = cell_of(p->z[i], g.lo[2], sg->invh[2], sg->nc[2]);
       ck[i] = (uint32_t)(((size_t)cx * sg->nc[1] + cy) * sg->nc[2] + cz);
-      sg->start[ck[i] + 1]++;
+    }
+    for (size_t i = 0; i < n; i++) {
+      const int b = p->species[i];
+      nb->sg[b].start[ck[i] + 1]++;
       count[b]++;
     }
     size_t base = 0;
@@ -753,12 +914,16 @@ sf_status sf_nbr_build(sf_sim *sim) {
     if (nent > nb->entcap) {
       size_t cap = nent + nent / 32 + 256;
       sf_free(nb->jl);
+      sf_free(nb->li);
+      sf_free(nb->lp);
       sf_free(nb->hist);
       sf_free(nb->tflag);
       nb->jl = sf_calloc(cap, sizeof(uint32_t));
+      nb->li = sf_calloc(cap, sizeof(int32_t));
+      nb->lp = sf_calloc(cap, 1);
       nb->hist = sf_calloc(3 * cap, sizeof(double));
       nb->tflag = sf_calloc(cap, 1);
-      if (!nb->jl || !nb->hist || !nb->tflag) {
+      if (!nb->jl || !nb->li || !nb->lp || !nb->hist || !nb->tflag) {
         nb->entcap = 0;
         nb->nent = 0;
         st = SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
@@ -777,8 +942,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
       double *restrict hh = nb->hist + 3 * k0;
       memset(hh, 0, 3 * c->n * sizeof(double));
       memset(nb->tflag + k0, 0, c->n);
-      if (!have_ht) continue;
       const size_t ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
+      fill_owners(nb, p, ia, ib);
+      if (!have_ht) continue;
       for (size_t i = ia; i < ib; i++) {
         const int32_t oi = nb->perm[i];
         if (ht.off[oi] == ht.off[oi + 1]) {
@@ -814,12 +980,18 @@ sf_status sf_nbr_build(sf_sim *sim) {
     for (int e = 0; e < 3; e++) nb->shift[d][e] = w[e] * L[e];
   }
 
-  /* 6. wall candidates */
+  /* 6. wall candidates: a bit per wall and particle in parallel (the sort keys are dead
+   * now), then the list in particle order */
   {
     size_t nw = 0;
+    uint32_t *restrict wbits = nb->key;
+#pragma omp parallel for schedule(static) reduction(+ : nw) if (n >= SF_PAR_MIN)
     for (size_t i = 0; i < n; i++) {
-      if (p->flags[i] & SF_PFLAG_FIXED) continue;
-      for (int w = 0; w < sim->nwalls; w++) nw += (size_t)wall_candidate(sim, p, i, w);
+      uint32_t bits = 0;
+      if (!(p->flags[i] & SF_PFLAG_FIXED))
+        for (int w = 0; w < sim->nwalls; w++) bits |= (uint32_t)wall_candidate(sim, p, i, w) << w;
+      wbits[i] = bits;
+      nw += (size_t)__builtin_popcount(bits);
     }
     if (nw > nb->wcap || !nb->wi) {
       size_t cap = nw + nw / 4 + 64;
@@ -841,9 +1013,9 @@ sf_status sf_nbr_build(sf_sim *sim) {
     int s = 0;
     for (size_t i = 0; i < n; i++) {
       while (s < nb->nslab && (size_t)nb->slab_start[s] <= i) nb->wslab_start[s++] = (int32_t)k;
-      if (p->flags[i] & SF_PFLAG_FIXED) continue;
+      if (!wbits[i]) continue;
       for (int w = 0; w < sim->nwalls; w++) {
-        if (!wall_candidate(sim, p, i, w)) continue;
+        if (!(wbits[i] >> w & 1u)) continue;
         nb->wi[k] = (int32_t)i;
         nb->ww[k] = (uint8_t)w;
         double *h = nb->wh + 3 * k;
