@@ -60,12 +60,13 @@ echo "not a checkpoint" > "$out/cases/R2.6_cin0.5/checkpoint.sfck"
 # interrupt the sweep while the first two cases run
 "$bin" sweep "$tmp/sw.ini" > "$tmp/run1.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 300); do
-  n=$(ls "$out"/cases/R1.5_cin0.5/thermo.csv "$out"/cases/R2.2_cin0.5/thermo.csv 2>/dev/null | wc -l)
+# (the dump at t = 0.5 s of 1.7 s, step 20000, shows that both are well under way; thermo.csv
+# only appears at the end or at a checkpoint: it is written to a temporary file until then)
+for _ in $(seq 1 3000); do
+  n=$(ls "$out"/cases/R1.5_cin0.5/dump.20000.lammpstrj "$out"/cases/R2.2_cin0.5/dump.20000.lammpstrj 2>/dev/null | wc -l)
   [ "$n" -eq 2 ] && break
-  sleep 0.1
+  sleep 0.05
 done
-sleep 3
 kill -INT $pid
 wait $pid
 rc=$?
