@@ -46,7 +46,7 @@ typedef struct demo_scale {
 } demo_scale;
 
 static const demo_scale scales[] = {
-    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 12, 0},
+    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 17, 0},
     {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 35, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
@@ -63,7 +63,7 @@ static void usage(FILE *out) {
           "interrupted heap from its checkpoint (Ctrl-C stops cleanly).\n\n"
           "  --out DIR       output directory (default out/demo)\n"
           "  --threads N     OpenMP threads for the DEM (default: all cores)\n"
-          "  --scale S       demo (default: W = 40 d_l, T = 6 d_l, about 12 min on 2 cores), reduced\n"
+          "  --scale S       demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n"
           "                  (W = 50 d_l, about 35 min) or tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\n"
           "                  a 2-minute smoke test whose fits are not meaningful)\n"
           "  --no-plot       write the gnuplot scripts but do not run gnuplot\n"
