@@ -99,20 +99,12 @@ static int exists(const char *fmt, ...) {
   return stat(p, &st) == 0 && st.st_size > 0;
 }
 
-static double now_s(void) { return sf_time_now(); }
-
-static void stage(int quiet, const char *fmt, ...) {
-  (void)quiet;
-  char buf[1024];
+static void stage(const char *fmt, ...) {
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(buf, sizeof buf, fmt, ap);
+  putchar('\n');
+  sf_app_vstamp("segflux demo", fmt, ap);
   va_end(ap);
-  time_t t = time(NULL);
-  struct tm tm;
-  localtime_r(&t, &tm);
-  printf("\n[segflux demo %02d:%02d:%02d] %s\n", tm.tm_hour, tm.tm_min, tm.tm_sec, buf);
-  fflush(stdout);
 }
 
 static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin) {
@@ -241,7 +233,7 @@ int sf_cmd_demo(int argc, char **argv) {
   if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
   if (threads > 0) sf_threads_set(threads);
   const int nth = sf_threads_get();
-  const double t0 = now_s();
+  const double t0 = sf_time_now();
   const char *q = quiet ? " --quiet" : "";
   const char *np = plot ? "" : " --no-plot";
   char hd[NCASE][3200], cg[NCASE][3300];
@@ -256,17 +248,17 @@ int sf_cmd_demo(int argc, char **argv) {
     snprintf(cg[k], sizeof cg[k], "%s/cg/cg.csv", hd[k]);
     wall_heap[k] = NAN;
     if (heap_done(hd[k])) {
-      stage(quiet, "stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], hd[k]);
+      stage("stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], hd[k]);
       continue;
     }
     if (sf_mkdir_p(hd[k]) != SF_OK) return sf_app_fail();
     const int resume = exists("%s/checkpoint.sfck", hd[k]);
     if (!resume && write_heap_ini(hd[k], sc, cins[k]) != SF_OK) return sf_app_fail();
-    stage(quiet, "stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k],
+    stage("stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k],
           sc->W_dl, sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
-    const double ts = now_s();
+    const double ts = sf_time_now();
     const int rc = call(sf_cmd_run, "run %s/heap.ini --threads %d%s%s", hd[k], nth, resume ? " --resume" : "", q);
-    wall_heap[k] = now_s() - ts;
+    wall_heap[k] = sf_time_now() - ts;
     if (rc == 130) {
       fprintf(stderr, "segflux demo: interrupted; run the same command again to resume\n");
       return 130;
@@ -293,13 +285,13 @@ int sf_cmd_demo(int argc, char **argv) {
   snprintf(sld, sizeof sld, "%s/sl", out);
   snprintf(slfd, sizeof slfd, "%s/sl_fit", out);
   snprintf(cond, sizeof cond, "%s/continuum", out);
-  stage(quiet, "stage 2/5: segregation-velocity fits (segflux fit) -> %s", fitd);
+  stage("stage 2/5: segregation-velocity fits (segflux fit) -> %s", fitd);
   if (call(sf_cmd_fit, "fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], fitd, np, q) != 0) {
     fprintf(stderr, "segflux demo: error: segflux fit failed\n");
     return 1;
   }
   /* 3. Savage-Lun */
-  stage(quiet, "stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
+  stage("stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
         slfd);
   if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", sld, np, q) != 0 ||
       call(sf_cmd_sl, "sl --fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
@@ -308,7 +300,7 @@ int sf_cmd_demo(int argc, char **argv) {
   }
 
   /* 4. continuum */
-  stage(quiet, "stage 4/5: continuum model, linear / quadratic / Savage-Lun w_p against the DEM -> %s", cond);
+  stage("stage 4/5: continuum model, linear / quadratic / Savage-Lun w_p against the DEM -> %s", cond);
   sf_ads_params par;
   sf_ads_params_default(&par);
   par.d_s = 2e-3;
@@ -364,7 +356,7 @@ int sf_cmd_demo(int argc, char **argv) {
   }
 
   /* 5. report */
-  stage(quiet, "stage 5/5: report -> %s/report.md, %s/report.html", out, out);
+  stage("stage 5/5: report -> %s/report.md, %s/report.html", out, out);
   sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL;
   char p[3400];
   for (int k = 0; k < NCASE; k++) {
@@ -535,12 +527,12 @@ int sf_cmd_demo(int argc, char **argv) {
               "`particles.pvd`, the CG table `cg/cg.csv` and `cg/cg.vtk`); the fits in `fit/`, `sl/`, `sl_fit/`; the "
               "continuum runs in `continuum/`. The paper-scale study is `segflux sweep examples/paper/size.ini` "
               "(see docs/sweep.md). Total time of this demo: %.0f s.",
-              now_s() - t0);
+              sf_time_now() - t0);
   for (int k = 0; k < NCASE; k++) sf_json_destroy(&run[k]);
   sf_json_destroy(&fit);
   sf_json_destroy(&slf);
   if (sf_report_close(&r) != SF_OK) return sf_app_fail();
-  printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n", now_s() - t0, out,
+  printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n", sf_time_now() - t0, out,
          out);
   if (isfinite(Al))
     printf("segflux demo: A_l = %.3f (paper 0.29), B_l = %.3f (paper -0.22), c_s,peak = %.3f (paper 0.35-0.38)\n", Al, Bl,

@@ -444,16 +444,10 @@ static sf_status sw_write_status(const sw_study *s) {
 }
 
 static void stamp(const char *fmt, ...) {
-  char buf[2048];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(buf, sizeof buf, fmt, ap);
+  sf_app_vstamp("sweep", fmt, ap);
   va_end(ap);
-  time_t t = time(NULL);
-  struct tm tm;
-  localtime_r(&t, &tm);
-  printf("[sweep %02d:%02d:%02d] %s\n", tm.tm_hour, tm.tm_min, tm.tm_sec, buf);
-  fflush(stdout);
 }
 
 static void log_tail(const sw_case *c, int lines) {

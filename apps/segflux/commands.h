@@ -3,6 +3,8 @@
 #ifndef SEGFLUX_APP_COMMANDS_H
 #define SEGFLUX_APP_COMMANDS_H
 
+#include <stdarg.h>
+
 typedef struct sf_command {
   const char *name;
   const char *summary;
@@ -20,5 +22,8 @@ int sf_cmd_sweep(int argc, char **argv);
 /* Print the library's last error as "segflux: error: ..." and return exit status 1 (2 for
  * usage errors). */
 int sf_app_fail(void);
+
+/* Print "[WHO HH:MM:SS] message" on stdout and flush (apps/segflux/app_util.c). */
+void sf_app_vstamp(const char *who, const char *fmt, va_list ap);
 
 #endif
