@@ -54,6 +54,8 @@ typedef struct sw_set {
   double d_s, d_l; /* size: the fixed diameter (the other is set by R), m; 0 = from the base */
   double d, rho_l; /* density: common diameter and light density; 0 = from the base */
   char q[64];      /* flow rate as written ("40 cm2/s"); "" = from the base */
+  /* heap geometry and duration as written ("75 dl", "12"); "" = from the base (scale studies) */
+  char W[64], T[64], t_end[64];
 } sw_set;
 
 typedef struct sw_case {
@@ -189,7 +191,7 @@ static sf_status sw_load(const char *path, sw_study *s) {
   sf_status st = SF_OK;
   static const char *keys[] = {"name", "base", "out", "mode", "r", "r_d", "c_inlet", "sets", "jobs", "threads",
                                "ptps_per_core", "slurm_time", "slurm_partition", NULL};
-  static const char *set_keys[] = {"d_s", "d_l", "d", "rho_l", "q", NULL};
+  static const char *set_keys[] = {"d_s", "d_l", "d", "rho_l", "q", "w", "t", "t_end", NULL};
   const int nsec = iniparser_getnsec(d);
   for (int i = 0; i < nsec && st == SF_OK; i++) {
     const char *sec = iniparser_getsecname(d, i);
@@ -286,6 +288,12 @@ static sf_status sw_load(const char *path, sw_study *s) {
         st = SF_ERROR(SF_ECONFIG, "%s: [%s]: d_s and d_l are for mode = size", path, sec);
       const char *x = sget(d, sec, "q");
       snprintf(z->q, sizeof z->q, "%s", x ? x : "");
+      x = sget(d, sec, "W");
+      snprintf(z->W, sizeof z->W, "%s", x ? x : "");
+      x = sget(d, sec, "T");
+      snprintf(z->T, sizeof z->T, "%s", x ? x : "");
+      x = sget(d, sec, "t_end");
+      snprintf(z->t_end, sizeof z->t_end, "%s", x ? x : "");
     }
   }
   if (st == SF_OK && s->nset == 0) {
@@ -340,6 +348,9 @@ static sf_status sw_prepare(const sw_study *s, sw_case *c) {
     snprintf(v, sizeof v, "%.10g", c->c_inlet);
     iniparser_set(d, "heap:c_inlet", v);
     if (z->q[0]) iniparser_set(d, "heap:q", z->q);
+    if (z->W[0]) iniparser_set(d, "heap:w", z->W);
+    if (z->T[0]) iniparser_set(d, "heap:t", z->T);
+    if (z->t_end[0]) iniparser_set(d, "heap:t_end", z->t_end);
     if (!iniparser_find_entry(d, "output")) iniparser_set(d, "output", NULL);
     iniparser_set(d, "output:dir", c->dir);
     sf_afile af;
