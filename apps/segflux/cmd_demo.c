@@ -188,6 +188,103 @@ static double jnum(const sf_json *j, const char *path) {
   return v;
 }
 
+static const char *jstr(const sf_json *j, const char *path, const char *dflt) {
+  const char *s = NULL;
+  if (!j || !sf_json_string(j, path, &s)) return dflt;
+  return s;
+}
+
+/* What a fit status (src/analysis/an_check.c) means for the numbers next to it. */
+static const char *status_meaning(const char *st) {
+  if (!strcmp(st, "ok")) return "converged inside its bounds, residuals comparable to the quadratic fit's";
+  if (!strcmp(st, "poor"))
+    return "converged, but its residuals are more than 1.5 times the quadratic fit's: the model does not describe "
+           "these data, and numbers derived from it (peak, flux) are not measurements";
+  if (!strcmp(st, "at_bound"))
+    return "a parameter ended on the bound of its allowed range: the data ask for a value outside it, so the "
+           "parameters are the edge of the box, not a measurement";
+  if (!strcmp(st, "unphysical")) return "the coefficients make a species segregate the wrong way for some c";
+  if (!strcmp(st, "not_converged")) return "the iteration stopped at its limit: the numbers are not a fit";
+  return "no status recorded";
+}
+
+/* A value cell marked when its fit is not ok: "0.136 (at_bound)". */
+static void mark(char *b, size_t n, const char *f, double v, const char *st) {
+  fmt(b, n, f, v);
+  if (strcmp(st, "ok") != 0) {
+    const size_t l = strlen(b);
+    snprintf(b + l, n - l, " ⚠ %s", st);
+  }
+}
+
+/* One sentence per fit whose status is not ok, with its reason and what it means. */
+static void report_statuses(sf_report *r, const sf_json *j, const char *const *paths, const char *const *names, int n) {
+  for (int k = 0; k < n; k++) {
+    char key[128];
+    snprintf(key, sizeof key, "%s%sstatus", paths[k], paths[k][0] ? "." : "");
+    const char *st = jstr(j, key, "unknown");
+    if (!strcmp(st, "ok")) continue;
+    snprintf(key, sizeof key, "%s%sstatus_reason", paths[k], paths[k][0] ? "." : "");
+    sf_report_p(r, "**⚠ %s: %s.** %s. This means: %s.", names[k], st, jstr(j, key, "(no reason recorded)"),
+                status_meaning(st));
+  }
+}
+
+/* Section 3: the robust Savage-Lun fit (the continuum model's), with the plain least-squares
+ * fit beside it only when both converged; each value marked with its fit's status. */
+static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, const sf_sl_params *used) {
+  const char *st = jstr(slf, "global.status", "unknown"), *sp = jstr(slp, "global.status", "unknown");
+  const int both = slp && strcmp(st, "not_converged") != 0 && strcmp(st, "unknown") != 0 &&
+                   strcmp(sp, "not_converged") != 0 && strcmp(sp, "unknown") != 0;
+  double cs_sl = NAN, phi_sl = NAN, cs_pp = NAN, phi_pp = NAN, cs_pl = NAN, phi_pl = NAN;
+  sf_sl_peak(used, 2.2, &cs_sl, &phi_sl);
+  sf_sl_params pp;
+  sf_sl_params_paper(&pp);
+  sf_sl_peak(&pp, 2.2, &cs_pp, &phi_pp);
+  if (both) {
+    sf_sl_params pl = pp;
+    pl.Ebar = jnum(slp, "global.Ebar");
+    pl.MN = jnum(slp, "global.MN");
+    pl.kav = jnum(slp, "global.kav");
+    if (sf_sl_params_check(&pl) == SF_OK) sf_sl_peak(&pl, 2.2, &cs_pl, &phi_pl);
+  }
+  sf_error_clear();
+  sf_report_p(r,
+              "Eqs. (1)–(3) of the paper fitted to the same flowing bins (`segflux sl --fit --robust`: nonlinear "
+              "least squares over Ebar, M/N, k_av with k_LT = 1 and bisquare weights, `sl_fit/sl_fit.json`; this fit "
+              "drives the continuum model below). %s",
+              both ? "The plain least-squares fit (the paper's method, `sl_fit_plain/`) is shown beside it because "
+                     "both converged."
+                   : "The plain least-squares fit (`sl_fit_plain/`) is not shown: one of the two did not converge.");
+  const char *head3[] = {"parameter", "robust fit", "paper (global fit)"};
+  const char *head4[] = {"parameter", "robust fit", "plain fit", "paper (global fit)"};
+  sf_report_table_begin(r, both ? 4 : 3, both ? head4 : head3);
+  static const char *keys[4] = {"global.Ebar", "global.MN", "global.kav", "global.rmse"};
+  static const char *names[5] = {"Ebar", "M/N", "k_av", "rms residual of w_p/(d_s gammadot)",
+                                 "c_s,peak of the large-particle flux at R = 2.2"};
+  static const char *paper[5] = {"0.477", "0.781", "0.466", "-", ""};
+  char a[6][96], b[6][96], pc[32];
+  for (int k = 0; k < 4; k++) {
+    mark(a[k], 96, k == 3 ? "%.4f" : "%.3f", jnum(slf, keys[k]), st);
+    mark(b[k], 96, k == 3 ? "%.4f" : "%.3f", jnum(slp, keys[k]), sp);
+  }
+  mark(a[4], 96, "%.3f", cs_sl, st);
+  mark(b[4], 96, "%.3f", cs_pl, sp);
+  fmt(pc, sizeof pc, "%.3f", cs_pp);
+  snprintf(a[5], 96, "%s", st);
+  snprintf(b[5], 96, "%s", sp);
+  for (int k = 0; k < 6; k++) {
+    const char *nm = k < 5 ? names[k] : "fit status", *pv = k < 4 ? paper[k] : k == 4 ? pc : "-";
+    const char *c4[4] = {nm, a[k], b[k], pv}, *c3[3] = {nm, a[k], pv};
+    sf_report_row(r, both ? c4 : c3);
+  }
+  sf_report_table_end(r);
+  const char *paths[1] = {"global"};
+  const char *nm1[1] = {"Robust Savage–Lun fit"}, *nm2[1] = {"Plain Savage–Lun fit"};
+  report_statuses(r, slf, paths, nm1, 1);
+  if (both) report_statuses(r, slp, paths, nm2, 1);
+}
+
 int sf_cmd_demo(int argc, char **argv) {
   const char *out = "out/demo";
   int threads = 0, plot = 1, quiet = 0;
@@ -294,7 +391,8 @@ int sf_cmd_demo(int argc, char **argv) {
   stage("stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
         slfd);
   if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", sld, np, q) != 0 ||
-      call(sf_cmd_sl, "sl --fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
+      call(sf_cmd_sl, "sl --fit %s %s %s --robust --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0 ||
+      call(sf_cmd_sl, "sl --fit %s %s %s --out %s_plain%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
     fprintf(stderr, "segflux demo: error: segflux sl failed\n");
     return 1;
   }
@@ -357,7 +455,7 @@ int sf_cmd_demo(int argc, char **argv) {
 
   /* 5. report */
   stage("stage 5/5: report -> %s/report.md, %s/report.html", out, out);
-  sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL;
+  sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL, *slp = NULL;
   char p[3400];
   for (int k = 0; k < NCASE; k++) {
     snprintf(p, sizeof p, "%s/run.json", hd[k]);
@@ -365,6 +463,8 @@ int sf_cmd_demo(int argc, char **argv) {
   }
   if (sf_json_load(fitjson, &fit) != SF_OK) sf_error_clear();
   if (sf_json_load(slfitjson, &slf) != SF_OK) sf_error_clear();
+  snprintf(p, sizeof p, "%s_plain/sl_fit.json", slfd);
+  if (sf_json_load(p, &slp) != SF_OK) sf_error_clear();
   sf_report r;
   if (sf_report_open(&r, out, "segflux demo: size segregation in a bounded heap, R = 2.2") != SF_OK) return sf_app_fail();
   {
@@ -429,15 +529,16 @@ int sf_cmd_demo(int argc, char **argv) {
   {
     const char *head[] = {"quantity", "segflux (this run)", "paper (R = 2.2)"};
     sf_report_table_begin(&r, 3, head);
-    char v[8][64];
-    fmt(v[0], 64, "%.3f", Al);
-    fmt(v[1], 64, "%.3f", Bl);
-    fmt(v[2], 64, "%.3f", As);
-    fmt(v[3], 64, "%.3f", Bs);
-    fmt(v[4], 64, "%.3f", csp);
-    fmt(v[5], 64, "%.4f", phim);
-    fmt(v[6], 64, "%.3f", Sp);
-    fmt(v[7], 64, "%.3f", Cfit);
+    char v[8][96];
+    const char *qs = jstr(fit, "quadratic.status", "unknown"), *ls = jstr(fit, "linear.status", "unknown");
+    mark(v[0], 96, "%.3f", Al, qs);
+    mark(v[1], 96, "%.3f", Bl, qs);
+    mark(v[2], 96, "%.3f", As, qs);
+    mark(v[3], 96, "%.3f", Bs, qs);
+    mark(v[4], 96, "%.3f", csp, qs);
+    mark(v[5], 96, "%.4f", phim, qs);
+    mark(v[6], 96, "%.3f", Sp, ls);
+    mark(v[7], 96, "%.3f", Cfit, ls);
     const char *rows_q[][3] = {{"A_l", v[0], "0.29"},
                                {"B_l", v[1], "−0.22"},
                                {"A_s", v[2], "≈ A_l + B_l = 0.07"},
@@ -448,6 +549,8 @@ int sf_cmd_demo(int argc, char **argv) {
                                {"linear C = S/(d_s ln R)", v[7], "0.26 (Schlick et al. 2015)"}};
     for (size_t k = 0; k < sizeof rows_q / sizeof rows_q[0]; k++) sf_report_row(&r, rows_q[k]);
     sf_report_table_end(&r);
+    const char *paths[2] = {"quadratic", "linear"}, *names[2] = {"Quadratic fit", "Linear fit"};
+    report_statuses(&r, fit, paths, names, 2);
   }
   if (isfinite(csp))
     sf_report_p(&r,
@@ -463,33 +566,7 @@ int sf_cmd_demo(int argc, char **argv) {
   sf_report_figure(&r, "fit/wp_flux_vs_c.png", "Segregation velocity and flux against c_s.");
 
   sf_report_h2(&r, "3. Savage–Lun kinetic sieving model");
-  {
-    char v[6][64];
-    fmt(v[0], 64, "%.3f", jnum(slf, "global.Ebar"));
-    fmt(v[1], 64, "%.3f", jnum(slf, "global.MN"));
-    fmt(v[2], 64, "%.3f", jnum(slf, "global.kav"));
-    fmt(v[3], 64, "%.4f", jnum(slf, "global.rmse"));
-    double cs_sl = NAN, phi_sl = NAN, cs_slp = NAN, phi_slp = NAN;
-    sf_sl_peak(&par.sl, 2.2, &cs_sl, &phi_sl);
-    sf_sl_params pp;
-    sf_sl_params_paper(&pp);
-    sf_sl_peak(&pp, 2.2, &cs_slp, &phi_slp);
-    sf_error_clear();
-    fmt(v[4], 64, "%.3f", cs_sl);
-    fmt(v[5], 64, "%.3f", cs_slp);
-    sf_report_p(&r,
-                "Eqs. (1)–(3) of the paper fitted to the same flowing bins (`segflux sl --fit`, nonlinear least "
-                "squares over Ebar, M/N, k_av with k_LT = 1; `sl_fit/sl_fit.json`).");
-    const char *head[] = {"parameter", "fitted here", "paper (global fit)"};
-    sf_report_table_begin(&r, 3, head);
-    const char *rr[][3] = {{"Ebar", v[0], "0.477"},
-                           {"M/N", v[1], "0.781"},
-                           {"k_av", v[2], "0.466"},
-                           {"rms residual of w_p/(d_s gammadot)", v[3], "-"},
-                           {"c_s,peak of the large-particle flux at R = 2.2", v[4], v[5]}};
-    for (size_t k = 0; k < sizeof rr / sizeof rr[0]; k++) sf_report_row(&r, rr[k]);
-    sf_report_table_end(&r);
-  }
+  report_sl(&r, slf, slp, &par.sl);
   sf_report_figure(&r, "sl_fit/sl_fit.png", "Savage–Lun fit against the measured segregation velocities.");
   sf_report_figure(&r, "sl/sl_peaks.png",
                    "Savage–Lun model with the paper's parameters: c_s,peak and Phi_max against R, with the range over "
@@ -531,6 +608,7 @@ int sf_cmd_demo(int argc, char **argv) {
   for (int k = 0; k < NCASE; k++) sf_json_destroy(&run[k]);
   sf_json_destroy(&fit);
   sf_json_destroy(&slf);
+  sf_json_destroy(&slp);
   if (sf_report_close(&r) != SF_OK) return sf_app_fail();
   printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n", sf_time_now() - t0, out,
          out);

@@ -185,6 +185,7 @@ int sf_cmd_fit(int argc, char **argv) {
   if (st == SF_OK) st = sf_analysis_bins_compute(d, o.bin_width, &b);
   if (st == SF_OK) st = sf_analysis_fit_linear(d, &o, &lin);
   if (st == SF_OK) st = sf_analysis_fit_quadratic(d, &o, &b, &q);
+  if (st == SF_OK) st = sf_analysis_fit_assess(d, &lin, &q);
   if (st == SF_OK) st = sf_analysis_write_fit(out, d, &o, &b, &lin, &q, plot);
   if (st == SF_OK && !quiet) print_summary(d, &lin, &q, out);
   rc = st == SF_OK ? 0 : sf_app_fail();

@@ -130,6 +130,44 @@ typedef struct sf_analysis_bins {
 sf_status sf_analysis_bins_compute(const sf_analysis_data *d, double width, sf_analysis_bins *b);
 void sf_analysis_bins_free(sf_analysis_bins *b);
 
+/* ---- fit diagnostics ---- */
+
+/* What a fit's result can be trusted for, worst first in the enum's order of severity:
+ * converged inside its bounds and within SF_FIT_POOR_RATIO of the quadratic fit's residuals
+ * (ok); residuals much larger than the quadratic's (poor: the model does not describe the data);
+ * a parameter on a bound (at_bound: the optimum lies outside the allowed box, the values are
+ * the box's edge, not a measurement); coefficients that make a species segregate the wrong way
+ * somewhere in (0, 1) (unphysical); the iteration limit reached (not_converged). */
+typedef enum sf_fit_state {
+  SF_FIT_OK = 0,
+  SF_FIT_POOR = 1,
+  SF_FIT_AT_BOUND = 2,
+  SF_FIT_UNPHYSICAL = 3,
+  SF_FIT_NOT_CONVERGED = 4
+} sf_fit_state;
+
+#define SF_FIT_POOR_RATIO 1.5 /* rms (or median |residual|) over the quadratic fit's */
+
+typedef struct sf_fit_check {
+  sf_fit_state state; /* the worst condition found */
+  int converged;      /* 1 when every iteration of the fit ended before its limit */
+  int n_at_bound;     /* parameters on a bound */
+  double rms, mad;           /* rms and median |residual| of this model over all rows (plain) */
+  double rms_quad, mad_quad; /* the same for the quadratic fit on the same rows */
+  double rms_ratio, mad_ratio;
+  char reason[400]; /* every condition found, in words ("" when ok) */
+} sf_fit_check;
+
+/* "ok", "poor", "at_bound", "unphysical", "not_converged" */
+const char *sf_fit_state_name(sf_fit_state s);
+
+/* Raise c->state to s (never lowers it) and append a sentence to c->reason. */
+void sf_fit_check_add(sf_fit_check *c, sf_fit_state s, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* Fill the residual fields and flag SF_FIT_POOR when rms / rms_quad or mad / mad_quad exceeds
+ * SF_FIT_POOR_RATIO. */
+void sf_fit_check_residuals(sf_fit_check *c, double rms, double mad, double rms_quad, double mad_quad);
+
 /* ---- regressions ---- */
 
 /* One (robust) linear regression y = X c, p <= 3 coefficients. */
@@ -164,6 +202,7 @@ typedef struct sf_analysis_linear {
   double C_ref;     /* C used for S_ref */
   double C;         /* S' / ln(ratio): the measured coefficient */
   sf_analysis_reg reg;
+  sf_fit_check check; /* filled by sf_analysis_fit_assess */
 } sf_analysis_linear;
 
 typedef struct sf_analysis_quad {
@@ -178,6 +217,7 @@ typedef struct sf_analysis_quad {
   double cs_peak_sink, phi_max_sink; /* the same from the sinking species' coefficients */
   double beta, kappa, kappa_se;      /* Gajjar-Gray: beta/(d_s gammadot) = A_l, kappa = -B_l/A_l */
   double sum_max_abs, sum_rms;       /* measured Phi_1 + Phi_2 in c_1 bins: max |mean|, rms of means */
+  sf_fit_check check;                /* convergence and sign (filled by sf_analysis_fit_quadratic) */
 } sf_analysis_quad;
 
 /* Linear fit on the c_inlet = 0.5 inputs (or all of d when o->linear_all or when no input has
@@ -187,6 +227,15 @@ sf_status sf_analysis_fit_linear(const sf_analysis_data *d, const sf_analysis_op
 /* Quadratic fits of both species on all of d; b (may be NULL) supplies the measured flux sum. */
 sf_status sf_analysis_fit_quadratic(const sf_analysis_data *d, const sf_analysis_opts *o, const sf_analysis_bins *b,
                                     sf_analysis_quad *q);
+
+/* Residuals of a quadratic (q) or linear (S', lin != NULL) model over every row of d, both
+ * species, data weights: weighted rms and median |residual|. */
+sf_status sf_analysis_residuals(const sf_analysis_data *d, const sf_analysis_quad *q, const sf_analysis_linear *lin,
+                                double *rms, double *mad);
+
+/* Compare the linear fit with the quadratic on all rows of d (lin->check), and log one warning
+ * per fit whose state is not ok (the quadratic's check was filled by the fit itself). */
+sf_status sf_analysis_fit_assess(const sf_analysis_data *d, sf_analysis_linear *lin, sf_analysis_quad *q);
 
 /* Maximiser on [0, 1] of Phi(c) = c (1 - c)(A + B c), in closed form: the root in [0, 1] of
  * Phi'(c) = A + 2 (B - A) c - 3 B c^2 (c = 1/2 when B = 0). When Phi < 0 somewhere and > 0
@@ -246,6 +295,8 @@ typedef struct sf_sl_fit {
   double chisq, rmse;            /* weighted sum of squared residuals, sqrt(chisq / sum w) */
   int iterations, starts, robust;
   int status;                    /* GSL status of the best start */
+  int irls_converged;            /* robust: the bisquare weights settled within 30 rounds (1 when plain) */
+  sf_fit_check check;            /* convergence and bounds; residuals filled by sf_sl_write_fit */
 } sf_sl_fit;
 
 /* Fit {Ebar, M/N, k_av} (k_LT = p0->klt, scale as p0) to the points of d (both species, the

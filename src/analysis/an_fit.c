@@ -24,7 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "segflux/analysis.h"
+#include "an_internal.h"
 
 /* ---- bins ---- */
 
@@ -490,5 +490,6 @@ sf_status sf_analysis_fit_quadratic(const sf_analysis_data *d, const sf_analysis
       q->sum_rms = sqrt(ss / nb);
     }
   }
+  sf_an_check_quadratic(d, q);
   return SF_OK;
 }

@@ -34,4 +34,10 @@ typedef struct sf_an_labels {
 } sf_an_labels;
 void sf_an_labels_get(sf_analysis_mode mode, sf_an_labels *l);
 
+/* Fit diagnostics (an_check.c): fill q->check / f->check at the end of the fits, and write a
+ * check's JSON members ("status", "status_reason", "converged", ...; no braces). */
+void sf_an_check_quadratic(const sf_analysis_data *d, sf_analysis_quad *q);
+void sf_an_check_sl(sf_sl_fit *f);
+void sf_an_check_json(FILE *f, const sf_fit_check *c);
+
 #endif

@@ -83,6 +83,16 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
     n2 += d->wt2[i] > 0 && isfinite(d->y2[i]);
   }
   fprintf(f, "{\n  \"segflux_fit\": 1,\n  \"mode\": \"%s\",\n", size ? "size" : "density");
+  {
+    const sf_fit_state worst = q->check.state > lin->check.state ? q->check.state : lin->check.state;
+    fprintf(f, "  \"status\": \"%s\", \"status_reason\": ", sf_fit_state_name(worst));
+    char why[900];
+    snprintf(why, sizeof why, "%s%s%s%s%s%s", q->check.state ? "quadratic: " : "", q->check.reason,
+             q->check.state && lin->check.state ? "; " : "", lin->check.state ? "linear: " : "", lin->check.reason,
+             worst ? "" : "every fit converged inside its bounds");
+    sf_an_json_str(f, why);
+    fputs(",\n", f);
+  }
   fprintf(f, "  \"species\": {\"sinking\": \"%s\", \"rising\": \"%s\", \"sinking_symbol\": \"%s\", \"rising_symbol\": "
              "\"%s\", \"coefficient_subscripts\": \"s = sinking, l = rising (also in density mode)\"},\n",
           size ? "small" : "heavy", size ? "large" : "light", size ? "s" : "H", size ? "l" : "L");
@@ -166,6 +176,8 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   JN("rmse", lin->reg.rmse);
   fputs(", ", f);
   JN("ols_S_prime", lin->reg.ols_c[0]);
+  fputs(",\n    ", f);
+  sf_an_check_json(f, &lin->check);
   fprintf(f, ", \"S_ref_source\": \"%s\"},\n",
           size ? "S = 0.26 d_s ln R (Schlick et al. 2015)" : "S_D = 0.081 d ln R_D (Xiao et al. 2016, recalled)");
 
@@ -178,6 +190,8 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   JN("A_s", q->A_s);
   fputs(", ", f);
   JN("B_s", q->B_s);
+  fputs(",\n    ", f);
+  sf_an_check_json(f, &q->check);
   fputs(",\n    \"se\": {", f);
   JN("A_l", q->rise.se[0]);
   fputs(", ", f);

@@ -30,7 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "segflux/analysis.h"
+#include "an_internal.h"
 
 #define SL_PI 3.14159265358979323846
 
@@ -320,14 +320,18 @@ sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, c
     for (int k = 0; k < 3; k++) gsl_vector_set(u, (size_t)k, unmap(k, starts[s][k]));
     for (size_t i = 0; i < r.n; i++) r.rw[i] = 1.0;
     double chisq = INFINITY;
-    int its = 0, gst = sl_solve(&r, u, &chisq, &its, cov);
+    int its = 0, gst = sl_solve(&r, u, &chisq, &its, cov), settled = 1;
     if (robust) {
+      settled = 0;
       for (int irls = 0; irls < 30; irls++) {
         const double ch = reweight(&r, u, o->tune, tmp);
         int it2 = 0;
         gst = sl_solve(&r, u, &chisq, &it2, cov);
         its += it2;
-        if (ch < 1e-4) break;
+        if (ch < 1e-4) {
+          settled = 1;
+          break;
+        }
       }
     }
     fit->starts++;
@@ -335,6 +339,7 @@ sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, c
       best = chisq;
       best_st = gst;
       best_it = its;
+      fit->irls_converged = settled;
       gsl_vector_memcpy(ubest, u);
       gsl_matrix_memcpy(covbest, cov);
     }
@@ -370,6 +375,7 @@ sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, c
     for (int j = 0; j < 3; j++) fit->cov[i][j] = D[i] * D[j] * sigma2 * gsl_matrix_get(covbest, (size_t)i, (size_t)j);
   double *se[3] = {&fit->se_Ebar, &fit->se_MN, &fit->se_kav};
   for (int k = 0; k < 3; k++) *se[k] = fit->at_bound[k] ? NAN : sqrt(fit->cov[k][k]);
+  sf_an_check_sl(fit);
 done:
   gsl_set_error_handler(old);
   free(r.c);

@@ -259,7 +259,32 @@ static void fit_json(FILE *f, const sf_sl_fit *g) {
     }
     fputs("]", f);
   }
-  fputs("]", f);
+  fputs("], ", f);
+  sf_an_check_json(f, &g->check);
+}
+
+/* The global fit's residuals against the per-ratio quadratic fits' (rms combined over the
+ * ratios by row count, median |residual| as the row-weighted mean of the per-ratio medians),
+ * and one warning per fit that is not ok. */
+static sf_status check_global(const sf_analysis_data *d, ratio_res *rr, int nr, sf_sl_fit *g) {
+  double rms, mad, ssq = 0.0, smad = 0.0, n = 0.0;
+  SF_CHECK(residuals(d, 1, NULL, &g->p, &rms, &mad));
+  int all_quad = 1;
+  for (int i = 0; i < nr; i++) {
+    all_quad &= rr[i].have_quad;
+    ssq += (double)rr[i].n * rr[i].rms_quad * rr[i].rms_quad;
+    smad += (double)rr[i].n * rr[i].mad_quad;
+    n += (double)rr[i].n;
+  }
+  if (all_quad && n > 0) sf_fit_check_residuals(&g->check, rms, mad, sqrt(ssq / n), smad / n);
+  if (nr == 1) rr[0].fit.check = g->check;
+  if (g->check.state != SF_FIT_OK)
+    sf_log(SF_LOG_WARN, "Savage-Lun fit (all ratios): %s: %s", sf_fit_state_name(g->check.state), g->check.reason);
+  for (int i = 0; i < nr && nr > 1; i++)
+    if (rr[i].have_fit && rr[i].fit.check.state != SF_FIT_OK)
+      sf_log(SF_LOG_WARN, "Savage-Lun fit (R = %g): %s: %s", rr[i].R, sf_fit_state_name(rr[i].fit.check.state),
+             rr[i].fit.check.reason);
+  return SF_OK;
 }
 
 sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_analysis_opts *o,
@@ -324,6 +349,8 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
       if (st == SF_OK) st = residuals(sub, 1, NULL, &g.p, &r->rms_slg, &r->mad_slg);
       if (st == SF_OK && r->have_fit) st = residuals(sub, 1, NULL, &r->fit.p, &r->rms_slr, &r->mad_slr);
       else r->rms_slr = r->mad_slr = NAN;
+      if (st == SF_OK && r->have_fit && r->have_quad)
+        sf_fit_check_residuals(&r->fit.check, r->rms_slr, r->mad_slr, r->rms_quad, r->mad_quad);
       if (st == SF_OK) st = sf_sl_peak(&g.p, rs[i], &r->cs_g, &r->phi_g);
       if (st == SF_OK && r->have_fit) st = sf_sl_peak(&r->fit.p, rs[i], &r->cs_r, &r->phi_r);
       else r->cs_r = r->phi_r = NAN;
@@ -384,6 +411,7 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
     else sf_afile_abort(&afp);
   }
 
+  if (st == SF_OK) st = check_global(d, rr, nr, &g);
   if (st == SF_OK) st = sf_an_path(path, sizeof path, dir, "sl_fit.json");
   if (st == SF_OK) st = sf_afile_open(&af, path, "w");
   if (st == SF_OK) {
@@ -397,7 +425,16 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
             "  \"paper_global\": {\"Ebar\": 0.477, \"MN\": 0.781, \"kav\": 0.466, \"klt\": 1},\n  \"global\": {",
             SF_SL_EM, p0->scale_ds ? "d_s" : "d_l", robust ? "true" : "false", SF_SL_EM);
     fit_json(f, &g);
-    fputs("},\n  \"per_ratio\": [\n", f);
+    {
+      sf_fit_state worst = g.check.state;
+      for (int i = 0; i < nr; i++)
+        if (rr[i].have_fit && rr[i].fit.check.state > worst) worst = rr[i].fit.check.state;
+      fprintf(f, "},\n  \"status\": \"%s\", \"status_reason\": ", sf_fit_state_name(worst));
+      sf_an_json_str(f, worst == SF_FIT_OK ? "every fit converged inside its bounds"
+                         : g.check.state != SF_FIT_OK ? g.check.reason
+                                                      : "a per-ratio fit is not ok (see its status)");
+    }
+    fputs(",\n  \"per_ratio\": [\n", f);
     for (int i = 0; i < nr; i++) {
       const ratio_res *r = &rr[i];
       fputs("    {\"R\": ", f);

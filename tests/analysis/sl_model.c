@@ -211,10 +211,79 @@ static void test_sl_fit(void) {
   if (system(cmd) != 0) sf_test_note("could not remove %s", dir);
 }
 
+/* Write a size-mode CG table at ratio R whose rising velocity is scale x the Savage-Lun model
+ * at t (plus uniform noise of +-0.002), the sinking one from mass conservation. */
+static int write_scaled_sl(const char *path, const sf_sl_params *t, double R, double scale, unsigned long long *x) {
+  FILE *f = fopen(path, "w");
+  if (!f) return 0;
+  fprintf(f, "# segflux-cg 1\n# mode = size\n# species1 = small\n# species2 = large\n# d_s = 0.002\n# R = %g\n"
+             "# c_inlet = nan\nc1,c2,wp1,wp2,gammadot,flowing\n",
+          R);
+  for (int k = 0; k < 300; k++) {
+    const double cs = 0.1 + 0.85 * (k + 0.5) / 300, gd = 5.0;
+    sf_sl_point pt;
+    sf_sl_eval(t, cs, R, &pt);
+    *x = *x * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double e = ((double)(*x >> 11) / 9007199254740992.0 - 0.5) * 0.004;
+    const double wl = scale * pt.wp_l + e, ws = -(1 - cs) / cs * wl;
+    fprintf(f, "%.10g,%.10g,%.10g,%.10g,%g,1\n", cs, 1 - cs, ws * 0.002 * gd, wl * 0.002 * gd, gd);
+  }
+  return fclose(f) == 0;
+}
+
+/* Data five times faster than the model can be anywhere in its box: M/N and k_av must end on
+ * their upper bounds, and the fit must say so (status at_bound, in sl_fit.json too). */
+static void test_sl_fit_at_bound(void) {
+  const sf_sl_params t = {.Ebar = 0.5, .MN = 2.0, .kav = 0.765, .klt = 1.0, .scale_ds = 0};
+  char dir[] = "/tmp/segflux_an_slb_XXXXXX";
+  SF_TEST_REQUIRE(mkdtemp(dir) != NULL, "mkdtemp");
+  char path[400], out[300];
+  snprintf(path, sizeof path, "%s/cg.csv", dir);
+  unsigned long long x = 777;
+  SF_TEST_REQUIRE(write_scaled_sl(path, &t, 2.2, 5.0, &x), "write %s", path);
+  sf_analysis_opts o;
+  sf_analysis_opts_default(&o);
+  sf_analysis_data *d = NULL;
+  SF_TEST_REQUIRE(sf_analysis_data_create(&d) == SF_OK && sf_analysis_read_cg(d, path, &o) == SF_OK, "read: %s",
+                  sf_error_message());
+  sf_sl_params p0;
+  sf_sl_params_paper(&p0);
+  for (int robust = 0; robust < 2; robust++) {
+    sf_sl_fit fit;
+    SF_TEST_REQUIRE(sf_sl_fit_data(d, &o, &p0, robust, &fit) == SF_OK, "fit: %s", sf_error_message());
+    sf_test_note("%s fit: M/N = %.4f (bound %d), k_av = %.4f (bound %d), status %s: %s", robust ? "robust" : "plain",
+                 fit.p.MN, fit.at_bound[1], fit.p.kav, fit.at_bound[2], sf_fit_state_name(fit.check.state),
+                 fit.check.reason);
+    sf_test(fit.at_bound[1] == 1, robust ? "robust: M/N ends on its upper bound" : "plain: M/N ends on its upper bound",
+            "M/N = %g", fit.p.MN);
+    sf_test(fit.check.state >= SF_FIT_AT_BOUND && fit.check.n_at_bound >= 1 && strstr(fit.check.reason, "M/N = 2"),
+            robust ? "robust: the fit is flagged at_bound with M/N named" : "plain: the fit is flagged at_bound with M/N named",
+            "state %s, reason '%s'", sf_fit_state_name(fit.check.state), fit.check.reason);
+  }
+  snprintf(out, sizeof out, "%s/out", dir);
+  SF_TEST_REQUIRE(sf_sl_write_fit(out, d, &o, &p0, 1, 1, 0) == SF_OK, "write_fit: %s", sf_error_message());
+  snprintf(path, sizeof path, "%s/sl_fit.json", out);
+  char buf[1 << 16] = "";
+  FILE *f = fopen(path, "r");
+  const size_t nr = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+  if (f) fclose(f);
+  buf[nr] = 0;
+  sf_test(strstr(buf, "\"status\": \"at_bound\"") != NULL || strstr(buf, "\"status\": \"not_converged\"") != NULL,
+          "sl_fit.json carries status at_bound (or worse) with a reason", "%.200s", buf);
+  sf_test(strstr(buf, "\"status_reason\": \"M/N = 2") != NULL || strstr(buf, "at its upper bound") != NULL,
+          "sl_fit.json names the parameter on its bound", "no reason found");
+  sf_test(strstr(buf, "\"rms_over_quadratic\": ") != NULL, "sl_fit.json gives the rms against the quadratic's", "-");
+  sf_analysis_data_destroy(&d);
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  if (system(cmd) != 0) sf_test_note("could not remove %s", dir);
+}
+
 int main(void) {
   test_identities();
   test_quadratic_peak();
   test_sl_peak_and_box();
   test_sl_fit();
+  test_sl_fit_at_bound();
   return sf_test_summary();
 }
