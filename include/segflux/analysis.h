@@ -149,9 +149,9 @@ typedef enum sf_fit_state {
 #define SF_FIT_POOR_RATIO 1.5 /* rms (or median |residual|) over the quadratic fit's */
 
 typedef struct sf_fit_check {
-  sf_fit_state state; /* the worst condition found */
-  int converged;      /* 1 when every iteration of the fit ended before its limit */
-  int n_at_bound;     /* parameters on a bound */
+  sf_fit_state state;        /* the worst condition found */
+  int converged;             /* 1 when every iteration of the fit ended before its limit */
+  int n_at_bound;            /* parameters on a bound */
   double rms, mad;           /* rms and median |residual| of this model over all rows (plain) */
   double rms_quad, mad_quad; /* the same for the quadratic fit on the same rows */
   double rms_ratio, mad_ratio;

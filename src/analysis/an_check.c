@@ -18,11 +18,16 @@
 
 const char *sf_fit_state_name(sf_fit_state s) {
   switch (s) {
-  case SF_FIT_OK: return "ok";
-  case SF_FIT_POOR: return "poor";
-  case SF_FIT_AT_BOUND: return "at_bound";
-  case SF_FIT_UNPHYSICAL: return "unphysical";
-  case SF_FIT_NOT_CONVERGED: return "not_converged";
+    case SF_FIT_OK:
+      return "ok";
+    case SF_FIT_POOR:
+      return "poor";
+    case SF_FIT_AT_BOUND:
+      return "at_bound";
+    case SF_FIT_UNPHYSICAL:
+      return "unphysical";
+    case SF_FIT_NOT_CONVERGED:
+      return "not_converged";
   }
   return "unknown";
 }
@@ -150,7 +155,8 @@ sf_status sf_analysis_fit_assess(const sf_analysis_data *d, sf_analysis_linear *
   c->converged = lin->reg.converged;
   if (!c->converged)
     sf_fit_check_add(c, SF_FIT_NOT_CONVERGED, "the bisquare iteration stopped at its limit (%d)", lin->reg.iterations);
-  if (!(lin->S_prime > 0)) sf_fit_check_add(c, SF_FIT_UNPHYSICAL, "S' = %.3g: no segregation or the wrong way", lin->S_prime);
+  if (!(lin->S_prime > 0))
+    sf_fit_check_add(c, SF_FIT_UNPHYSICAL, "S' = %.3g: no segregation or the wrong way", lin->S_prime);
   double rms, mad;
   SF_CHECK(sf_analysis_residuals(d, NULL, lin, &rms, &mad));
   sf_fit_check_residuals(c, rms, mad, q->check.rms_quad, q->check.mad_quad);

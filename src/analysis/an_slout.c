@@ -430,9 +430,9 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
       for (int i = 0; i < nr; i++)
         if (rr[i].have_fit && rr[i].fit.check.state > worst) worst = rr[i].fit.check.state;
       fprintf(f, "},\n  \"status\": \"%s\", \"status_reason\": ", sf_fit_state_name(worst));
-      sf_an_json_str(f, worst == SF_FIT_OK ? "every fit converged inside its bounds"
-                         : g.check.state != SF_FIT_OK ? g.check.reason
-                                                      : "a per-ratio fit is not ok (see its status)");
+      sf_an_json_str(f, worst == SF_FIT_OK           ? "every fit converged inside its bounds"
+                        : g.check.state != SF_FIT_OK ? g.check.reason
+                                                     : "a per-ratio fit is not ok (see its status)");
     }
     fputs(",\n  \"per_ratio\": [\n", f);
     for (int i = 0; i < nr; i++) {

@@ -216,8 +216,9 @@ static void test_sl_fit(void) {
 static int write_scaled_sl(const char *path, const sf_sl_params *t, double R, double scale, unsigned long long *x) {
   FILE *f = fopen(path, "w");
   if (!f) return 0;
-  fprintf(f, "# segflux-cg 1\n# mode = size\n# species1 = small\n# species2 = large\n# d_s = 0.002\n# R = %g\n"
-             "# c_inlet = nan\nc1,c2,wp1,wp2,gammadot,flowing\n",
+  fprintf(f,
+          "# segflux-cg 1\n# mode = size\n# species1 = small\n# species2 = large\n# d_s = 0.002\n# R = %g\n"
+          "# c_inlet = nan\nc1,c2,wp1,wp2,gammadot,flowing\n",
           R);
   for (int k = 0; k < 300; k++) {
     const double cs = 0.1 + 0.85 * (k + 0.5) / 300, gd = 5.0;
@@ -257,7 +258,8 @@ static void test_sl_fit_at_bound(void) {
     sf_test(fit.at_bound[1] == 1, robust ? "robust: M/N ends on its upper bound" : "plain: M/N ends on its upper bound",
             "M/N = %g", fit.p.MN);
     sf_test(fit.check.state >= SF_FIT_AT_BOUND && fit.check.n_at_bound >= 1 && strstr(fit.check.reason, "M/N = 2"),
-            robust ? "robust: the fit is flagged at_bound with M/N named" : "plain: the fit is flagged at_bound with M/N named",
+            robust ? "robust: the fit is flagged at_bound with M/N named"
+                   : "plain: the fit is flagged at_bound with M/N named",
             "state %s, reason '%s'", sf_fit_state_name(fit.check.state), fit.check.reason);
   }
   snprintf(out, sizeof out, "%s/out", dir);
