@@ -34,6 +34,19 @@ typedef struct sf_an_labels {
 } sf_an_labels;
 void sf_an_labels_get(sf_analysis_mode mode, sf_an_labels *l);
 
+/* Figure frames: the y range a reader needs. sf_an_frame_points sets it from the 5-95 %
+ * percentiles of the points (widened by a quarter of that span, always including 0);
+ * sf_an_frame_include widens it to a curve value; sf_an_frame_finish adds a margin and counts
+ * the points outside; sf_an_frame_note writes the count for a caption or title. */
+typedef struct sf_an_frame {
+  double lo, hi;
+  long npts, out;
+} sf_an_frame;
+void sf_an_frame_points(sf_an_frame *fr, const double *v, size_t n);
+void sf_an_frame_include(sf_an_frame *fr, double v);
+void sf_an_frame_finish(sf_an_frame *fr, const double *v, size_t n);
+void sf_an_frame_note(const sf_an_frame *fr, char *buf, size_t n);
+
 /* Fit diagnostics (an_check.c): fill q->check / f->check at the end of the fits, and write a
  * check's JSON members ("status", "status_reason", "converged", ...; no braces). */
 void sf_an_check_quadratic(const sf_analysis_data *d, sf_analysis_quad *q);

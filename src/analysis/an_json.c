@@ -86,3 +86,51 @@ void sf_an_labels_get(sf_analysis_mode mode, sf_an_labels *l) {
     l->cin = "c_{H,inlet}";
   }
 }
+
+static int cmp_dbl(const void *a, const void *b) {
+  const double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+void sf_an_frame_points(sf_an_frame *fr, const double *v, size_t n) {
+  double *a = malloc((n + 1) * sizeof *a);
+  size_t m = 0;
+  if (a)
+    for (size_t i = 0; i < n; i++)
+      if (isfinite(v[i])) a[m++] = v[i];
+  fr->npts = (long)m;
+  fr->out = 0;
+  if (!a || m < 4) {
+    fr->lo = fr->hi = 0.0;
+    free(a);
+    return;
+  }
+  qsort(a, m, sizeof *a, cmp_dbl);
+  const double p05 = a[(size_t)floor(0.05 * (double)(m - 1))], p95 = a[(size_t)ceil(0.95 * (double)(m - 1))];
+  const double span = p95 - p05;
+  fr->lo = fmin(0.0, p05 - 0.25 * span);
+  fr->hi = fmax(0.0, p95 + 0.25 * span);
+  free(a);
+}
+
+void sf_an_frame_include(sf_an_frame *fr, double v) {
+  if (!isfinite(v)) return;
+  fr->lo = fmin(fr->lo, v);
+  fr->hi = fmax(fr->hi, v);
+}
+
+void sf_an_frame_finish(sf_an_frame *fr, const double *v, size_t n) {
+  const double span = fr->hi - fr->lo > 0 ? fr->hi - fr->lo : 1.0;
+  fr->lo -= 0.06 * span;
+  fr->hi += 0.06 * span;
+  fr->out = 0;
+  for (size_t i = 0; i < n; i++)
+    if (isfinite(v[i]) && (v[i] < fr->lo || v[i] > fr->hi)) fr->out++;
+}
+
+void sf_an_frame_note(const sf_an_frame *fr, char *buf, size_t n) {
+  if (fr->out > 0)
+    snprintf(buf, n, "%ld of %ld points outside the frame (5–95 %% range, widened)",
+             fr->out, fr->npts);
+  else snprintf(buf, n, "all %ld points inside the frame", fr->npts);
+}

@@ -8,6 +8,7 @@
  * written as "nan" (gnuplot skips it). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "an_internal.h"
@@ -70,7 +71,8 @@ static double file_dl(const sf_analysis_data *d) {
 }
 
 static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf_analysis_opts *o,
-                            const sf_analysis_linear *lin, const sf_analysis_quad *q) {
+                            const sf_analysis_linear *lin, const sf_analysis_quad *q, const sf_an_frame *fw,
+                            const sf_an_frame *fp) {
   char path[SF_ANALYSIS_PATH_LEN + 64];
   SF_CHECK(sf_an_path(path, sizeof path, dir, "fit.json"));
   sf_afile af;
@@ -143,6 +145,10 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   fputs(", ", f);
   JN("c_min", o->c_min);
   fprintf(f, ", \"skip_nan\": %s},\n", o->skip_nan ? "true" : "false");
+  fprintf(f,
+          "  \"figures\": {\"wp_points\": %ld, \"wp_outside\": %ld, \"wp_range\": [%.6g, %.6g], \"flux_points\": %ld, "
+          "\"flux_outside\": %ld, \"flux_range\": [%.6g, %.6g]},\n",
+          fw->npts, fw->out, fw->lo, fw->hi, fp->npts, fp->out, fp->lo, fp->hi);
   fprintf(f, "  \"n_points\": {\"sinking\": %zu, \"rising\": %zu, \"bins\": %zu},\n", n1, n2, d->n);
 
   /* linear */
@@ -354,6 +360,12 @@ static sf_status write_binned(const char *dir, const sf_analysis_bins *b) {
   return sf_afile_commit(&af);
 }
 
+/* Standard error of the fitted A x + B x^2 at x from the covariance of (A, B). */
+static double band_se(const sf_analysis_reg *r, double x) {
+  const double v = x * x * r->cov[0][0] + 2 * x * x * x * r->cov[0][1] + x * x * x * x * r->cov[1][1];
+  return v > 0 ? sqrt(v) : 0.0;
+}
+
 static sf_status write_curves(const char *dir, const sf_analysis_linear *lin, const sf_analysis_quad *q) {
   char path[SF_ANALYSIS_PATH_LEN + 64];
   SF_CHECK(sf_an_path(path, sizeof path, dir, "curves.csv"));
@@ -361,7 +373,7 @@ static sf_status write_curves(const char *dir, const sf_analysis_linear *lin, co
   SF_CHECK(sf_afile_open(&af, path, "w"));
   FILE *f = af.fp;
   fputs("c1,omc1,omc2,y1_quad,y2_quad,y1_lin,y2_lin,phi1_quad,phi2_quad,phi_sum_quad,phi1_lin,phi2_lin,y1_mass,"
-        "y1_joint,y2_joint\n",
+        "y1_joint,y2_joint,y1_lo,y1_hi,y2_lo,y2_hi,phi1_lo,phi1_hi,phi2_lo,phi2_hi\n",
         f);
   const double Aj = q->joint.c[0], Bj = q->joint.c[1];
   for (int k = 0; k <= 200; k++) {
@@ -370,7 +382,11 @@ static sf_status write_curves(const char *dir, const sf_analysis_linear *lin, co
     const double y1l = -lin->S_prime * x1, y2l = lin->S_prime * x2;
     const double y1m = -(q->A_s_pred * x1 + q->B_s_pred * x1 * x1);
     const double y1j = -((Aj + Bj) * x1 - Bj * x1 * x1), y2j = Aj * x2 + Bj * x2 * x2;
-    const double v[] = {c1, x1, x2, y1, y2, y1l, y2l, c1 * y1, x1 * y2, c1 * y1 + x1 * y2, c1 * y1l, x1 * y2l, y1m, y1j, y2j};
+    const double e1 = 1.96 * band_se(&q->sink, x1), e2 = 1.96 * band_se(&q->rise, x2);
+    const double v[] = {c1,           x1,           x2,           y1,           y2,           y1l,
+                        y2l,          c1 * y1,      x1 * y2,      c1 * y1 + x1 * y2, c1 * y1l, x1 * y2l,
+                        y1m,          y1j,          y2j,          y1 - e1,      y1 + e1,      y2 - e2,
+                        y2 + e2,      c1 * (y1 - e1), c1 * (y1 + e1), x1 * (y2 - e2), x1 * (y2 + e2)};
     for (size_t m = 0; m < sizeof v / sizeof v[0]; m++) {
       if (m) fputc(',', f);
       sf_an_csv_num(f, v[m]);
@@ -395,114 +411,144 @@ static void cin_text(double cin, char *buf, size_t n) {
   else snprintf(buf, n, "unknown");
 }
 
-/* Symmetric-ish y range from binned means and curves, so a few wild bins do not squash the plot. */
-static void yrange(const sf_analysis_bins *b, const sf_analysis_quad *q, int flux, double *lo, double *hi) {
-  double mn = 0.0, mx = 0.0;
-  for (int k = 0; k < 2; k++)
-    for (int j = 0; j < b->nb; j++) {
-      if (b->n[k][j] < 3) continue;
-      const double v = flux ? b->phi[k][j] : b->y[k][j];
-      if (!isfinite(v)) continue;
-      mn = fmin(mn, v);
-      mx = fmax(mx, v);
-    }
+/* Frames of the two figures: w_p (flux = 0) or Phi (flux = 1) of every point of both species,
+ * the quadratic curves and their bands. */
+static sf_status frames(const sf_analysis_data *d, const sf_analysis_quad *q, int flux, sf_an_frame *fr) {
+  double *v = malloc((2 * d->n + 1) * sizeof *v);
+  if (!v) return SF_ERROR(SF_ENOMEM, "out of memory");
+  size_t m = 0;
+  for (size_t i = 0; i < d->n; i++) {
+    const double c1 = d->c1[i];
+    if (d->wt1[i] > 0) v[m++] = flux ? c1 * d->y1[i] : d->y1[i];
+    if (d->wt2[i] > 0) v[m++] = flux ? (1 - c1) * d->y2[i] : d->y2[i];
+  }
+  sf_an_frame_points(fr, v, m);
   for (int k = 0; k <= 100; k++) {
     const double c = k / 100.0, x1 = 1 - c;
+    const double e1 = 1.96 * band_se(&q->sink, x1), e2 = 1.96 * band_se(&q->rise, c);
     const double y1 = -(q->A_s * x1 + q->B_s * x1 * x1), y2 = q->A_l * c + q->B_l * c * c;
-    const double a = flux ? c * y1 : y1, bb = flux ? x1 * y2 : y2;
-    mn = fmin(mn, fmin(a, bb));
-    mx = fmax(mx, fmax(a, bb));
+    const double f1 = flux ? c : 1.0, f2 = flux ? x1 : 1.0;
+    sf_an_frame_include(fr, f1 * (y1 - e1));
+    sf_an_frame_include(fr, f1 * (y1 + e1));
+    sf_an_frame_include(fr, f2 * (y2 - e2));
+    sf_an_frame_include(fr, f2 * (y2 + e2));
   }
-  const double span = mx - mn > 0 ? mx - mn : 1.0;
-  *lo = mn - 0.35 * span;
-  *hi = mx + 0.35 * span;
+  sf_an_frame_finish(fr, v, m);
+  free(v);
+  return SF_OK;
 }
 
-static sf_status write_plots(const char *dir, const sf_analysis_data *d, const sf_analysis_bins *b,
-                             const sf_analysis_linear *lin, const sf_analysis_quad *q, int run) {
+/* Fig. 3 (Fig. 9a): w_p against 1 - c_i, points by c_inlet group, binned means with standard
+ * errors, the quadratic fits with their 95 % bands and the linear fit. */
+static void plot_complement(FILE *f, const sf_analysis_data *d, const sf_analysis_linear *lin, const sf_an_frame *fr) {
   sf_an_labels L;
   sf_an_labels_get(d->mode, &L);
   const int size = d->mode == SF_ANALYSIS_SIZE;
-  char path[SF_ANALYSIS_PATH_LEN + 64];
-  sf_afile af;
-  double ylo, yhi;
   const double ratio = size ? d->files[0].R : d->files[0].R_D;
-
-  /* Fig. 3 (Fig. 9a): w_p against 1 - c_i */
-  SF_CHECK(sf_an_path(path, sizeof path, dir, "wp_vs_complement.gp"));
-  SF_CHECK(sf_afile_open(&af, path, "w"));
-  FILE *f = af.fp;
+  char note[160];
+  sf_an_frame_note(fr, note, sizeof note);
   fprintf(f, "# segflux fit: segregation velocity against 1 - c_i (the paper's Fig. %s); run 'gnuplot %s'\n",
           size ? "3" : "9a", "wp_vs_complement.gp");
   sf_an_gp_begin(f, "wp_vs_complement", 8.0, 6.0);
-  yrange(b, q, 0, &ylo, &yhi);
   fprintf(f,
           "  reset\n  set datafile separator ','\n  set xlabel '1 − c_i'\n  set ylabel 'w_{p,i} / (d_s γ̇)'\n"
-          "  set xrange [0:1]\n  set yrange [%g:%g]\n  set key top left box opaque samplen 2 spacing 1.1 font ',%s'\n"
-          "  set xzeroaxis lt -1 lw 0.5\n  set title '%s = %.3g: %s (o) and %s (x)'\n",
-          ylo, yhi, "12", L.ratio, ratio, L.n1, L.n2);
+          "  set xrange [0:1]\n  set yrange [%g:%g]\n  set key top left box opaque samplen 2 spacing 1.1 font ',12'\n"
+          "  set xzeroaxis lt -1 lw 0.5\n  set style fill transparent solid 0.25 noborder\n"
+          "  set title \"%s = %.3g: %s (o) and %s (x)\\n{/*0.7 %s}\"\n",
+          fr->lo, fr->hi, L.ratio, ratio, L.n1, L.n2, note);
   fputs("  plot \\\n", f);
   for (int g = 0; g < d->ngroups; g++) {
     char ct[32];
     cin_text(d->group_cin[g], ct, sizeof ct);
     const char *col = group_color(d->group_cin[g], g);
     fprintf(f,
-            "    'points.csv' skip 1 using ($2==%d ? $10 : 1/0):12 with points pt 2 ps 0.7 lc rgb '%s' title '%s = %s', "
+            "    'points.csv' skip 1 using ($2==%d ? $10 : 1/0):12 with points pt 2 ps 0.6 lc rgb '%s' title '%s = %s', "
             "\\\n"
-            "    'points.csv' skip 1 using ($2==%d ? $9 : 1/0):11 with points pt 6 ps 0.7 lc rgb '%s' notitle, \\\n",
+            "    'points.csv' skip 1 using ($2==%d ? $9 : 1/0):11 with points pt 6 ps 0.6 lc rgb '%s' notitle, \\\n",
             g, col, L.cin, ct, g, col);
   }
   fprintf(f,
-          "    'binned.csv' skip 1 using ($1==2 ? $5 : 1/0):7 with points pt 2 ps 1.3 lw 2 lc rgb 'black' title 'mean "
-          "in 0.02 bins of 1 − c_i', \\\n"
-          "    'binned.csv' skip 1 using ($1==1 ? $5 : 1/0):7 with points pt 6 ps 1.1 lw 2 lc rgb 'black' notitle, \\\n"
+          "    'curves.csv' skip 1 using 3:18:19 with filledcurves lc rgb '#555555' title '95 %% band of the quadratic', "
+          "\\\n"
+          "    'curves.csv' skip 1 using 2:16:17 with filledcurves lc rgb '#555555' notitle, \\\n"
+          "    'binned.csv' skip 1 using ($1==2 && $4>2 ? $5 : 1/0):7:8 with yerrorbars pt 2 ps 1.3 lw 1.5 lc rgb "
+          "'black' title 'mean ± s.e. in bins of 1 − c_i', \\\n"
+          "    'binned.csv' skip 1 using ($1==1 && $4>2 ? $5 : 1/0):7:8 with yerrorbars pt 6 ps 1.1 lw 1.5 lc rgb "
+          "'black' notitle, \\\n"
           "    'curves.csv' skip 1 using 3:5 with lines lw 2.5 lc rgb 'black' title 'quadratic (all data)', \\\n"
           "    'curves.csv' skip 1 using 2:4 with lines lw 2.5 lc rgb 'black' notitle, \\\n"
           "    'curves.csv' skip 1 using 3:7 with lines lw 2.5 dt 2 lc rgb 'black' title 'linear (%s)', \\\n"
           "    'curves.csv' skip 1 using 2:6 with lines lw 2.5 dt 2 lc rgb 'black' notitle\n",
           lin->all ? "all data" : "c_{inlet} = 0.5");
   sf_an_gp_end(f);
-  SF_CHECK(sf_afile_commit(&af));
+}
 
-  /* Fig. 4 (Fig. 9b): w_p and Phi against c_1 */
-  SF_CHECK(sf_an_path(path, sizeof path, dir, "wp_flux_vs_c.gp"));
-  SF_CHECK(sf_afile_open(&af, path, "w"));
-  f = af.fp;
+/* Fig. 4 (Fig. 9b): (a) w_p and (b) Phi against c_1, with binned means, bands and the measured
+ * sum of the fluxes. */
+static void plot_flux(FILE *f, const sf_analysis_data *d, const sf_analysis_quad *q, const sf_an_frame *fw,
+                      const sf_an_frame *fp) {
+  sf_an_labels L;
+  sf_an_labels_get(d->mode, &L);
+  const int size = d->mode == SF_ANALYSIS_SIZE;
+  const double ratio = size ? d->files[0].R : d->files[0].R_D;
+  char nw[160], np[160];
+  sf_an_frame_note(fw, nw, sizeof nw);
+  sf_an_frame_note(fp, np, sizeof np);
   fprintf(f, "# segflux fit: segregation velocity and flux against %s (the paper's Fig. %s); run 'gnuplot %s'\n", L.c1,
           size ? "4" : "9b", "wp_flux_vs_c.gp");
   sf_an_gp_begin(f, "wp_flux_vs_c", 13.0, 5.5);
-  fprintf(f, "  reset\n  set datafile separator ','\n  set multiplot layout 1,2\n  set xrange [0:1]\n  set xlabel '%s'\n"
-             "  set xzeroaxis lt -1 lw 0.5\n  set key box opaque samplen 2 font ',12'\n",
-          L.c1);
-  yrange(b, q, 0, &ylo, &yhi);
   fprintf(f,
-          "  set title '(a) %s = %.3g'\n  set ylabel 'w_{p,i} / (d_s γ̇)'\n  set yrange [%g:%g]\n  set key top right\n"
-          "  plot 'points.csv' skip 1 using 7:12 with points pt 2 ps 0.7 lc rgb '#d62728' title '%s', \\\n"
-          "    'points.csv' skip 1 using 7:11 with points pt 6 ps 0.7 lc rgb '#1f5fbf' title '%s', \\\n"
-          "    'binned.csv' skip 1 using ($1==2 ? $6 : 1/0):7 with points pt 2 ps 1.3 lw 2 lc rgb 'black' title 'binned "
-          "mean', \\\n"
-          "    'binned.csv' skip 1 using ($1==1 ? $6 : 1/0):7 with points pt 6 ps 1.1 lw 2 lc rgb 'black' notitle, \\\n"
+          "  reset\n  set datafile separator ','\n  set multiplot layout 1,2\n  set xrange [0:1]\n  set xlabel '%s'\n"
+          "  set xzeroaxis lt -1 lw 0.5\n  set key box opaque samplen 2 font ',12'\n"
+          "  set style fill transparent solid 0.25 noborder\n",
+          L.c1);
+  fprintf(f,
+          "  set title \"(a) %s = %.3g\\n{/*0.7 %s}\"\n  set ylabel 'w_{p,i} / (d_s γ̇)'\n  set yrange [%g:%g]\n"
+          "  set key top right\n"
+          "  plot 'points.csv' skip 1 using 7:12 with points pt 2 ps 0.6 lc rgb '#d62728' title '%s', \\\n"
+          "    'points.csv' skip 1 using 7:11 with points pt 6 ps 0.6 lc rgb '#1f5fbf' title '%s', \\\n"
+          "    'curves.csv' skip 1 using 1:18:19 with filledcurves lc rgb '#555555' title '95 %% band', \\\n"
+          "    'curves.csv' skip 1 using 1:16:17 with filledcurves lc rgb '#555555' notitle, \\\n"
+          "    'binned.csv' skip 1 using ($1==2 && $4>2 ? $6 : 1/0):7:8 with yerrorbars pt 2 ps 1.3 lw 1.5 lc rgb "
+          "'black' title 'binned mean ± s.e.', \\\n"
+          "    'binned.csv' skip 1 using ($1==1 && $4>2 ? $6 : 1/0):7:8 with yerrorbars pt 6 ps 1.1 lw 1.5 lc rgb "
+          "'black' notitle, \\\n"
           "    'curves.csv' skip 1 using 1:5 with lines lw 2.5 lc rgb 'black' title 'quadratic fit', \\\n"
           "    'curves.csv' skip 1 using 1:4 with lines lw 2.5 lc rgb 'black' notitle\n",
-          L.ratio, ratio, ylo, yhi, L.n2, L.n1);
-  yrange(b, q, 1, &ylo, &yhi);
+          L.ratio, ratio, nw, fw->lo, fw->hi, L.n2, L.n1);
   fprintf(f,
-          "  set title '(b) flux, %s = %.3f, Φ_{max} = %.4f'\n  set ylabel 'Φ_i / (d_s γ̇)'\n"
+          "  set title \"(b) flux, %s = %.3f, Φ_{max} = %.4f\\n{/*0.7 %s}\"\n  set ylabel 'Φ_i / (d_s γ̇)'\n"
           "  set yrange [%g:%g]\n  set arrow 1 from 0.5, graph 0 to 0.5, graph 1 nohead dt 3 lc rgb 'gray30'\n"
           "  set key top right\n"
-          "  plot 'points.csv' skip 1 using 7:14 with points pt 2 ps 0.7 lc rgb '#d62728' title '%s', \\\n"
-          "    'points.csv' skip 1 using 7:13 with points pt 6 ps 0.7 lc rgb '#1f5fbf' title '%s', \\\n"
-          "    'binned.csv' skip 1 using ($1==2 ? $6 : 1/0):9 with points pt 2 ps 1.3 lw 2 lc rgb 'black' notitle, \\\n"
-          "    'binned.csv' skip 1 using ($1==1 ? $6 : 1/0):9 with points pt 6 ps 1.1 lw 2 lc rgb 'black' notitle, \\\n"
+          "  plot 'points.csv' skip 1 using 7:14 with points pt 2 ps 0.6 lc rgb '#d62728' title '%s', \\\n"
+          "    'points.csv' skip 1 using 7:13 with points pt 6 ps 0.6 lc rgb '#1f5fbf' title '%s', \\\n"
+          "    'curves.csv' skip 1 using 1:22:23 with filledcurves lc rgb '#555555' notitle, \\\n"
+          "    'curves.csv' skip 1 using 1:20:21 with filledcurves lc rgb '#555555' notitle, \\\n"
+          "    'binned.csv' skip 1 using ($1==2 && $4>2 ? $6 : 1/0):9:10 with yerrorbars pt 2 ps 1.3 lw 1.5 lc rgb "
+          "'black' notitle, \\\n"
+          "    'binned.csv' skip 1 using ($1==1 && $4>2 ? $6 : 1/0):9:10 with yerrorbars pt 6 ps 1.1 lw 1.5 lc rgb "
+          "'black' notitle, \\\n"
           "    'curves.csv' skip 1 using 1:9 with lines lw 2.5 lc rgb 'black' title 'from the w_p fits', \\\n"
           "    'curves.csv' skip 1 using 1:8 with lines lw 2.5 lc rgb 'black' notitle, \\\n"
           "    'binned_sum.csv' skip 1 using 4:5 with linespoints lw 2 dt 2 pt 7 ps 0.6 lc rgb 'black' title 'measured "
           "Σ_i Φ_i'\n"
           "  unset arrow 1\n  unset multiplot\n",
-          L.c1_peak, q->cs_peak, q->phi_max, ylo, yhi, L.n2, L.n1);
+          L.c1_peak, q->cs_peak, q->phi_max, np, fp->lo, fp->hi, L.n2, L.n1);
   sf_an_gp_end(f);
-  SF_CHECK(sf_afile_commit(&af));
+}
 
+static sf_status write_plots(const char *dir, const sf_analysis_data *d, const sf_analysis_linear *lin,
+                             const sf_analysis_quad *q, const sf_an_frame *fw, const sf_an_frame *fp, int run) {
+  char path[SF_ANALYSIS_PATH_LEN + 64];
+  sf_afile af;
+  SF_CHECK(sf_an_path(path, sizeof path, dir, "wp_vs_complement.gp"));
+  SF_CHECK(sf_afile_open(&af, path, "w"));
+  plot_complement(af.fp, d, lin, fw);
+  SF_CHECK(sf_afile_commit(&af));
+  SF_CHECK(sf_an_path(path, sizeof path, dir, "wp_flux_vs_c.gp"));
+  SF_CHECK(sf_afile_open(&af, path, "w"));
+  plot_flux(af.fp, d, q, fw, fp);
+  SF_CHECK(sf_afile_commit(&af));
   if (run) {
     int ran;
     SF_CHECK(sf_analysis_gnuplot(dir, "wp_vs_complement.gp", &ran));
@@ -516,10 +562,13 @@ sf_status sf_analysis_write_fit(const char *dir, const sf_analysis_data *d, cons
                                 int plot) {
   if (d->nfiles == 0) return SF_ERROR(SF_EINVAL, "no inputs to write");
   SF_CHECK(sf_mkdir_p(dir));
-  SF_CHECK(write_json(dir, d, o, lin, q));
+  sf_an_frame fw, fp;
+  SF_CHECK(frames(d, q, 0, &fw));
+  SF_CHECK(frames(d, q, 1, &fp));
+  SF_CHECK(write_json(dir, d, o, lin, q, &fw, &fp));
   SF_CHECK(write_points(dir, d));
   SF_CHECK(write_binned(dir, b));
   SF_CHECK(write_curves(dir, lin, q));
-  SF_CHECK(write_plots(dir, d, b, lin, q, plot));
+  SF_CHECK(write_plots(dir, d, lin, q, &fw, &fp, plot));
   return SF_OK;
 }

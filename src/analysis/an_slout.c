@@ -193,6 +193,7 @@ typedef struct ratio_res {
   sf_analysis_quad quad;
   double rms_quad, rms_slg, rms_slr, mad_quad, mad_slg, mad_slr;
   double cs_g, phi_g, cs_r, phi_r;
+  sf_an_frame fy, fphi; /* y ranges of the velocity and flux panels of this ratio */
 } ratio_res;
 
 static int cmp_dbl(const void *a, const void *b) {
@@ -233,6 +234,52 @@ static sf_status residuals(const sf_analysis_data *d, int model, const sf_analys
   *rms = sw > 0 ? sqrt(ss / sw) : NAN;
   *mad = m ? (m % 2 ? a[m / 2] : 0.5 * (a[m / 2 - 1] + a[m / 2])) : NAN;
   free(a);
+  return SF_OK;
+}
+
+/* Frames of one ratio's panels: the points (both species' w_p; the large species' flux), the
+ * quadratic and both Savage-Lun curves. */
+static sf_status sl_frames(const sf_analysis_data *sub, ratio_res *r, const sf_sl_params *pg) {
+  double *v = malloc((2 * sub->n + 1) * sizeof *v), *ph = malloc((sub->n + 1) * sizeof *ph);
+  if (!v || !ph) {
+    free(v);
+    free(ph);
+    return SF_ERROR(SF_ENOMEM, "out of memory");
+  }
+  size_t m = 0, mp = 0;
+  for (size_t i = 0; i < sub->n; i++) {
+    if (sub->wt1[i] > 0) v[m++] = sub->y1[i];
+    if (sub->wt2[i] > 0) {
+      v[m++] = sub->y2[i];
+      ph[mp++] = (1 - sub->c1[i]) * sub->y2[i];
+    }
+  }
+  sf_an_frame_points(&r->fy, v, m);
+  sf_an_frame_points(&r->fphi, ph, mp);
+  for (int k = 0; k <= 50; k++) {
+    const double c = k / 50.0;
+    sf_sl_point a, b;
+    sf_sl_eval(pg, c, r->R, &a);
+    sf_an_frame_include(&r->fy, a.wp_s);
+    sf_an_frame_include(&r->fy, a.wp_l);
+    sf_an_frame_include(&r->fphi, a.phi_l);
+    if (r->have_fit) {
+      sf_sl_eval(&r->fit.p, c, r->R, &b);
+      sf_an_frame_include(&r->fy, b.wp_s);
+      sf_an_frame_include(&r->fy, b.wp_l);
+      sf_an_frame_include(&r->fphi, b.phi_l);
+    }
+    if (r->have_quad) {
+      const sf_analysis_quad *q = &r->quad;
+      sf_an_frame_include(&r->fy, -(q->A_s * (1 - c) + q->B_s * (1 - c) * (1 - c)));
+      sf_an_frame_include(&r->fy, q->A_l * c + q->B_l * c * c);
+      sf_an_frame_include(&r->fphi, c * (1 - c) * (q->A_l + q->B_l * c));
+    }
+  }
+  sf_an_frame_finish(&r->fy, v, m);
+  sf_an_frame_finish(&r->fphi, ph, mp);
+  free(v);
+  free(ph);
   return SF_OK;
 }
 
@@ -351,6 +398,7 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
       else r->rms_slr = r->mad_slr = NAN;
       if (st == SF_OK && r->have_fit && r->have_quad)
         sf_fit_check_residuals(&r->fit.check, r->rms_slr, r->mad_slr, r->rms_quad, r->mad_quad);
+      if (st == SF_OK) st = sl_frames(sub, r, &g.p);
       if (st == SF_OK) st = sf_sl_peak(&g.p, rs[i], &r->cs_g, &r->phi_g);
       if (st == SF_OK && r->have_fit) st = sf_sl_peak(&r->fit.p, rs[i], &r->cs_r, &r->phi_r);
       else r->cs_r = r->phi_r = NAN;
@@ -509,26 +557,11 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
         const ratio_res *r = &rr[show[k]];
         const double R = r->R, tol = 1e-3 * R;
         const char *lab = row == 0 ? "abc" : "def";
-        double ymin = 0, ymax = 0;
-        for (int m = 0; m <= 50; m++) {
-          const double c = m / 50.0;
-          sf_sl_point pg;
-          sf_sl_eval(&g.p, c, R, &pg);
-          if (row == 0) {
-            ymin = fmin(ymin, pg.wp_s);
-            ymax = fmax(ymax, pg.wp_l);
-            if (r->have_quad) {
-              ymin = fmin(ymin, -(r->quad.A_s * (1 - c) + r->quad.B_s * (1 - c) * (1 - c)));
-              ymax = fmax(ymax, r->quad.A_l * c + r->quad.B_l * c * c);
-            }
-          } else {
-            ymax = fmax(ymax, pg.phi_l);
-            if (r->have_quad) ymax = fmax(ymax, c * (1 - c) * (r->quad.A_l + r->quad.B_l * c));
-          }
-        }
-        const double span = ymax - ymin > 0 ? ymax - ymin : 1.0;
-        fprintf(f, "  set title '(%c) R = %.3g'\n  set yrange [%g:%g]\n", lab[k < 3 ? k : 2], R,
-                row == 0 ? ymin - 0.3 * span : -0.25 * span, ymax + 0.3 * span);
+        const sf_an_frame *fr = row == 0 ? &r->fy : &r->fphi;
+        char note[160];
+        sf_an_frame_note(fr, note, sizeof note);
+        fprintf(f, "  set title \"(%c) R = %.3g\\n{/*0.6 %s}\"\n  set yrange [%g:%g]\n", lab[k < 3 ? k : 2], R, note,
+                fr->lo, fr->hi);
         if (row == 0) {
           fprintf(f,
                   "  set xlabel '1 − c_i'\n  set ylabel 'w_{p,i} / (d_s γ̇)'\n"
@@ -536,8 +569,8 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
                   "rgb '#d62728' title 'large', \\\n"
                   "    'sl_fit_points.csv' skip 1 using (abs($1-%.10g)<%g ? 1-$2 : 1/0):3 with points pt 6 ps 0.6 lc rgb "
                   "'#1f5fbf' title 'small', \\\n"
-                  "    'sl_fit_binned.csv' skip 1 using (abs($1-%.10g)<%g ? $3 : 1/0):6 with points pt 7 ps 0.8 lc rgb "
-                  "'black' title 'binned mean', \\\n"
+                  "    'sl_fit_binned.csv' skip 1 using (abs($1-%.10g)<%g && $5>2 ? $3 : 1/0):6:7 with yerrorbars pt 7 "
+                  "ps 0.8 lc rgb 'black' title 'binned mean ± s.e.', \\\n"
                   "    'sl_fit_curves.csv' skip 1 using (abs($1-%.10g)<%g ? $4 : 1/0):6 with lines lw 2.5 lc rgb 'black' "
                   "title 'quadratic', \\\n"
                   "    'sl_fit_curves.csv' skip 1 using (abs($1-%.10g)<%g ? $3 : 1/0):5 with lines lw 2.5 lc rgb 'black' "
@@ -556,8 +589,8 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
                   "  set xlabel 'c_s'\n  set ylabel 'Φ_l / (d_s γ̇)'\n"
                   "  plot 'sl_fit_points.csv' skip 1 using (abs($1-%.10g)<%g ? $2 : 1/0):6 with points pt 2 ps 0.6 lc "
                   "rgb '#d62728' title 'large', \\\n"
-                  "    'sl_fit_binned.csv' skip 1 using (abs($1-%.10g)<%g && $2==2 ? $4 : 1/0):8 with points pt 7 ps 0.8 "
-                  "lc rgb 'black' title 'binned mean', \\\n"
+                  "    'sl_fit_binned.csv' skip 1 using (abs($1-%.10g)<%g && $2==2 && $5>2 ? $4 : 1/0):8:9 with "
+                  "yerrorbars pt 7 ps 0.8 lc rgb 'black' title 'binned mean ± s.e.', \\\n"
                   "    'sl_fit_curves.csv' skip 1 using (abs($1-%.10g)<%g ? $2 : 1/0):7 with lines lw 2.5 lc rgb 'black' "
                   "title 'quadratic', \\\n"
                   "    'sl_fit_curves.csv' skip 1 using (abs($1-%.10g)<%g ? $2 : 1/0):10 with lines lw 2.5 dt 2 lc rgb "
