@@ -25,6 +25,7 @@ static void usage(FILE *out) {
           "figures of A, B, c_s,peak and Phi_max against the ratio and the flux surface.\n\n"
           "  --out DIR            output directory (created)\n"
           "  --gammadot-min G     drop flowing bins with gammadot <= G 1/s (default 0.1)\n"
+          "  --gammadot-rel F     also drop bins with gammadot <= F x the largest gammadot of their column\n"
           "  --weights W          regression weight of a bin: unit (default), count (species particle count,\n"
           "                       columns n1, n2) or samples (column samples)\n"
           "  --bin-width W        width of the averaging bins of 1 - c_i (default 0.02)\n"
@@ -104,6 +105,11 @@ int sf_cmd_fit(int argc, char **argv) {
     } else if (!strcmp(a, "--gammadot-min") && has) {
       if (!parse_double(argv[++i], &o.gammadot_min) || o.gammadot_min < 0) {
         fprintf(stderr, "segflux fit: error: --gammadot-min expects a number >= 0, got '%s'\n", argv[i]);
+        rc = 2;
+      }
+    } else if (!strcmp(a, "--gammadot-rel") && has) {
+      if (!parse_double(argv[++i], &o.gammadot_rel) || o.gammadot_rel < 0 || o.gammadot_rel >= 1) {
+        fprintf(stderr, "segflux fit: error: --gammadot-rel expects a number in [0, 1), got '%s'\n", argv[i]);
         rc = 2;
       }
     } else if (!strcmp(a, "--bin-width") && has) {

@@ -49,6 +49,7 @@ typedef enum sf_analysis_weights {
 
 typedef struct sf_analysis_opts {
   double gammadot_min;         /* 1/s: bins with gammadot <= gammadot_min are dropped (0.1) */
+  double gammadot_rel;         /* also drop bins with gammadot <= gammadot_rel x their column's largest (0: off) */
   sf_analysis_weights weights; /* SF_ANALYSIS_W_UNIT */
   int skip_nan;                /* 0: NaN in a used column of a flowing bin is an error; 1: skip, count */
   double bin_width;            /* width of the 1 - c_i averaging bins (0.02) */
@@ -58,6 +59,13 @@ typedef struct sf_analysis_opts {
 } sf_analysis_opts;
 
 void sf_analysis_opts_default(sf_analysis_opts *o);
+
+/* Why the default shear-rate threshold is what it is (recorded in fit.json; the evidence is the
+ * threshold study in docs/analysis.md, examples/analysis/threshold.sh). */
+#define SF_ANALYSIS_GAMMADOT_CHOICE                                                                              \
+  "default gammadot_min = 0.1 1/s (the paper's lowest shear rate), no relative threshold; see the threshold " \
+  "study in docs/analysis.md"
+
 
 /* Metadata and bookkeeping of one CG file. */
 typedef struct sf_analysis_file {

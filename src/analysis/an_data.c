@@ -108,6 +108,39 @@ static sf_status push_point(sf_analysis_data *d, int file, int group, double rat
   return SF_OK;
 }
 
+/* Relative shear-rate threshold: drop this file's points (from n0 on) whose gammadot is at most
+ * rel times the largest gammadot of their column (points with the same x; the flowing layer's
+ * shear rate is largest near the free surface). Points without x are kept. Returns the number
+ * dropped. */
+static long rel_filter(sf_analysis_data *d, size_t n0, double rel) {
+  size_t m = n0;
+  long dropped = 0;
+  for (size_t i = n0; i < d->n; i++) {
+    double gmax = 0.0;
+    if (isfinite(d->x[i]))
+      for (size_t j = n0; j < d->n; j++)
+        if (d->x[j] == d->x[i]) gmax = fmax(gmax, d->gammadot[j]);
+    if (isfinite(d->x[i]) && !(d->gammadot[i] > rel * gmax)) {
+      dropped++;
+      continue;
+    }
+    d->file[m] = d->file[i];
+    d->group[m] = d->group[i];
+    d->ratio[m] = d->ratio[i];
+    d->c1[m] = d->c1[i];
+    d->gammadot[m] = d->gammadot[i];
+    d->y1[m] = d->y1[i];
+    d->y2[m] = d->y2[i];
+    d->wt1[m] = d->wt1[i];
+    d->wt2[m] = d->wt2[i];
+    d->x[m] = d->x[i];
+    d->z[m] = d->z[i];
+    m++;
+  }
+  d->n = m;
+  return dropped;
+}
+
 /* ---- parsing helpers ---- */
 
 static char *trim(char *s) {
@@ -442,6 +475,11 @@ sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_an
     fm.kept++;
   }
   if (st == SF_OK && ferror(fp)) st = SF_ERROR(SF_EIO, "%s: read error", path);
+  if (st == SF_OK && o->gammadot_rel > 0) {
+    const long k = rel_filter(d, n0, o->gammadot_rel);
+    fm.skipped_gammadot += k;
+    fm.kept -= k;
+  }
   free(line);
   free(fields);
   fclose(fp);

@@ -137,6 +137,9 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   }
   fputs("  ],\n  \"options\": {", f);
   JN("gammadot_min", o->gammadot_min);
+  fputs(", ", f);
+  JN("gammadot_rel", o->gammadot_rel);
+  fputs(", \"gammadot_choice\": \"" SF_ANALYSIS_GAMMADOT_CHOICE "\"", f);
   fprintf(f, ", \"weights\": \"%s\", ",
           o->weights == SF_ANALYSIS_W_UNIT ? "unit" : o->weights == SF_ANALYSIS_W_COUNT ? "count" : "samples");
   JN("bin_width", o->bin_width);
