@@ -15,7 +15,8 @@ foreach(dir ${SEGFLUX_TEST_DIRS})
     target_link_libraries(${label}_${name} PRIVATE segflux_lib)
     segflux_warnings(${label}_${name})
     add_test(NAME ${label}_${name} COMMAND ${label}_${name})
-    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label}
+    # Exit code 77 means "skipped" here too (tests/browser: no Chromium installed).
+    set_tests_properties(${label}_${name} PROPERTIES LABELS ${label} SKIP_RETURN_CODE 77
       ENVIRONMENT "SEGFLUX_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEGFLUX_BIN=$<TARGET_FILE:segflux>")
   endforeach()
   file(GLOB shs CONFIGURE_DEPENDS ${dir}/*.sh)

@@ -230,6 +230,32 @@ static void report_statuses(sf_report *r, const sf_json *j, const char *const *p
   }
 }
 
+/* The DEM fields above the model's, one figure per c_inlet (report_fields.c). */
+static void report_fields(sf_report *r, const char *out, char cg[NCASE][3300], const sf_ads_params *par, int plot) {
+  const char *cgp[NCASE] = {cg[0], cg[1], cg[2]};
+  int ran = 0;
+  if (sf_report_fields(out, cgp, cins, par->L, par->delta, plot, &ran) != SF_OK) {
+    sf_log(SF_LOG_WARN, "DEM field figures skipped: %s", sf_error_message());
+    sf_error_clear();
+    return;
+  }
+  sf_report_p(r,
+              "**Fields.** What the fits and the continuum model stand on: for each run, c_s, the downslope velocity u, "
+              "the shear rate γ̇ and the large-particle segregation velocity w_p,l of the DEM's flowing bins (top row, "
+              "in the frame that follows the free surface, z = 0 at the surface, x from the start of the flowing "
+              "layer), above the continuum model's fields for the same c_s,inlet (bottom row, quadratic w_p), with the "
+              "same axes, colour map and colour range (quartiles ± 1.5 interquartile ranges of the DEM's bins, "
+              "widened to the model's range; c_s on [0, 1]). The black line is the bottom of the DEM's flowing layer; "
+              "the model's layer is its mean depth delta = %.1f mm.",
+              par->delta * 1e3);
+  for (int k = 0; k < NCASE; k++) {
+    char rel[64], cap[160];
+    snprintf(rel, sizeof rel, "fields/fields_cin%.1f.png", cins[k]);
+    snprintf(cap, sizeof cap, "c_s,inlet = %.1f: DEM fields (top) and continuum model (bottom).", cins[k]);
+    sf_report_figure(r, rel, cap);
+  }
+}
+
 /* Section 3: the robust Savage-Lun fit (the continuum model's), with the plain least-squares
  * fit beside it only when both converged; each value marked with its fit's status. */
 static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, const sf_sl_params *used) {
@@ -598,6 +624,7 @@ int sf_cmd_demo(int argc, char **argv) {
   }
   sf_report_figure(&r, "continuum/compare.png",
                    "Continuum c_s fields (one row per w_p model) and deposition profiles with the DEM (last row).");
+  report_fields(&r, out, cg, &par, plot);
   sf_report_h2(&r, "5. Files and how to go further");
   sf_report_p(&r,
               "Each heap's files are in `heap_cin*/` (heap.ini, thermo.csv, run.json, dumps, ParaView series "

@@ -54,12 +54,18 @@ sf_status sf_report_open(sf_report *r, const char *dir, const char *title) {
   }
   fprintf(r->md.fp, "# %s\n\n", title);
   FILE *h = r->html.fp;
-  fputs("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>", h);
+  fputs("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>",
+        h);
   html_escape(h, title);
   fputs("</title>\n<style>body{font-family:sans-serif;max-width:70em;margin:2em auto;padding:0 1em;line-height:1.45}"
         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:.25em .6em;text-align:right}"
-        "th{background:#eee}td:first-child,th:first-child{text-align:left}img{max-width:100%;border:1px solid #ddd}"
+        "th{background:#eee}td:first-child,th:first-child{text-align:left}img{max-width:100%;box-sizing:border-box;border:1px solid #ddd}"
         "figure{margin:1.5em 0}figcaption{font-size:.9em;color:#444}code{background:#f4f4f4;padding:0 .2em}"
+        /* on a phone, wide tables and figures scroll sideways instead of shrinking to unreadable text */
+        ".tw{overflow-x:auto}.fw{overflow-x:auto}"
+        "@media (max-width:700px){body{margin:1em auto}.fw.wide img{max-width:none;width:200%}"
+        "td,th{padding:.2em .35em}}"
         "</style></head><body>\n<h1>",
         h);
   html_escape(h, title);
@@ -90,7 +96,7 @@ void sf_report_table_begin(sf_report *r, int ncol, const char *const *head) {
   r->ncol = ncol;
   FILE *m = r->md.fp, *h = r->html.fp;
   fputs("|", m);
-  fputs("<table><tr>", h);
+  fputs("<div class=\"tw\"><table><tr>", h);
   for (int k = 0; k < ncol; k++) {
     fprintf(m, " %s |", head[k]);
     fputs("<th>", h);
@@ -119,7 +125,7 @@ void sf_report_row(sf_report *r, const char *const *cells) {
 
 void sf_report_table_end(sf_report *r) {
   fputs("\n", r->md.fp);
-  fputs("</table>\n", r->html.fp);
+  fputs("</table></div>\n", r->html.fp);
 }
 
 static void base64(FILE *f, const unsigned char *p, size_t n) {
@@ -153,11 +159,15 @@ int sf_report_figure(sf_report *r, const char *relpath, const char *caption) {
   }
   fprintf(r->md.fp, "![%s](%s)\n\n*%s*\n\n", caption, relpath, caption);
   FILE *h = r->html.fp;
-  fputs("<figure><img alt=\"", h);
+  /* PNG width from IHDR (bytes 16-19): figures wider than 1200 px scroll on a phone */
+  const unsigned long w = n > 24 ? (unsigned long)buf[16] << 24 | (unsigned long)buf[17] << 16 |
+                                       (unsigned long)buf[18] << 8 | (unsigned long)buf[19]
+                                 : 0;
+  fprintf(h, "<figure><div class=\"fw%s\"><img alt=\"", w > 1200 ? " wide" : "");
   html_escape(h, caption);
   fputs("\" src=\"data:image/png;base64,", h);
   base64(h, buf, (size_t)n);
-  fputs("\"><figcaption>", h);
+  fputs("\"></div><figcaption>", h);
   html_inline(h, caption);
   fputs("</figcaption></figure>\n", h);
   free(buf);

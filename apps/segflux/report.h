@@ -24,4 +24,11 @@ int sf_report_figure(sf_report *r, const char *relpath, const char *caption);
 sf_status sf_report_close(sf_report *r);
 void sf_report_abort(sf_report *r);
 
+/* DEM fields of the three runs above the continuum model's (apps/segflux/report_fields.c):
+ * DIR/fields/fields.gp and, when plot and gnuplot is installed (*ran = 1), fields_cinC.png for
+ * C = cins[k]. cg[k] are the runs' CG tables at DIR/heap_cinC/cg/cg.csv; the model's fields are
+ * read from DIR/continuum/cinC_quadratic/field.csv; L_model, delta_model set the frame. */
+sf_status sf_report_fields(const char *out, const char *const cg[3], const double cins[3], double L_model,
+                           double delta_model, int plot, int *ran);
+
 #endif

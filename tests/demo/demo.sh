@@ -34,6 +34,15 @@ if command -v gnuplot > /dev/null; then
   check "report.html embeds its figures" bash -c "[ \$(grep -o 'data:image/png;base64,' '$tmp/d/report.html' | wc -l) -ge 8 ]"
 fi
 check "report.html refers to no external file" bash -c "! grep -Eq 'src=\"[^d]' '$tmp/d/report.html'"
+for k in 0.2 0.5 0.8; do
+  check "DEM fields figure for c_inlet $k (DEM above model)" test -s "$tmp/d/fields/fields_cin$k.png"
+done
+check "fit.json and sl_fit.json carry a fit status" \
+  bash -c "grep -q '\"status\": ' '$tmp/d/fit/fit.json' && grep -q '\"status\": ' '$tmp/d/sl_fit/sl_fit.json'"
+# the real report in headless Chromium (skipped without it); screenshots kept in the build dir
+bash "$2/tests/browser/check_report.bash" "$tmp/d/report.html" demo-report-shots
+brc=$?
+[ $brc -eq 77 ] || check "demo report checked in headless Chromium" test $brc -eq 0
 t0=$(date +%s)
 "$bin" demo --scale tiny --threads 1 --out "$tmp/d" --quiet > "$tmp/run2.log" 2>&1
 rc=$?
