@@ -587,13 +587,28 @@ int sf_cmd_demo(int argc, char **argv) {
                 csp < 0.5 ? "the flux is asymmetric in the same sense as in the paper."
                           : "the opposite sense to the paper's; at this reduced scale and averaging time the fit is "
                             "uncertain (see the standard errors in fit.json).");
-  sf_report_figure(&r, "fit/wp_vs_complement.png",
-                   "Segregation velocity of each species against the complementary concentration, with the fits.");
-  sf_report_figure(&r, "fit/wp_flux_vs_c.png", "Segregation velocity and flux against c_s.");
+  {
+    char cap[512];
+    snprintf(cap, sizeof cap,
+             "Segregation velocity of each species against the complementary concentration: points coloured by "
+             "c_s,inlet, binned means ± standard error, the quadratic fits with their 95 %% band and the linear fit. "
+             "%.0f of %.0f points lie outside the frame (its y range is the 5–95 %% range of the points, widened, "
+             "and the fits).",
+             jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"));
+    sf_report_figure(&r, "fit/wp_vs_complement.png", cap);
+    snprintf(cap, sizeof cap,
+             "(a) Segregation velocity and (b) flux against c_s, with binned means, the fits and their 95 %% bands "
+             "and the measured sum of the fluxes. Outside the frame: %.0f of %.0f points in (a), %.0f in (b).",
+             jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"), jnum(fit, "figures.flux_outside"));
+    sf_report_figure(&r, "fit/wp_flux_vs_c.png", cap);
+  }
 
   sf_report_h2(&r, "3. Savage–Lun kinetic sieving model");
   report_sl(&r, slf, slp, &par.sl);
-  sf_report_figure(&r, "sl_fit/sl_fit.png", "Savage–Lun fit against the measured segregation velocities.");
+  sf_report_figure(&r, "sl_fit/sl_fit.png",
+                   "Robust Savage–Lun fit against the measured segregation velocities (top) and the large-particle "
+                   "flux (bottom), with the binned means ± standard error and the quadratic fit; the number of points "
+                   "outside the frame is in each panel's title.");
   sf_report_figure(&r, "sl/sl_peaks.png",
                    "Savage–Lun model with the paper's parameters: c_s,peak and Phi_max against R, with the range over "
                    "the paper's parameter box.");
