@@ -8,9 +8,10 @@
  * Writes DIR/fields/boundary_cinC.csv (per column: the bottom of the lowest flowing bin, two
  * points per column so the line follows the bins) and DIR/fields/fields.gp, which makes
  * fields_cin0.2.png, fields_cin0.5.png and fields_cin0.8.png. Colour ranges come from gnuplot's
- * `stats` on the DEM's flowing bins and the model's cells: the quartiles widened by 1.5
- * interquartile ranges (Tukey's fences), clipped to the data, so that a few noisy bins near the
- * surface do not wash out the field; c_s is always [0, 1]. */
+ * `stats` on the DEM's flowing bins and on the model's cells: the quartiles widened by 1.5
+ * interquartile ranges (Tukey's fences), clipped to the data, the union of both, so that a few
+ * noisy bins near the surface (or the model's peak at the feed) do not wash out the field; c_s
+ * is always [0, 1]. */
 #define _POSIX_C_SOURCE 200809L
 #include "report.h"
 
@@ -109,14 +110,16 @@ static void script_case(FILE *f, double cin, const char *cg, const char *model, 
   /* DEM columns of cg.csv: c1 3, u 9, gammadot 12, wp2 14, flowing 15; model: c 3, u 4, gammadot 6, wp_l 9 */
   static const int dcol[4] = {3, 9, 12, 14}, mcol[4] = {3, 4, 6, 9};
   static const char *name[4] = {"c_s", "u (m/s)", "γ̇ (1/s)", "w_{p,l} (m/s)"};
-  fprintf(f, "set output 'fields_cin%.1f.png'\n", cin);
+  /* stats obeys the ranges of the previous figure: clear them first */
+  fprintf(f, "set output 'fields_cin%.1f.png'\nset autoscale\n", cin);
   for (int q = 1; q < 4; q++) {
     fprintf(f, "stats '%s' using ($15==1 ? $%d : 1/0) nooutput name 'D%d'\n", cg, dcol[q], q);
     fprintf(f, "stats '%s' using %d nooutput name 'M%d'\n", model, mcol[q], q);
     fprintf(f, "lo%d = fences_lo(D%d_lo_quartile, D%d_up_quartile, D%d_min)\n", q, q, q, q);
     fprintf(f, "hi%d = fences_hi(D%d_lo_quartile, D%d_up_quartile, D%d_max)\n", q, q, q, q);
-    fprintf(f, "lo%d = lo%d < M%d_min ? lo%d : M%d_min\nhi%d = hi%d > M%d_max ? hi%d : M%d_max\n", q, q, q, q, q, q, q,
-            q, q, q);
+    fprintf(f, "mlo = fences_lo(M%d_lo_quartile, M%d_up_quartile, M%d_min)\n", q, q, q);
+    fprintf(f, "mhi = fences_hi(M%d_lo_quartile, M%d_up_quartile, M%d_max)\n", q, q, q);
+    fprintf(f, "lo%d = lo%d < mlo ? lo%d : mlo\nhi%d = hi%d > mhi ? hi%d : mhi\n", q, q, q, q, q, q);
   }
   fprintf(f,
           "set multiplot layout 2,4 title 'c_{s,inlet} = %.1f: DEM (top, coarse-grained flowing bins; the black line is "
