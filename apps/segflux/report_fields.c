@@ -172,7 +172,7 @@ sf_status sf_report_fields(const char *out, const char *const cg[3], const doubl
       fputs("# segflux demo: DEM fields above the continuum model's (run 'gnuplot fields.gp' here)\n"
             "set encoding utf8\nif (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
             "  set terminal pngcairo enhanced size 1900,700 font 'Sans,11'\n} else {\n"
-            "  set terminal png size 1900,700\n}\nset datafile separator ','\nset key autotitle columnhead\n"
+            "  set terminal png size 1900,700\n}\nset datafile separator ','\nset key autotitle columnhead\nset format cb '%g'\n"
             "set palette defined (0 '#00008f', 0.125 '#0000ff', 0.375 '#00ffff', 0.625 '#ffff00', 0.875 '#ff0000', "
             "1 '#800000')\n"
             "fences_lo(a, b, mn) = (a - 1.5 * (b - a)) > mn ? a - 1.5 * (b - a) : mn\n"

@@ -63,8 +63,10 @@ void sf_analysis_opts_default(sf_analysis_opts *o);
 /* Why the default shear-rate threshold is what it is (recorded in fit.json; the evidence is the
  * threshold study in docs/analysis.md, examples/analysis/threshold.sh). */
 #define SF_ANALYSIS_GAMMADOT_CHOICE                                                                              \
-  "default gammadot_min = 0.1 1/s (the paper's lowest shear rate), no relative threshold; see the threshold " \
-  "study in docs/analysis.md"
+  "gammadot_min = 0.1 1/s (default: the paper's lowest shear rate), no relative threshold: raising either "  \
+  "to 2 1/s or 0.1 of the column's largest moves A_l, B_l, S' and c_s,peak by less than one standard error "  \
+  "and only drops bins; bins with large |w_p/(d_s gammadot)| get small bisquare weights "  \
+  "(threshold study in docs/analysis.md, examples/analysis/threshold.sh)"
 
 
 /* Metadata and bookkeeping of one CG file. */
