@@ -712,6 +712,11 @@ static int sw_collect(sw_study *s, int plot, int quiet) {
     fprintf(stderr, "segflux sweep: error: out of memory\n");
     return 1;
   }
+  /* cases run by SLURM array tasks (--case) leave their state in their directories only */
+  if (sw_write_status(s) != SF_OK) {
+    sf_log(SF_LOG_WARN, "sweep_status.csv not updated: %s", sf_error_message());
+    sf_error_clear();
+  }
   for (int k = 0; k < s->ncase; k++)
     if (s->cases[k].state != SW_DONE) {
       if (!missing) fprintf(stderr, "segflux sweep collect: left out (not done):");

@@ -20,9 +20,10 @@ static void html_escape(FILE *f, const char *s) {
   }
 }
 
-/* Text with `code` spans (backticks) and **bold** rendered in HTML. */
+/* Text with `code` spans (backticks), **bold** and *italic* (a single asterisk with a closing
+ * one later in the text) rendered in HTML. */
 static void html_inline(FILE *f, const char *s) {
-  int code = 0, bold = 0;
+  int code = 0, bold = 0, ital = 0;
   char buf[2] = {0, 0};
   for (; *s; s++) {
     if (*s == '`') {
@@ -32,6 +33,9 @@ static void html_inline(FILE *f, const char *s) {
       fputs(bold ? "</b>" : "<b>", f);
       bold = !bold;
       s++;
+    } else if (!code && s[0] == '*' && (ital || strchr(s + 1, '*'))) {
+      fputs(ital ? "</i>" : "<i>", f);
+      ital = !ital;
     } else {
       buf[0] = *s;
       html_escape(f, buf);
@@ -39,6 +43,7 @@ static void html_inline(FILE *f, const char *s) {
   }
   if (code) fputs("</code>", f);
   if (bold) fputs("</b>", f);
+  if (ital) fputs("</i>", f);
 }
 
 sf_status sf_report_open(sf_report *r, const char *dir, const char *title) {

@@ -8,7 +8,7 @@
 # and submit.sh run again: the finished cases return at once, the failed one runs, and collect
 # aggregates all three. Every daemon started here is stopped by its PID.
 #
-# Takes about 4-6 minutes on 2 busy cores, so it is not part of the default test run: it skips
+# Measured: 811 s on 2 cores shared with other runs (first submission 422 s), so it is not part of the default test run: it skips
 # (exit 77) unless SEGFLUX_TEST_SLURM=1. Run it with
 #   SEGFLUX_TEST_SLURM=1 bash tests/slurm/slurm.sh build/segflux .
 # (as root or with sudo; scripts/install-deps --slurm installs slurm-wlm and munge if missing).
@@ -162,7 +162,8 @@ wait_queue 600
 check "first submission finished within 10 minutes" test $? -eq 0
 echo "  first submission done after $(($(date +%s) - t_start)) s"
 check "two cases done in sweep_status.csv" bash -c "[ \$(grep -c ',done,' '$out/sweep_status.csv') -eq 2 ]"
-check "the failing case is failed in sweep_status.csv" grep -q '^[^,]*R2.6_cin0.5.*,failed,\|R2.6_cin0.5,.*failed' "$out/sweep_status.csv"
+check "the failing case is failed in sweep_status.csv (collect records the tasks' states)" \
+  grep -q ',R2.6_cin0.5,.*,failed,' "$out/sweep_status.csv"
 check "finished cases have their CG tables" test -s "$out/cases/R1.5_cin0.5/cg/cg.csv" -a -s "$out/cases/R2.2_cin0.5/cg/cg.csv"
 check "collect ran after the failed task (afterany) and aggregated two ratios" \
   bash -c "[ \$(grep -vc '^#' '$out/collect/aggregate/aggregate.csv') -eq 3 ]"
@@ -177,9 +178,12 @@ check "resubmission finished within 10 minutes" test $? -eq 0
 check "all three cases done in sweep_status.csv" bash -c "[ \$(grep -c ',done,' '$out/sweep_status.csv') -eq 3 ]"
 check "collect aggregated three ratios" bash -c "[ \$(grep -vc '^#' '$out/collect/aggregate/aggregate.csv') -eq 4 ]"
 check "Savage-Lun fit over the sweep" test -s "$out/collect/sl_fit/sl_fit.json"
+started=("${pids[@]}")
 stop_daemons
-check "every daemon started here is stopped" bash -c "! kill -0 ${pids[*]:-0} 2> /dev/null"
+alive=0
+for p in "${started[@]}"; do kill -0 "$p" 2> /dev/null && alive=$((alive + 1)); done
+check "every daemon started here (${#started[@]}) is stopped, by PID" test $alive -eq 0
 echo "  slurm test: $(($(date +%s) - t_start)) s in all"
-[ $fail -eq 0 ] || { echo "--- logs"; tail -15 "$tmp/slurmctld.log" "$tmp/slurmd.log"; cat "$out/sweep_status.csv"; }
+[ $fail -eq 0 ] || { echo "--- logs"; tail -n 15 "$tmp/slurmctld.log" "$tmp/slurmd.log"; cat "$out/sweep_status.csv"; }
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
