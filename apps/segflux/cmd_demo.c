@@ -286,7 +286,7 @@ static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, cons
   const char *head4[] = {"parameter", "robust fit", "plain fit", "paper (global fit)"};
   sf_report_table_begin(r, both ? 4 : 3, both ? head4 : head3);
   static const char *keys[4] = {"global.Ebar", "global.MN", "global.kav", "global.rmse"};
-  static const char *names[5] = {"Ebar", "M/N", "k_av", "rms residual of w_p/(d_s gammadot)",
+  static const char *names[5] = {"Ebar", "M/N", "k_av", "rms residual of w_p/(d_s gammadot) (robust: bisquare-weighted)",
                                  "c_s,peak of the large-particle flux at R = 2.2"};
   static const char *paper[5] = {"0.477", "0.781", "0.466", "-", ""};
   char a[6][96], b[6][96], pc[32];

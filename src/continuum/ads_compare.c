@@ -39,7 +39,7 @@ static sf_status write_compare_plot(const char *dir, const sf_ads *const *runs, 
   fprintf(f, "# segflux continuum: %s segregation velocity, c_inlet = 0.2, 0.5, 0.8\n",
           nm == 3 ? "linear, quadratic and Savage-Lun" : "linear against quadratic");
   fprintf(f, "# (the layout of the paper's supplementary figure); run with 'gnuplot compare.gp' here\n");
-  fprintf(f, "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n  set terminal pngcairo size 1650,%d font ',10'\n} "
+  fprintf(f, "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n  set terminal pngcairo size 1650,%d font ',12'\n} "
              "else {\n  set terminal png size 1650,%d\n}\n",
           height, height);
   fprintf(f, "set output 'compare.png'\nset datafile separator ','\nset key autotitle columnhead\n");
