@@ -8,7 +8,8 @@
 # and submit.sh run again: the finished cases return at once, the failed one runs, and collect
 # aggregates all three. Every daemon started here is stopped by its PID.
 #
-# Measured: 811 s on 2 cores shared with other runs (first submission 422 s), so it is not part of the default test run: it skips
+# Measured: 372 s (first submission 182 s) on 2 cores shared with other runs (811 s at a busier
+# moment), so it is not part of the default test run: it skips
 # (exit 77) unless SEGFLUX_TEST_SLURM=1. Run it with
 #   SEGFLUX_TEST_SLURM=1 bash tests/slurm/slurm.sh build/segflux .
 # (as root or with sudo; scripts/install-deps --slurm installs slurm-wlm and munge if missing).
@@ -17,7 +18,7 @@ set -u
 bin=$(readlink -f "$1")
 src=$(readlink -f "$2")
 if [ "${SEGFLUX_TEST_SLURM:-0}" != 1 ]; then
-  echo "SKIP: set SEGFLUX_TEST_SLURM=1 to run the SLURM test (about 5 minutes; see tests/slurm/slurm.sh)"
+  echo "SKIP: set SEGFLUX_TEST_SLURM=1 to run the SLURM test (6-14 minutes; see tests/slurm/slurm.sh)"
   exit 77
 fi
 if ! command -v slurmctld > /dev/null || ! command -v munged > /dev/null; then
