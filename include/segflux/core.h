@@ -70,4 +70,13 @@ void sf_afile_abort(sf_afile *af);        /* close and remove the temporary */
 /* Create a directory and its parents (like mkdir -p). */
 sf_status sf_mkdir_p(const char *path);
 
+/* Input hygiene (src/core/input.c). sf_str_escape copies src into dst (n bytes, always
+ * terminated) with control characters, C1 controls and invalid UTF-8 escaped as \n, \r, \t or
+ * \xNN, so that text quoted from an input file cannot drive the terminal; it returns the
+ * length written. sf_str_needs_escape says whether it would change src. sf_input_check
+ * records SF_EIO "cannot read WHAT 'PATH': is a directory" for a directory, else SF_OK. */
+size_t sf_str_escape(char *dst, size_t n, const char *src);
+int sf_str_needs_escape(const char *src);
+sf_status sf_input_check(const char *path, const char *what);
+
 #endif

@@ -18,4 +18,13 @@ sf_status sf_ini_error(const char *path, const char *sec, const char *key, const
  * an unknown key is an SF_ECONFIG error naming the file, line, key and the accepted keys. */
 sf_status sf_ini_check_keys(const dictionary *d, const char *path, const char *sec, const char *const *schema);
 
+/* Input checks before parsing (src/io/ini_input.c). sf_ini_precheck refuses a directory ("is
+ * a directory") and a NUL byte (with its line); *has_bom (may be NULL) is set when the file
+ * starts with a UTF-8 byte-order mark. sf_ini_load runs the checks and iniparser_load with the
+ * BOM skipped; on failure *d is NULL and the message names the file and iniparser's reason.
+ * sf_ini_skip_bom returns line past a BOM when lineno is 1, for readers that scan lines. */
+sf_status sf_ini_precheck(const char *path, int *has_bom);
+sf_status sf_ini_load(const char *path, dictionary **d);
+const char *sf_ini_skip_bom(const char *line, int lineno);
+
 #endif

@@ -246,16 +246,6 @@ static sf_status check_schema(const acfg *c) {
   return SF_OK;
 }
 
-static char ini_err[1024];
-static int ini_errback(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  const size_t n = strlen(ini_err);
-  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
-  va_end(ap);
-  return 0;
-}
-
 /* The path of a file named in the configuration, relative to the configuration's directory. */
 static void relative_path(const char *cfg, const char *file, char *out, size_t n) {
   const char *slash = strrchr(cfg, '/');
@@ -426,20 +416,8 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
 sf_status sf_ads_config_load(const char *path, sf_ads_params *p) {
   sf_ads_params_default(p);
   snprintf(p->source, sizeof p->source, "%s", path);
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
-  fclose(f);
-  ini_err[0] = 0;
-  iniparser_set_error_callback(ini_errback);
-  dictionary *d = iniparser_load(path);
-  iniparser_set_error_callback(NULL);
-  if (!d) {
-    size_t n = strlen(ini_err);
-    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
-    for (char *q = ini_err; *q; q++)
-      if (*q == '\n') *q = ' ';
-    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
-  }
+  dictionary *d = NULL;
+  SF_CHECK(sf_ini_load(path, &d)); /* directory, NUL byte, BOM; iniparser's messages */
   const acfg c = {path, d};
   sf_status st = check_schema(&c);
   if (st == SF_OK) st = load(&c, p);

@@ -1,6 +1,8 @@
 /* Error recording for segflux (GSL_ERROR-style): a status code plus a thread-local message
  * and the source location that detected the error. The first message of a failure chain is
- * kept, so the root cause reaches the user, not a caller's generic wrapper. */
+ * kept, so the root cause reaches the user, not a caller's generic wrapper. Messages quote
+ * input (values, keys, paths), so they are stored with control bytes escaped
+ * (sf_str_escape): whoever prints them cannot echo an ESC sequence to a terminal. */
 #include "segflux/core.h"
 
 #include <stdarg.h>
@@ -13,10 +15,12 @@ static _Thread_local int sf_err_set;
 
 sf_status sf_error_set(sf_status st, const char *file, int line, const char *fmt, ...) {
   if (sf_err_set) return st;
+  char raw[sizeof sf_err_msg];
   va_list ap;
   va_start(ap, fmt);
-  vsnprintf(sf_err_msg, sizeof sf_err_msg, fmt, ap);
+  vsnprintf(raw, sizeof raw, fmt, ap);
   va_end(ap);
+  sf_str_escape(sf_err_msg, sizeof sf_err_msg, raw);
   const char *base = strrchr(file, '/');
   snprintf(sf_err_where, sizeof sf_err_where, "%s:%d", base ? base + 1 : file, line);
   sf_err_set = 1;

@@ -47,12 +47,13 @@ sf_log_level sf_log_get_level(void) { return sf_level; }
 void sf_log(sf_log_level lvl, const char *fmt, ...) {
   if (lvl > sf_level) return;
   static const char *pre[] = {"error: ", "warning: ", "", "debug: "};
+  char raw[2048], msg[2048];
   va_list ap;
   va_start(ap, fmt);
-  fprintf(stderr, "segflux: %s", pre[lvl]);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
+  vsnprintf(raw, sizeof raw, fmt, ap);
   va_end(ap);
+  sf_str_escape(msg, sizeof msg, raw); /* warnings quote input too */
+  fprintf(stderr, "segflux: %s%s\n", pre[lvl], msg);
 }
 
 double sf_time_now(void) {

@@ -189,6 +189,7 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
 }
 
 sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, void *extra, size_t extra_len) {
+  SF_CHECK(sf_input_check(path, "checkpoint"));
   FILE *fp = fopen(path, "rb");
   if (!fp) return SF_ERROR(SF_EIO, "cannot open checkpoint '%s': %s", path, strerror(errno));
   fseek(fp, 0, SEEK_END);

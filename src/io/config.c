@@ -414,7 +414,15 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   SF_CHECK(get_len(c, sec, "feed_width", dref, 0, &fw));
   SF_CHECK(get_len(c, sec, "drop", dref, 0, &drop));
   SF_CHECK(get_len(c, sec, "band", dref, 0, &band));
-  if (fx + fw > W) return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw, W);
+  if (fx + fw > W) {
+    /* without a feed_width key the width is derived from q: name q's line, not the header's */
+    if (get(c, sec, "feed_width"))
+      return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw, W);
+    return cfg_err(c, sec, "q",
+                   "the feed zone derived from q (feed_width = max(4 d_ref, q / (0.15 feed_velocity)) = %g m, from "
+                   "feed_x = %g m) must fit in W = %g m: lower q, or give feed_width",
+                   fw, fx, W);
+  }
   double seed = (double)rc->seed;
   SF_CHECK(get_num(c, sec, "seed", R_INT_NONNEG, &seed));
   rc->seed = (uint64_t)seed;
@@ -508,7 +516,7 @@ static sf_status check_lines(const cfg *c) {
     const int was_cont = cont;
     cont = len > 0 && line[len - 1] == '\\';
     if (was_cont) continue; /* the rest of a value continued from the previous line */
-    char *s = line;
+    char *s = line + (sf_ini_skip_bom(line, ln) - line);
     while (isspace((unsigned char)*s)) s++;
     if (!*s || *s == '#' || *s == ';') continue;
     if (*s == '[') {
@@ -561,16 +569,6 @@ static sf_status check_lines(const cfg *c) {
   return st;
 }
 
-static char ini_err[1024];
-static int ini_errback(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  size_t n = strlen(ini_err);
-  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
-  va_end(ap);
-  return 0;
-}
-
 sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   memset(rc, 0, sizeof *rc);
   snprintf(rc->path, sizeof rc->path, "%s", path);
@@ -584,20 +582,8 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   rc->checkpoint_every = 600.0;
   rc->thermo_every = 1000;
 
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
-  fclose(f);
-  ini_err[0] = 0;
-  iniparser_set_error_callback(ini_errback);
-  dictionary *d = iniparser_load(path);
-  iniparser_set_error_callback(NULL);
-  if (!d) {
-    size_t n = strlen(ini_err);
-    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
-    for (char *q = ini_err; *q; q++)
-      if (*q == '\n') *q = ' ';
-    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
-  }
+  dictionary *d = NULL;
+  SF_CHECK(sf_ini_load(path, &d)); /* directory, NUL byte, BOM; iniparser's messages */
   cfg c = {path, d};
   cfg *cp = &c;
   sf_status st = SF_OK;

@@ -19,7 +19,7 @@ int sf_ini_locate(const char *path, const char *sec, const char *key) {
   const size_t klen = key ? strlen(key) : 0;
   while (fgets(line, sizeof line, f)) {
     ln++;
-    char *s = line;
+    char *s = line + (sf_ini_skip_bom(line, ln) - line);
     while (isspace((unsigned char)*s)) s++;
     if (*s == '[') {
       char *e = strchr(s, ']');

@@ -41,6 +41,7 @@ typedef struct vrow {
 
 sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map, const int *type_fixed,
                               int ntypes, double box_lo[3], double box_hi[3], int *have_box) {
+  SF_CHECK(sf_input_check(path, "particle file"));
   FILE *f = fopen(path, "r");
   if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
   char line[4096];
@@ -194,6 +195,7 @@ done:
 /* CSV: header names the columns; required species (index or name), x, y, z and radius or
  * diameter; optional id, vx, vy, vz, wx, wy, wz, fixed. */
 sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
+  SF_CHECK(sf_input_check(path, "particle file"));
   FILE *f = fopen(path, "r");
   if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
   enum { C_ID, C_SP, C_X, C_Y, C_Z, C_VX, C_VY, C_VZ, C_WX, C_WY, C_WZ, C_R, C_D, C_FIX, C_N };
