@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/cg.h"
 #include "segflux/checkpoint.h"
 #include "segflux/dem.h"
@@ -33,17 +34,6 @@ static volatile sig_atomic_t stop_requested = 0;
 static void on_signal(int sig) {
   (void)sig;
   stop_requested = 1;
-}
-
-static void run_usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n\n"
-          "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n"
-          "  --resume     continue from the checkpoint in the output directory\n"
-          "  --threads N  OpenMP threads (default: [run] threads, else OMP_NUM_THREADS)\n"
-          "  --steps N    override [run] steps/time\n"
-          "  --quiet      no progress or thermo lines on the terminal\n"
-          "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n");
 }
 
 /* Loop state stored in checkpoints. */
@@ -169,37 +159,46 @@ static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const
 
 static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
 
+/* `segflux run` options; steps_override < 0 and threads < 1 mean "as configured". */
+static int run_args(int argc, char **argv, const char **config, int *threads, int *quiet, int *resume,
+                    long long *steps_override) {
+  const sf_opt opts[] = {
+      {.name = "--resume", .kind = SF_OPT_FLAG, .target = resume,
+       .help = "continue from the checkpoint in the output directory"},
+      {.name = "--threads", .kind = SF_OPT_INT, .target = threads, .arg = "N", .lo = 1, .hi = 4096,
+       .help = "OpenMP threads (default: [run] threads, else OMP_NUM_THREADS)"},
+      {.name = "--steps", .kind = SF_OPT_LLONG, .target = steps_override, .arg = "N", .lo = 0, .hi = 1e15,
+       .help = "override [run] steps/time"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "no progress or thermo lines on the terminal"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "run",
+      .synopsis = "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n",
+      .description = "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n",
+      .footer = "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n",
+      .width = 10,
+      .max_pos = 1,
+      .pos_name = "CONFIG",
+      .opts = opts};
+  const char *pos[1] = {NULL};
+  int npos = 0;
+  const int st = sf_opt_parse(&cmd, argc, argv, pos, &npos);
+  if (st != SF_OPT_CONTINUE) return st;
+  if (npos == 0) {
+    sf_app_usage_error("no CONFIG given");
+    sf_opt_usage(&cmd, stderr);
+    return 2;
+  }
+  *config = pos[0];
+  return SF_OPT_CONTINUE;
+}
+
 int sf_cmd_run(int argc, char **argv) {
   const char *config = NULL;
   int threads = -1, quiet = 0, resume = 0;
   long long steps_override = -1;
-  for (int i = 1; i < argc; i++) {
-    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-      run_usage(stdout);
-      return 0;
-    } else if (!strcmp(argv[i], "--threads") && i + 1 < argc) {
-      threads = atoi(argv[++i]);
-    } else if (!strcmp(argv[i], "--steps") && i + 1 < argc) {
-      steps_override = atoll(argv[++i]);
-    } else if (!strcmp(argv[i], "--quiet")) {
-      quiet = 1;
-    } else if (!strcmp(argv[i], "--resume")) {
-      resume = 1;
-    } else if (argv[i][0] == '-') {
-      fprintf(stderr, "segflux run: error: unknown option '%s'\n", argv[i]);
-      run_usage(stderr);
-      return 2;
-    } else if (!config) {
-      config = argv[i];
-    } else {
-      fprintf(stderr, "segflux run: error: more than one CONFIG given\n");
-      return 2;
-    }
-  }
-  if (!config) {
-    run_usage(stderr);
-    return 2;
-  }
+  const int arc = run_args(argc, argv, &config, &threads, &quiet, &resume, &steps_override);
+  if (arc != SF_OPT_CONTINUE) return arc;
   sf_sim *sim = NULL;
   sf_surface *surf = NULL;
   sf_pvd *pvd = NULL;

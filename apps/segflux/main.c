@@ -20,12 +20,6 @@ static const sf_command commands[] = {
 };
 static const int ncommands = (int)(sizeof commands / sizeof commands[0]);
 
-int sf_app_fail(void) {
-  fprintf(stderr, "segflux: error: %s\n", sf_error_message());
-  if (getenv("SEGFLUX_DEBUG")) fprintf(stderr, "segflux: (recorded at %s)\n", sf_error_where());
-  return 1;
-}
-
 static void usage(FILE *out) {
   fprintf(out,
           "segflux %s - granular segregation toolkit (DEM, coarse-graining, analysis, continuum)\n\n"
@@ -58,14 +52,12 @@ int main(int argc, char **argv) {
           char *hargv[] = {argv[2], "--help", NULL};
           return commands[i].run(2, hargv);
         }
-      fprintf(stderr, "segflux: error: unknown command '%s'\n", argv[2]);
-      return 2;
+      return sf_app_error(2, "unknown command '%s'", argv[2]);
     }
     usage(stdout);
     return 0;
   }
   for (int i = 0; i < ncommands; i++)
     if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
-  fprintf(stderr, "segflux: error: unknown command '%s' (try 'segflux help')\n", cmd);
-  return 2;
+  return sf_app_error(2, "unknown command '%s' (try 'segflux help')", cmd);
 }
