@@ -12,64 +12,21 @@
 #include <sys/stat.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/cg.h"
 #include "segflux/dumpread.h"
 
 #define CG_MAX_TYPES 64
 
-static void usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux cg DUMP... --out DIR [options]\n\n"
-          "Coarse-grains LAMMPS/LIGGGHTS 'dump custom' files (plain or gzip; one or many frames each;\n"
-          "columns id type x|xu|xs y.. z.. vx vy vz radius|diameter [mass] [density] matched by name) in\n"
-          "bins that follow the free surface of a bounded heap, with exact partial volumes, and writes\n"
-          "DIR/cg.csv (one row per bin) and DIR/cg.vtk (ParaView). See docs/cg.md.\n\n"
-          "  DUMP...               dump files, read in natural order (dump.200 before dump.1000); a quoted\n"
-          "                        pattern such as 'dump.*.gz' is expanded here\n"
-          "  --out DIR             output directory (created)\n"
-          "species (default: type 1 is species 1, type 2 species 2, other types are left out):\n"
-          "  --small T --large T   types of the small (species 1) and large (species 2) particles; T is a\n"
-          "                        type or a comma-separated list (size mode)\n"
-          "  --heavy T --light T   the same for a density mixture (density mode)\n"
-          "  --radius-threshold R  radius < R is species 1 (small), the rest species 2, whatever the type\n"
-          "  --mode size|density   how the species differ (default: from the options above, else measured)\n"
-          "  --d-s D, --d1 D, --d2 D, --rho1 RHO, --rho2 RHO\n"
-          "                        metadata: smaller diameter, species diameters and densities (default:\n"
-          "                        measured from radius and mass or density columns)\n"
-          "  --q Q, --c-inlet C    metadata: 2D flow rate (m2/s) and inlet concentration\n"
-          "bins:\n"
-          "  --bin-dx DX, --bin-dz DZ  bin size along and normal to the surface (default 3 d_l, 1.25 d_l)\n"
-          "  --grid-x A B          bin range along the surface, m (default: the first frame's particles)\n"
-          "  --grid-z A B          bin range normal to the surface, m, A < 0 <= B (default -30 d_l, 2.5 d_l)\n"
-          "  --y-range A B         spanwise range, m (default: the box)\n"
-          "surface:\n"
-          "  --x-range A B         lab x range of the fit of the angle alpha (default 15 %% to 90 %% of the box)\n"
-          "  --alpha DEG           fixed angle: only the surface height is fitted per frame\n"
-          "  --surface-z0 Z        fixed surface height above x = 0 as well (needs --alpha)\n"
-          "  --surface-bin DX      bin width of the surface profile (default 2 d_l)\n"
-          "frames:\n"
-          "  --t-min T             leave out frames before time T, s\n"
-          "  --dt DT               time step for dumps without ITEM: TIME (time = TIMESTEP x DT)\n"
-          "  --every N             use every N-th frame\n"
-          "  --threads N           OpenMP threads\n"
-          "  --quiet               print errors only\n");
-}
+typedef struct cg_types {
+  int t[CG_MAX_TYPES];
+  int n;
+} cg_types;
 
-static int fail_usage(const char *fmt, const char *a) {
-  fprintf(stderr, "segflux cg: error: ");
-  fprintf(stderr, fmt, a);
-  fprintf(stderr, " (try 'segflux cg --help')\n");
-  return 2;
-}
-
-static int parse_num(const char *s, double *v) {
-  char *e;
-  errno = 0;
-  *v = strtod(s, &e);
-  return e != s && *e == 0 && errno == 0 && isfinite(*v);
-}
-
-static int parse_types(const char *s, int *types, int *n) {
+/* "T" or "T1,T2,...": atom types (an option-table converter). */
+static int parse_types(const char *s, void *target) {
+  cg_types *tl = target;
+  int *types = tl->t, *n = &tl->n;
   *n = 0;
   const char *p = s;
   while (*p) {
@@ -102,7 +59,7 @@ static int add_paths(const char *arg, char ***paths, size_t *n, size_t *cap) {
   if (strpbrk(arg, "*?[") && stat(arg, &sb) != 0) {
     if (glob(arg, 0, NULL, &g) != 0 || g.gl_pathc == 0) {
       globfree(&g);
-      fprintf(stderr, "segflux cg: error: no file matches '%s'\n", arg);
+      sf_app_error(2, "no file matches '%s'", arg);
       return 0;
     }
     list = (const char *const *)g.gl_pathv;
@@ -126,146 +83,148 @@ static int add_paths(const char *arg, char ***paths, size_t *n, size_t *cap) {
   return 1;
 }
 
+/* The options of `segflux cg`, their usage and the checks between them; SF_OPT_CONTINUE, or
+ * the exit status. */
+typedef struct cg_args {
+  const char *out;
+  cg_types small, large;
+  int size_opts, dens_opts, quiet, threads, mode;
+  long long every;
+  double rthr, dt, gx[2], gz[2], yr[2], xr[2];
+  int has_gx, has_gz, has_yr, has_xr;
+} cg_args;
+
+static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const char **pos, int *npos) {
+  const char *types = "a type or a comma-separated list of types";
+  const sf_opt opts[] = {
+      {.name = "--out", .kind = SF_OPT_STR, .target = &ca->out, .arg = "DIR", .help = "output directory (created)"},
+      {.name = "species (default: type 1 is species 1, type 2 species 2, other types are left out):", .kind = SF_OPT_HEADING},
+      {.name = "--small", .kind = SF_OPT_FUNC, .target = &ca->small, .fn = parse_types, .expects = types, .seen = &ca->size_opts,
+       .label = "--small T --large T",
+       .help = "types of the small (species 1) and large (species 2) particles; T is a\ntype or a comma-separated list (size mode)"},
+      {.name = "--large", .kind = SF_OPT_FUNC, .target = &ca->large, .arg = "T", .fn = parse_types, .expects = types,
+       .seen = &ca->size_opts},
+      {.name = "--heavy", .kind = SF_OPT_FUNC, .target = &ca->small, .fn = parse_types, .expects = types, .seen = &ca->dens_opts,
+       .label = "--heavy T --light T", .help = "the same for a density mixture (density mode)"},
+      {.name = "--light", .kind = SF_OPT_FUNC, .target = &ca->large, .arg = "T", .fn = parse_types, .expects = types,
+       .seen = &ca->dens_opts},
+      {.name = "--radius-threshold", .kind = SF_OPT_NUM, .target = &ca->rthr, .arg = "R", .lo = 0, .hi = INFINITY,
+       .open = SF_OPT_OPEN_LO, .expects = "a positive radius in m", .seen = &ca->size_opts,
+       .help = "radius < R is species 1 (small), the rest species 2, whatever the type"},
+      {.name = "--mode", .kind = SF_OPT_CHOICE, .target = &ca->mode, .arg = "size|density", .choices = "size|density",
+       .help = "how the species differ (default: from the options above, else measured)"},
+      {.name = "--d-s", .kind = SF_OPT_NUM, .target = &par->d_s, .label = "--d-s D, --d1 D, --d2 D, --rho1 RHO, --rho2 RHO",
+       .help = "metadata: smaller diameter, species diameters and densities (default:\nmeasured from radius and mass or density columns)"},
+      {.name = "--d1", .kind = SF_OPT_NUM, .target = &par->d1, .arg = "D"},
+      {.name = "--d2", .kind = SF_OPT_NUM, .target = &par->d2, .arg = "D"},
+      {.name = "--rho1", .kind = SF_OPT_NUM, .target = &par->rho1, .arg = "RHO"},
+      {.name = "--rho2", .kind = SF_OPT_NUM, .target = &par->rho2, .arg = "RHO"},
+      {.name = "--q", .kind = SF_OPT_NUM, .target = &par->q, .label = "--q Q, --c-inlet C",
+       .help = "metadata: 2D flow rate (m2/s) and inlet concentration"},
+      {.name = "--c-inlet", .kind = SF_OPT_NUM, .target = &par->c_inlet, .arg = "C"},
+      {.name = "bins:", .kind = SF_OPT_HEADING},
+      {.name = "--bin-dx", .kind = SF_OPT_NUM, .target = &par->bin_dx, .label = "--bin-dx DX, --bin-dz DZ",
+       .help = "bin size along and normal to the surface (default 3 d_l, 1.25 d_l)"},
+      {.name = "--bin-dz", .kind = SF_OPT_NUM, .target = &par->bin_dz, .arg = "DZ"},
+      {.name = "--grid-x", .kind = SF_OPT_NUM2, .target = ca->gx, .arg = "A B", .seen = &ca->has_gx,
+       .help = "bin range along the surface, m (default: the first frame's particles)"},
+      {.name = "--grid-z", .kind = SF_OPT_NUM2, .target = ca->gz, .arg = "A B", .seen = &ca->has_gz,
+       .help = "bin range normal to the surface, m, A < 0 <= B (default -30 d_l, 2.5 d_l)"},
+      {.name = "--y-range", .kind = SF_OPT_NUM2, .target = ca->yr, .arg = "A B", .seen = &ca->has_yr,
+       .help = "spanwise range, m (default: the box)"},
+      {.name = "surface:", .kind = SF_OPT_HEADING},
+      {.name = "--x-range", .kind = SF_OPT_NUM2, .target = ca->xr, .arg = "A B", .seen = &ca->has_xr,
+       .help = "lab x range of the fit of the angle alpha (default 15 % to 90 % of the box)"},
+      {.name = "--alpha", .kind = SF_OPT_NUM, .target = &par->alpha_deg, .arg = "DEG",
+       .help = "fixed angle: only the surface height is fitted per frame"},
+      {.name = "--surface-z0", .kind = SF_OPT_NUM, .target = &par->surface_z0, .arg = "Z",
+       .help = "fixed surface height above x = 0 as well (needs --alpha)"},
+      {.name = "--surface-bin", .kind = SF_OPT_NUM, .target = &par->surf_dx, .arg = "DX",
+       .help = "bin width of the surface profile (default 2 d_l)"},
+      {.name = "frames:", .kind = SF_OPT_HEADING},
+      {.name = "--t-min", .kind = SF_OPT_NUM, .target = &par->t_min, .arg = "T", .help = "leave out frames before time T, s"},
+      {.name = "--dt", .kind = SF_OPT_NUM, .target = &ca->dt, .arg = "DT", .lo = 0, .hi = INFINITY, .open = SF_OPT_OPEN_LO,
+       .expects = "a positive time step", .help = "time step for dumps without ITEM: TIME (time = TIMESTEP x DT)"},
+      {.name = "--every", .kind = SF_OPT_LLONG, .target = &ca->every, .arg = "N", .lo = 1, .hi = 1e15,
+       .expects = "a positive integer", .help = "use every N-th frame"},
+      {.name = "--threads", .kind = SF_OPT_INT, .target = &ca->threads, .arg = "N", .lo = 1, .hi = 4096,
+       .help = "OpenMP threads"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &ca->quiet, .help = "print errors only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "cg",
+      .synopsis = "usage: segflux cg DUMP... --out DIR [options]\n",
+      .description =
+          "Coarse-grains LAMMPS/LIGGGHTS 'dump custom' files (plain or gzip; one or many frames each;\n"
+          "columns id type x|xu|xs y.. z.. vx vy vz radius|diameter [mass] [density] matched by name) in\n"
+          "bins that follow the free surface of a bounded heap, with exact partial volumes, and writes\n"
+          "DIR/cg.csv (one row per bin) and DIR/cg.vtk (ParaView). See docs/cg.md.\n\n"
+          "  DUMP...               dump files, read in natural order (dump.200 before dump.1000); a quoted\n"
+          "                        pattern such as 'dump.*.gz' is expanded here\n",
+      .width = 20,
+      .max_pos = -1,
+      .opts = opts};
+  const int st = sf_opt_parse(&cmd, argc, argv, pos, npos);
+  if (st != SF_OPT_CONTINUE) return st;
+  if (ca->mode >= 0) par->mode = ca->mode ? SF_CG_MODE_DENSITY : SF_CG_MODE_SIZE;
+  if (ca->has_gx) par->xi_lo = ca->gx[0], par->xi_hi = ca->gx[1];
+  if (ca->has_gz) par->zeta_lo = ca->gz[0], par->zeta_hi = ca->gz[1];
+  if (ca->has_yr) par->y_lo = ca->yr[0], par->y_hi = ca->yr[1];
+  if (ca->has_xr) par->fit_x0 = ca->xr[0], par->fit_x1 = ca->xr[1];
+  if (!*npos || !ca->out) {
+    sf_app_error(2, "%s", !*npos ? "no dump files given" : "--out DIR is required");
+    sf_opt_usage(&cmd, stderr);
+    return 2;
+  }
+  return SF_OPT_CONTINUE;
+}
+
+/* Checks between the species options; SF_OPT_CONTINUE or exit status 2. */
+static int cg_check_species(sf_cg_params *par, cg_args *ca) {
+  const int n1 = ca->small.n, n2 = ca->large.n;
+  if (ca->size_opts && ca->dens_opts)
+    return sf_app_error(2, "give --small/--large (or --radius-threshold) or --heavy/--light, not both");
+  if (isfinite(ca->rthr) && (n1 || n2))
+    return sf_app_error(2, "give species by type (--small/--large) or by --radius-threshold, not both");
+  if ((n1 > 0) != (n2 > 0))
+    return sf_app_error(2, "name the types of both species (%s)", ca->dens_opts ? "--heavy and --light" : "--small and --large");
+  for (int i = 0; i < n1; i++)
+    if (in_list(ca->small.t[i], ca->large.t, n2)) return sf_app_error(2, "type %d is given for both species", ca->small.t[i]);
+  if (par->mode == SF_CG_MODE_AUTO)
+    par->mode = ca->dens_opts ? SF_CG_MODE_DENSITY : ca->size_opts ? SF_CG_MODE_SIZE : par->mode;
+  if ((par->mode == SF_CG_MODE_DENSITY && ca->size_opts) || (par->mode == SF_CG_MODE_SIZE && ca->dens_opts))
+    return sf_app_error(2, "--mode contradicts the species options");
+  if (!n1 && !isfinite(ca->rthr)) {
+    ca->small.t[0] = 1;
+    ca->large.t[0] = 2;
+    ca->small.n = ca->large.n = 1;
+  }
+  return SF_OPT_CONTINUE;
+}
+
 int sf_cmd_cg(int argc, char **argv) {
   sf_cg_params par;
   sf_cg_params_default(&par);
-  const char *out = NULL;
+  cg_args ca;
+  memset(&ca, 0, sizeof ca);
+  ca.mode = -1;
+  ca.every = 1;
+  ca.rthr = ca.dt = NAN;
   char **paths = NULL;
   size_t npaths = 0, pcap = 0;
-  int t1[CG_MAX_TYPES], t2[CG_MAX_TYPES], n1 = 0, n2 = 0, quiet = 0, threads = 0;
-  int size_opts = 0, dens_opts = 0;
-  long every = 1;
-  double rthr = NAN, dt = NAN;
-  int rc = 2;
-  for (int i = 1; i < argc; i++) {
-    const char *o = argv[i];
-    const int has1 = i + 1 < argc, has2 = i + 2 < argc;
-    double v, w;
-    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-      usage(stdout);
-      rc = 0;
-      goto done;
-    } else if (!strcmp(o, "--out") && has1) {
-      out = argv[++i];
-    } else if ((!strcmp(o, "--small") || !strcmp(o, "--large") || !strcmp(o, "--heavy") || !strcmp(o, "--light")) && has1) {
-      const int first = !strcmp(o, "--small") || !strcmp(o, "--heavy");
-      if (!strcmp(o, "--small") || !strcmp(o, "--large")) size_opts = 1;
-      else dens_opts = 1;
-      if (!parse_types(argv[++i], first ? t1 : t2, first ? &n1 : &n2)) {
-        rc = fail_usage("expected a type or a comma-separated list of types, got '%s'", argv[i]);
-        goto done;
-      }
-    } else if (!strcmp(o, "--radius-threshold") && has1) {
-      if (!parse_num(argv[++i], &rthr) || !(rthr > 0)) {
-        rc = fail_usage("--radius-threshold expects a positive radius in m, got '%s'", argv[i]);
-        goto done;
-      }
-      size_opts = 1;
-    } else if (!strcmp(o, "--mode") && has1) {
-      const char *m = argv[++i];
-      if (!strcmp(m, "size")) par.mode = SF_CG_MODE_SIZE;
-      else if (!strcmp(m, "density")) par.mode = SF_CG_MODE_DENSITY;
-      else {
-        rc = fail_usage("--mode expects size or density, got '%s'", m);
-        goto done;
-      }
-    } else if ((!strcmp(o, "--d-s") || !strcmp(o, "--d1") || !strcmp(o, "--d2") || !strcmp(o, "--rho1") ||
-                !strcmp(o, "--rho2") || !strcmp(o, "--q") || !strcmp(o, "--c-inlet") || !strcmp(o, "--bin-dx") ||
-                !strcmp(o, "--bin-dz") || !strcmp(o, "--alpha") || !strcmp(o, "--surface-z0") ||
-                !strcmp(o, "--surface-bin") || !strcmp(o, "--t-min") || !strcmp(o, "--dt")) &&
-               has1) {
-      if (!parse_num(argv[++i], &v)) {
-        fprintf(stderr, "segflux cg: error: %s expects a number, got '%s'\n", o, argv[i]);
-        goto done;
-      }
-      if (!strcmp(o, "--d-s")) par.d_s = v;
-      else if (!strcmp(o, "--d1")) par.d1 = v;
-      else if (!strcmp(o, "--d2")) par.d2 = v;
-      else if (!strcmp(o, "--rho1")) par.rho1 = v;
-      else if (!strcmp(o, "--rho2")) par.rho2 = v;
-      else if (!strcmp(o, "--q")) par.q = v;
-      else if (!strcmp(o, "--c-inlet")) par.c_inlet = v;
-      else if (!strcmp(o, "--bin-dx")) par.bin_dx = v;
-      else if (!strcmp(o, "--bin-dz")) par.bin_dz = v;
-      else if (!strcmp(o, "--alpha")) par.alpha_deg = v;
-      else if (!strcmp(o, "--surface-z0")) par.surface_z0 = v;
-      else if (!strcmp(o, "--surface-bin")) par.surf_dx = v;
-      else if (!strcmp(o, "--t-min")) par.t_min = v;
-      else if (!strcmp(o, "--dt")) {
-        if (!(v > 0)) {
-          fprintf(stderr, "segflux cg: error: --dt expects a positive time step, got '%s'\n", argv[i]);
-          goto done;
-        }
-        dt = v;
-      }
-    } else if ((!strcmp(o, "--grid-x") || !strcmp(o, "--grid-z") || !strcmp(o, "--y-range") ||
-                !strcmp(o, "--x-range")) &&
-               has2) {
-      if (!parse_num(argv[i + 1], &v) || !parse_num(argv[i + 2], &w)) {
-        fprintf(stderr, "segflux cg: error: %s expects two numbers, got '%s %s'\n", o, argv[i + 1], argv[i + 2]);
-        goto done;
-      }
-      i += 2;
-      if (!strcmp(o, "--grid-x")) par.xi_lo = v, par.xi_hi = w;
-      else if (!strcmp(o, "--grid-z")) par.zeta_lo = v, par.zeta_hi = w;
-      else if (!strcmp(o, "--y-range")) par.y_lo = v, par.y_hi = w;
-      else par.fit_x0 = v, par.fit_x1 = w;
-    } else if (!strcmp(o, "--every") && has1) {
-      char *e;
-      every = strtol(argv[++i], &e, 10);
-      if (*e || every < 1) {
-        rc = fail_usage("--every expects a positive integer, got '%s'", argv[i]);
-        goto done;
-      }
-    } else if (!strcmp(o, "--threads") && has1) {
-      char *e;
-      threads = (int)strtol(argv[++i], &e, 10);
-      if (*e || threads < 1 || threads > 4096) {
-        rc = fail_usage("--threads expects a positive integer, got '%s'", argv[i]);
-        goto done;
-      }
-    } else if (!strcmp(o, "--quiet")) {
-      quiet = 1;
-    } else if (o[0] == '-' && o[1]) {
-      rc = fail_usage("unknown option or missing value: '%s'", o);
-      goto done;
-    } else if (!add_paths(o, &paths, &npaths, &pcap)) {
-      goto done;
-    }
-  }
-  if (!npaths || !out) {
-    fprintf(stderr, "segflux cg: error: %s\n", !npaths ? "no dump files given" : "--out DIR is required");
-    usage(stderr);
-    goto done;
-  }
-  if (size_opts && dens_opts) {
-    fprintf(stderr, "segflux cg: error: give --small/--large (or --radius-threshold) or --heavy/--light, not both\n");
-    goto done;
-  }
-  if (isfinite(rthr) && (n1 || n2)) {
-    fprintf(stderr, "segflux cg: error: give species by type (--small/--large) or by --radius-threshold, not both\n");
-    goto done;
-  }
-  if ((n1 > 0) != (n2 > 0)) {
-    fprintf(stderr, "segflux cg: error: name the types of both species (%s)\n",
-            dens_opts ? "--heavy and --light" : "--small and --large");
-    goto done;
-  }
-  for (int i = 0; i < n1; i++)
-    if (in_list(t1[i], t2, n2)) {
-      fprintf(stderr, "segflux cg: error: type %d is given for both species\n", t1[i]);
-      goto done;
-    }
-  if (par.mode == SF_CG_MODE_AUTO) par.mode = dens_opts ? SF_CG_MODE_DENSITY : size_opts ? SF_CG_MODE_SIZE : par.mode;
-  if ((par.mode == SF_CG_MODE_DENSITY && size_opts) || (par.mode == SF_CG_MODE_SIZE && dens_opts)) {
-    fprintf(stderr, "segflux cg: error: --mode contradicts the species options\n");
-    goto done;
-  }
-  if (!n1 && !isfinite(rthr)) {
-    t1[0] = 1;
-    t2[0] = 2;
-    n1 = n2 = 1;
-  }
+  int rc = 2, npos = 0;
+  const char **pos = calloc((size_t)argc + 1, sizeof *pos);
+  if (!pos) return sf_app_error(1, "out of memory");
+  rc = cg_parse(argc, argv, &par, &ca, pos, &npos);
+  for (int k = 0; k < npos && rc == SF_OPT_CONTINUE; k++)
+    if (!add_paths(pos[k], &paths, &npaths, &pcap)) rc = 2;
+  free(pos);
+  if (rc == SF_OPT_CONTINUE) rc = cg_check_species(&par, &ca);
+  if (rc != SF_OPT_CONTINUE) goto done;
+  const char *out = ca.out;
+  const int *t1 = ca.small.t, *t2 = ca.large.t, n1 = ca.small.n, n2 = ca.large.n, quiet = ca.quiet, threads = ca.threads;
+  const long long every = ca.every;
+  const double rthr = ca.rthr, dt = ca.dt;
   if (quiet) sf_log_set_level(SF_LOG_WARN);
   if (threads) sf_threads_set(threads);
   sf_dumpread_sort_paths(paths, npaths);

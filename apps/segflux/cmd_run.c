@@ -176,7 +176,7 @@ static int run_args(int argc, char **argv, const char **config, int *threads, in
       .synopsis = "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n",
       .description = "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n",
       .footer = "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n",
-      .width = 10,
+      .width = 11,
       .max_pos = 1,
       .pos_name = "CONFIG",
       .opts = opts};
