@@ -11,38 +11,8 @@
 #include <string.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/analysis.h"
-
-static void usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux fit CG.csv... --out DIR [options]\n"
-          "       segflux fit --aggregate DIR... --out AGG [--no-plot]\n\n"
-          "Fits the segregation velocity w_p,i/(d_s gammadot) of coarse-graining tables (segflux cg) against\n"
-          "1 - c_i: a linear fit S'(1 - c_i) on the c_inlet = 0.5 inputs and a bisquare-robust quadratic\n"
-          "A(1 - c) + B(1 - c)^2 of each species on all inputs (one size or density ratio per run). Writes\n"
-          "fit.json, points.csv, binned.csv, binned_sum.csv, curves.csv and figures in DIR (docs/analysis.md).\n"
-          "--aggregate collects the fit.json of several runs (one per ratio) into aggregate.csv/json and the\n"
-          "figures of A, B, c_s,peak and Phi_max against the ratio and the flux surface.\n\n"
-          "  --out DIR            output directory (created)\n"
-          "  --gammadot-min G     drop flowing bins with gammadot <= G 1/s (default 0.1)\n"
-          "  --weights W          regression weight of a bin: unit (default), count (species particle count,\n"
-          "                       columns n1, n2) or samples (column samples)\n"
-          "  --bin-width W        width of the averaging bins of 1 - c_i (default 0.02)\n"
-          "  --linear-all         linear fit on all inputs instead of the c_inlet = 0.5 ones\n"
-          "  --skip-nan           skip (and count) flowing bins with NaN in a used column instead of failing\n"
-          "  --c-min C            ignore a species in bins where its concentration is <= C (default 0: only\n"
-          "                       where it is absent); its velocity there rests on a sliver of a particle\n"
-          "  --tune T             bisquare tuning constant (default 4.685)\n"
-          "  --no-plot            write the gnuplot scripts but do not run gnuplot\n"
-          "  --quiet              print errors and warnings only\n");
-}
-
-static int parse_double(const char *s, double *v) {
-  char *e;
-  errno = 0;
-  *v = strtod(s, &e);
-  return e != s && *e == 0 && errno == 0 && isfinite(*v);
-}
 
 static void print_summary(const sf_analysis_data *d, const sf_analysis_linear *lin, const sf_analysis_quad *q,
                           const char *out) {
@@ -79,83 +49,70 @@ static int run_aggregate(const char *out, const char **dirs, int n, int plot, in
   return 0;
 }
 
+/* The options of `segflux fit` (shared with sf_cmd_sl for --weights); SF_OPT_CONTINUE or the
+ * exit status. */
+static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **out, int *plot, int *quiet, int *aggregate,
+                     const char **in, int *nin) {
+  int weights = -1;
+  const sf_opt opts[] = {
+      {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (created)"},
+      {.name = "--aggregate", .kind = SF_OPT_FLAG, .target = aggregate,
+       .help = "the inputs are fit directories of one ratio each (see above)"},
+      {.name = "--gammadot-min", .kind = SF_OPT_NUM, .target = &o->gammadot_min, .arg = "G", .lo = 0, .hi = INFINITY,
+       .help = "drop flowing bins with gammadot <= G 1/s (default 0.1)"},
+      {.name = "--weights", .kind = SF_OPT_CHOICE, .target = &weights, .arg = "W", .choices = "unit|count|samples",
+       .help = "regression weight of a bin: unit (default), count (species particle count,\ncolumns n1, n2) or samples "
+               "(column samples)"},
+      {.name = "--bin-width", .kind = SF_OPT_NUM, .target = &o->bin_width, .arg = "W", .lo = 0.001, .hi = 0.5,
+       .help = "width of the averaging bins of 1 - c_i (default 0.02)"},
+      {.name = "--linear-all", .kind = SF_OPT_FLAG, .target = &o->linear_all,
+       .help = "linear fit on all inputs instead of the c_inlet = 0.5 ones"},
+      {.name = "--skip-nan", .kind = SF_OPT_FLAG, .target = &o->skip_nan,
+       .help = "skip (and count) flowing bins with NaN in a used column instead of failing"},
+      {.name = "--c-min", .kind = SF_OPT_NUM, .target = &o->c_min, .arg = "C", .lo = 0, .hi = 0.5, .open = SF_OPT_OPEN_HI,
+       .help = "ignore a species in bins where its concentration is <= C (default 0: only\nwhere it is absent); its "
+               "velocity there rests on a sliver of a particle"},
+      {.name = "--tune", .kind = SF_OPT_NUM, .target = &o->tune, .arg = "T", .lo = 0, .hi = INFINITY, .open = SF_OPT_OPEN_LO,
+       .expects = "a positive number", .help = "bisquare tuning constant (default 4.685)"},
+      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "print errors and warnings only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "fit",
+      .synopsis = "usage: segflux fit CG.csv... --out DIR [options]\n"
+                  "       segflux fit --aggregate DIR... --out AGG [--no-plot]\n",
+      .description =
+          "Fits the segregation velocity w_p,i/(d_s gammadot) of coarse-graining tables (segflux cg) against\n"
+          "1 - c_i: a linear fit S'(1 - c_i) on the c_inlet = 0.5 inputs and a bisquare-robust quadratic\n"
+          "A(1 - c) + B(1 - c)^2 of each species on all inputs (one size or density ratio per run). Writes\n"
+          "fit.json, points.csv, binned.csv, binned_sum.csv, curves.csv and figures in DIR (docs/analysis.md).\n"
+          "--aggregate collects the fit.json of several runs (one per ratio) into aggregate.csv/json and the\n"
+          "figures of A, B, c_s,peak and Phi_max against the ratio and the flux surface.\n",
+      .width = 18,
+      .max_pos = -1,
+      .opts = opts};
+  const int st = sf_opt_parse(&cmd, argc, argv, in, nin);
+  if (st != SF_OPT_CONTINUE) return st;
+  static const sf_analysis_weights wmap[] = {SF_ANALYSIS_W_UNIT, SF_ANALYSIS_W_COUNT, SF_ANALYSIS_W_SAMPLES};
+  if (weights >= 0) o->weights = wmap[weights];
+  if (!*out) return sf_app_error(2, "--out DIR is required");
+  if (*nin == 0) {
+    sf_app_error(2, "no %s given", *aggregate ? "fit directories" : "CG.csv inputs");
+    sf_opt_usage(&cmd, stderr);
+    return 2;
+  }
+  return SF_OPT_CONTINUE;
+}
+
 int sf_cmd_fit(int argc, char **argv) {
   sf_analysis_opts o;
   sf_analysis_opts_default(&o);
   const char *out = NULL;
   int plot = 1, quiet = 0, aggregate = 0, nin = 0;
   const char **in = calloc((size_t)argc + 1, sizeof *in);
-  if (!in) {
-    fprintf(stderr, "segflux fit: error: out of memory\n");
-    return 1;
-  }
-  int rc = 0;
-  for (int i = 1; i < argc && rc == 0; i++) {
-    const char *a = argv[i];
-    const int has = i + 1 < argc;
-    if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-      usage(stdout);
-      free(in);
-      return 0;
-    } else if (!strcmp(a, "--out") && has) {
-      out = argv[++i];
-    } else if (!strcmp(a, "--aggregate")) {
-      aggregate = 1;
-    } else if (!strcmp(a, "--gammadot-min") && has) {
-      if (!parse_double(argv[++i], &o.gammadot_min) || o.gammadot_min < 0) {
-        fprintf(stderr, "segflux fit: error: --gammadot-min expects a number >= 0, got '%s'\n", argv[i]);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--bin-width") && has) {
-      if (!parse_double(argv[++i], &o.bin_width) || o.bin_width < 0.001 || o.bin_width > 0.5) {
-        fprintf(stderr, "segflux fit: error: --bin-width expects a number in [0.001, 0.5], got '%s'\n", argv[i]);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--c-min") && has) {
-      if (!parse_double(argv[++i], &o.c_min) || o.c_min < 0 || o.c_min >= 0.5) {
-        fprintf(stderr, "segflux fit: error: --c-min expects a number in [0, 0.5), got '%s'\n", argv[i]);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--tune") && has) {
-      if (!parse_double(argv[++i], &o.tune) || o.tune <= 0) {
-        fprintf(stderr, "segflux fit: error: --tune expects a positive number, got '%s'\n", argv[i]);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--weights") && has) {
-      const char *w = argv[++i];
-      if (!strcmp(w, "unit")) o.weights = SF_ANALYSIS_W_UNIT;
-      else if (!strcmp(w, "count")) o.weights = SF_ANALYSIS_W_COUNT;
-      else if (!strcmp(w, "samples")) o.weights = SF_ANALYSIS_W_SAMPLES;
-      else {
-        fprintf(stderr, "segflux fit: error: --weights expects unit, count or samples, got '%s'\n", w);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--linear-all")) {
-      o.linear_all = 1;
-    } else if (!strcmp(a, "--skip-nan")) {
-      o.skip_nan = 1;
-    } else if (!strcmp(a, "--no-plot")) {
-      plot = 0;
-    } else if (!strcmp(a, "--quiet")) {
-      quiet = 1;
-    } else if (a[0] == '-' && a[1]) {
-      fprintf(stderr, "segflux fit: error: unknown option '%s' (or missing value)\n", a);
-      usage(stderr);
-      rc = 2;
-    } else {
-      in[nin++] = a;
-    }
-  }
-  if (rc == 0 && !out) {
-    fprintf(stderr, "segflux fit: error: --out DIR is required\n");
-    rc = 2;
-  }
-  if (rc == 0 && nin == 0) {
-    fprintf(stderr, "segflux fit: error: no %s given\n", aggregate ? "fit directories" : "CG.csv inputs");
-    usage(stderr);
-    rc = 2;
-  }
-  if (rc != 0) {
+  if (!in) return sf_app_error(1, "out of memory");
+  int rc = fit_parse(argc, argv, &o, &out, &plot, &quiet, &aggregate, in, &nin);
+  if (rc != SF_OPT_CONTINUE) {
     free(in);
     return rc;
   }

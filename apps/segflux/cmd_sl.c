@@ -10,44 +10,9 @@
 #include <string.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/analysis.h"
 #include "segflux/json.h"
-
-static void usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux sl --out DIR [model options] [grid options]\n"
-          "       segflux sl --fit CG.csv... --out DIR [fit options]\n\n"
-          "Evaluates the Savage-Lun (1988) segregation model, eqs. (1)-(3) of the paper, on a grid of c_s and R\n"
-          "(sl_grid.csv, sl_peaks.csv with the range of c_s,peak and Phi_max over the paper's parameter box,\n"
-          "sl.json, figures), or fits {Ebar, M/N, k_av} (k_LT fixed) to coarse-graining tables of size-bidisperse\n"
-          "flows, all size ratios together and each alone (sl_fit.json, tables, figures; docs/analysis.md).\n\n"
-          "model options:\n"
-          "  --preset P           paper (Ebar 0.477, M/N 0.781, k_av 0.466; default) or sl88 (0.701, 0.6, 0.712)\n"
-          "  --Ebar E             mean void ratio, in (E_m, 1], E_m = 2/sqrt(3) - 1\n"
-          "  --MN M               M/N in [0.5, 2]\n"
-          "  --kav K              k_av in [0.466, 0.765]\n"
-          "  --klt K              k_LT (default 1; fixed in fits)\n"
-          "  --scale S            dl (default: w_p = d_l gammadot (...) as eq. (1) prints it) or ds\n"
-          "grid options:\n"
-          "  --R-min R, --R-max R size-ratio range (default 1 to 3)\n"
-          "  --R-step H           step in R (default 0.1)\n"
-          "  --nc N               points in c_s on [0, 1] (default 101)\n"
-          "fit options:\n"
-          "  --fit                fit to the CG.csv inputs\n"
-          "  --no-per-ratio       fit all size ratios together only\n"
-          "  --robust             bisquare-reweighted fit (default: plain least squares, as the paper)\n"
-          "  --gammadot-min G, --weights W, --skip-nan, --bin-width W, --c-min C   as for segflux fit\n"
-          "  --out DIR            output directory (created)\n"
-          "  --no-plot            write the gnuplot scripts but do not run gnuplot\n"
-          "  --quiet              print errors and warnings only\n");
-}
-
-static int parse_double(const char *s, double *v) {
-  char *e;
-  errno = 0;
-  *v = strtod(s, &e);
-  return e != s && *e == 0 && errno == 0 && isfinite(*v);
-}
 
 static void print_params(const sf_json *j, const char *pre) {
   static const char *names[3] = {"Ebar", "MN", "kav"}, *show[3] = {"Ebar", "M/N", "k_av"};
@@ -113,113 +78,91 @@ static void print_fit(const char *out, int nr) {
   sf_json_destroy(&j);
 }
 
+/* What `segflux sl` was asked for (sf_cmd_sl's options). */
+typedef struct sl_args {
+  const char *out;
+  double Rmin, Rmax, Rstep, E, MN, K, klt;
+  int nc, fit, per_ratio, robust, plot, quiet, scale_ds, preset, weights;
+} sl_args;
+
+static int sl_parse(int argc, char **argv, sl_args *a, sf_analysis_opts *o, const char **in, int *nin) {
+  const sf_opt opts[] = {
+      {.name = "model options:", .kind = SF_OPT_HEADING},
+      {.name = "--preset", .kind = SF_OPT_CHOICE, .target = &a->preset, .arg = "P", .choices = "paper|sl88",
+       .help = "paper (Ebar 0.477, M/N 0.781, k_av 0.466; default) or sl88 (0.701, 0.6, 0.712)"},
+      {.name = "--Ebar", .kind = SF_OPT_NUM, .target = &a->E, .arg = "E",
+       .help = "mean void ratio, in (E_m, 1], E_m = 2/sqrt(3) - 1"},
+      {.name = "--MN", .kind = SF_OPT_NUM, .target = &a->MN, .arg = "M", .help = "M/N in [0.5, 2]"},
+      {.name = "--kav", .kind = SF_OPT_NUM, .target = &a->K, .arg = "K", .help = "k_av in [0.466, 0.765]"},
+      {.name = "--klt", .kind = SF_OPT_NUM, .target = &a->klt, .arg = "K", .help = "k_LT (default 1; fixed in fits)"},
+      {.name = "--scale", .kind = SF_OPT_CHOICE, .target = &a->scale_ds, .arg = "S", .choices = "dl|ds",
+       .help = "dl (default: w_p = d_l gammadot (...) as eq. (1) prints it) or ds"},
+      {.name = "grid options:", .kind = SF_OPT_HEADING},
+      {.name = "--R-min", .kind = SF_OPT_NUM, .target = &a->Rmin, .label = "--R-min R, --R-max R",
+       .help = "size-ratio range (default 1 to 3)"},
+      {.name = "--R-max", .kind = SF_OPT_NUM, .target = &a->Rmax, .arg = "R"},
+      {.name = "--R-step", .kind = SF_OPT_NUM, .target = &a->Rstep, .arg = "H", .help = "step in R (default 0.1)"},
+      {.name = "--nc", .kind = SF_OPT_INT, .target = &a->nc, .arg = "N", .lo = 3, .hi = 100000,
+       .help = "points in c_s on [0, 1] (default 101)"},
+      {.name = "fit options:", .kind = SF_OPT_HEADING},
+      {.name = "--fit", .kind = SF_OPT_FLAG, .target = &a->fit, .help = "fit to the CG.csv inputs"},
+      {.name = "--no-per-ratio", .kind = SF_OPT_CLEAR, .target = &a->per_ratio, .help = "fit all size ratios together only"},
+      {.name = "--robust", .kind = SF_OPT_FLAG, .target = &a->robust,
+       .help = "bisquare-reweighted fit (default: plain least squares, as the paper)"},
+      {.name = "--gammadot-min", .kind = SF_OPT_NUM, .target = &o->gammadot_min, .arg = "G",
+       .label = "--gammadot-min G, --weights W, --skip-nan, --bin-width W, --c-min C", .help = "as for segflux fit"},
+      {.name = "--weights", .kind = SF_OPT_CHOICE, .target = &a->weights, .arg = "W", .choices = "unit|count|samples"},
+      {.name = "--skip-nan", .kind = SF_OPT_FLAG, .target = &o->skip_nan},
+      {.name = "--bin-width", .kind = SF_OPT_NUM, .target = &o->bin_width, .arg = "W"},
+      {.name = "--c-min", .kind = SF_OPT_NUM, .target = &o->c_min, .arg = "C"},
+      {.name = "--out", .kind = SF_OPT_STR, .target = &a->out, .arg = "DIR", .help = "output directory (created)"},
+      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "print errors and warnings only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "sl",
+      .synopsis = "usage: segflux sl --out DIR [model options] [grid options]\n"
+                  "       segflux sl --fit CG.csv... --out DIR [fit options]\n",
+      .description =
+          "Evaluates the Savage-Lun (1988) segregation model, eqs. (1)-(3) of the paper, on a grid of c_s and R\n"
+          "(sl_grid.csv, sl_peaks.csv with the range of c_s,peak and Phi_max over the paper's parameter box,\n"
+          "sl.json, figures), or fits {Ebar, M/N, k_av} (k_LT fixed) to coarse-graining tables of size-bidisperse\n"
+          "flows, all size ratios together and each alone (sl_fit.json, tables, figures; docs/analysis.md).\n",
+      .width = 20,
+      .max_pos = -1,
+      .opts = opts};
+  const int st = sf_opt_parse(&cmd, argc, argv, in, nin);
+  if (st != SF_OPT_CONTINUE) return st;
+  static const sf_analysis_weights wmap[] = {SF_ANALYSIS_W_UNIT, SF_ANALYSIS_W_COUNT, SF_ANALYSIS_W_SAMPLES};
+  if (a->weights >= 0) o->weights = wmap[a->weights];
+  if (!a->out) return sf_app_error(2, "--out DIR is required");
+  if (a->fit && *nin == 0) return sf_app_error(2, "--fit needs CG.csv inputs");
+  if (!a->fit && *nin > 0) return sf_app_error(2, "inputs given without --fit ('%s')", in[0]);
+  if (!(a->Rstep > 0)) return sf_app_error(2, "--R-step must be positive");
+  return SF_OPT_CONTINUE;
+}
+
 int sf_cmd_sl(int argc, char **argv) {
   sf_sl_params p;
-  sf_sl_params_paper(&p);
   sf_analysis_opts o;
   sf_analysis_opts_default(&o);
-  const char *out = NULL;
-  double Rmin = 1.0, Rmax = 3.0, Rstep = 0.1, E = NAN, MN = NAN, K = NAN, klt = 1.0;
-  int nc = 101, fit = 0, per_ratio = 1, robust = 0, plot = 1, quiet = 0, nin = 0, scale_ds = 0;
+  sl_args a = {.Rmin = 1.0, .Rmax = 3.0, .Rstep = 0.1, .E = NAN, .MN = NAN, .K = NAN, .klt = 1.0, .nc = 101,
+               .per_ratio = 1, .plot = 1, .weights = -1};
+  int nin = 0;
   const char **in = calloc((size_t)argc + 1, sizeof *in);
-  if (!in) {
-    fprintf(stderr, "segflux sl: error: out of memory\n");
-    return 1;
-  }
-  int rc = 0;
-  for (int i = 1; i < argc && rc == 0; i++) {
-    const char *a = argv[i];
-    const int has = i + 1 < argc;
-    double *dst = NULL;
-    if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-      usage(stdout);
-      free(in);
-      return 0;
-    } else if (!strcmp(a, "--out") && has) {
-      out = argv[++i];
-    } else if (!strcmp(a, "--fit")) {
-      fit = 1;
-    } else if (!strcmp(a, "--no-per-ratio")) {
-      per_ratio = 0;
-    } else if (!strcmp(a, "--robust")) {
-      robust = 1;
-    } else if (!strcmp(a, "--no-plot")) {
-      plot = 0;
-    } else if (!strcmp(a, "--quiet")) {
-      quiet = 1;
-    } else if (!strcmp(a, "--skip-nan")) {
-      o.skip_nan = 1;
-    } else if (!strcmp(a, "--preset") && has) {
-      const char *v = argv[++i];
-      if (!strcmp(v, "paper")) sf_sl_params_paper(&p);
-      else if (!strcmp(v, "sl88")) sf_sl_params_sl88(&p);
-      else {
-        fprintf(stderr, "segflux sl: error: --preset expects paper or sl88, got '%s'\n", v);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--scale") && has) {
-      const char *v = argv[++i];
-      if (!strcmp(v, "dl")) scale_ds = 0;
-      else if (!strcmp(v, "ds")) scale_ds = 1;
-      else {
-        fprintf(stderr, "segflux sl: error: --scale expects dl or ds, got '%s'\n", v);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--weights") && has) {
-      const char *w = argv[++i];
-      if (!strcmp(w, "unit")) o.weights = SF_ANALYSIS_W_UNIT;
-      else if (!strcmp(w, "count")) o.weights = SF_ANALYSIS_W_COUNT;
-      else if (!strcmp(w, "samples")) o.weights = SF_ANALYSIS_W_SAMPLES;
-      else {
-        fprintf(stderr, "segflux sl: error: --weights expects unit, count or samples, got '%s'\n", w);
-        rc = 2;
-      }
-    } else if (!strcmp(a, "--nc") && has) {
-      char *e;
-      errno = 0;
-      const long v = strtol(argv[++i], &e, 10);
-      if (*e || e == argv[i] || errno || v < 3 || v > 100000) {
-        fprintf(stderr, "segflux sl: error: --nc expects an integer in [3, 100000], got '%s'\n", argv[i]);
-        rc = 2;
-      }
-      nc = (int)v;
-    } else if (has && ((!strcmp(a, "--Ebar") && (dst = &E)) || (!strcmp(a, "--MN") && (dst = &MN)) ||
-                       (!strcmp(a, "--kav") && (dst = &K)) || (!strcmp(a, "--klt") && (dst = &klt)) ||
-                       (!strcmp(a, "--R-min") && (dst = &Rmin)) || (!strcmp(a, "--R-max") && (dst = &Rmax)) ||
-                       (!strcmp(a, "--R-step") && (dst = &Rstep)) || (!strcmp(a, "--gammadot-min") && (dst = &o.gammadot_min)) ||
-                       (!strcmp(a, "--bin-width") && (dst = &o.bin_width)) || (!strcmp(a, "--c-min") && (dst = &o.c_min)))) {
-      if (!parse_double(argv[++i], dst)) {
-        fprintf(stderr, "segflux sl: error: %s expects a number, got '%s'\n", a, argv[i]);
-        rc = 2;
-      }
-    } else if (a[0] == '-' && a[1]) {
-      fprintf(stderr, "segflux sl: error: unknown option '%s' (or missing value)\n", a);
-      usage(stderr);
-      rc = 2;
-    } else {
-      in[nin++] = a;
-    }
-  }
-  if (rc == 0 && !out) {
-    fprintf(stderr, "segflux sl: error: --out DIR is required\n");
-    rc = 2;
-  }
-  if (rc == 0 && fit && nin == 0) {
-    fprintf(stderr, "segflux sl: error: --fit needs CG.csv inputs\n");
-    rc = 2;
-  }
-  if (rc == 0 && !fit && nin > 0) {
-    fprintf(stderr, "segflux sl: error: inputs given without --fit ('%s')\n", in[0]);
-    rc = 2;
-  }
-  if (rc == 0 && !(Rstep > 0)) {
-    fprintf(stderr, "segflux sl: error: --R-step must be positive\n");
-    rc = 2;
-  }
-  if (rc != 0) {
+  if (!in) return sf_app_error(1, "out of memory");
+  const int rc = sl_parse(argc, argv, &a, &o, in, &nin);
+  if (rc != SF_OPT_CONTINUE) {
     free(in);
     return rc;
   }
+  if (a.preset == 1) sf_sl_params_sl88(&p);
+  else sf_sl_params_paper(&p);
+  const char *out = a.out;
+  double Rmin = a.Rmin, Rmax = a.Rmax;
+  const double Rstep = a.Rstep, E = a.E, MN = a.MN, K = a.K, klt = a.klt;
+  const int nc = a.nc, fit = a.fit, per_ratio = a.per_ratio, robust = a.robust, plot = a.plot, quiet = a.quiet,
+            scale_ds = a.scale_ds;
   if (quiet) sf_log_set_level(SF_LOG_WARN);
   if (isfinite(E)) p.Ebar = E;
   if (isfinite(MN)) p.MN = MN;
