@@ -11,34 +11,8 @@
 #include <string.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/continuum.h"
-
-static void usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux continuum CONFIG --out DIR [options]\n\n"
-          "Solves the continuum advection-diffusion-segregation model of the bounded heap described by the\n"
-          "INI file CONFIG (docs/continuum.md) and writes field.csv, field.vtk, field.png, deposition.csv,\n"
-          "deposition.png and summary.json (history.csv in transient mode) in DIR.\n\n"
-          "  --out DIR          output directory (created)\n"
-          "  --compare          run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\n"
-          "                     velocity (steady; needs A_l and B_l or fit in [segregation]), and with\n"
-          "                     Savage-Lun too when its parameters or sl_fit are given\n"
-          "  --fit FILE         quadratic A_l, B_l from a fit.json of `segflux fit` (overrides the config)\n"
-          "  --sl-fit FILE      Savage-Lun parameters from an sl_fit.json of `segflux sl --fit` (the fit at\n"
-          "                     this R when the file has one, else its global fit; overrides the config)\n"
-          "  --model M          segregation model: none, linear, quadratic or savage-lun (overrides the config)\n"
-          "  --from CG.csv      take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n"
-          "                     (segflux cg), and its deposition profile as the DEM overlay\n"
-          "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\n"
-          "                     segflux cg) to overlay and compare; with --compare give it per inlet as\n"
-          "                     --dem 0.2=FILE (repeatable)\n"
-          "  --convergence      grid-convergence study along x (nz fixed) and z (nx fixed), from the\n"
-          "                     configured grid: writes convergence_x.csv and convergence_z.csv\n"
-          "  --levels N         refinement levels for --convergence (default 4, at most 8)\n"
-          "  --nx N, --nz N     override [grid] nx and nz\n"
-          "  --no-plot          do not run gnuplot (the .gp scripts are still written)\n"
-          "  --quiet            print errors and warnings only\n");
-}
 
 typedef struct hist_ctx {
   FILE *f;
@@ -51,15 +25,6 @@ static sf_status on_step(const sf_ads *a, void *ctx) {
     fprintf(h->f, "%.10g,%.12g,%.12g,%.12g,%.6e,%.3e\n", a->t, a->inventory, a->fed, a->deposited, a->last_change,
             a->mass_rel_err);
   return SF_OK;
-}
-
-static int parse_int(const char *s, int lo, int hi, int *out) {
-  char *e;
-  errno = 0;
-  const long v = strtol(s, &e, 10);
-  if (e == s || *e || errno || v < lo || v > hi) return 0;
-  *out = (int)v;
-  return 1;
 }
 
 /* A DEM deposition profile: a profile CSV (x and c_s, c_H, c_dep or c), or a coarse-graining
@@ -88,96 +53,105 @@ static const char *model_text(const sf_ads *a, char *buf, size_t n) {
   return buf;
 }
 
-int sf_cmd_continuum(int argc, char **argv) {
-  const char *config = NULL, *out = NULL;
-  int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4;
-  const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL}, *from = NULL, *fit = NULL, *slfit = NULL;
-  int model = -1;
-  for (int i = 1; i < argc; i++) {
-    const char *o = argv[i];
-    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-      usage(stdout);
-      return 0;
-    } else if (!strcmp(o, "--out") && i + 1 < argc) {
-      out = argv[++i];
-    } else if (!strcmp(o, "--compare")) {
-      compare = 1;
-    } else if (!strcmp(o, "--convergence")) {
-      convergence = 1;
-    } else if (!strcmp(o, "--no-plot")) {
-      plot = 0;
-    } else if (!strcmp(o, "--quiet")) {
-      quiet = 1;
-    } else if ((!strcmp(o, "--nx") || !strcmp(o, "--nz")) && i + 1 < argc) {
-      if (!parse_int(argv[i + 1], 2, o[3] == 'x' ? 1000000 : 100000, o[3] == 'x' ? &nx : &nz)) {
-        fprintf(stderr, "segflux continuum: error: %s expects an integer in [2, %d], got '%s'\n", o,
-                o[3] == 'x' ? 1000000 : 100000, argv[i + 1]);
-        return 2;
-      }
-      i++;
-    } else if (!strcmp(o, "--levels") && i + 1 < argc) {
-      if (!parse_int(argv[++i], 2, SF_ADS_CONV_MAX, &levels)) {
-        fprintf(stderr, "segflux continuum: error: --levels expects an integer in [2, %d]\n", SF_ADS_CONV_MAX);
-        return 2;
-      }
-    } else if (!strcmp(o, "--fit") && i + 1 < argc) {
-      fit = argv[++i];
-    } else if (!strcmp(o, "--sl-fit") && i + 1 < argc) {
-      slfit = argv[++i];
-    } else if (!strcmp(o, "--model") && i + 1 < argc) {
-      static const char *names[] = {"none", "linear", "quadratic", "savage-lun"};
-      const char *v = argv[++i];
-      for (int m = 0; m < 4; m++)
-        if (!strcmp(v, names[m])) model = m;
-      if (model < 0) {
-        fprintf(stderr, "segflux continuum: error: --model expects none, linear, quadratic or savage-lun, got '%s'\n", v);
-        return 2;
-      }
-    } else if (!strcmp(o, "--from") && i + 1 < argc) {
-      from = argv[++i];
-    } else if (!strcmp(o, "--dem") && i + 1 < argc) {
-      const char *v = argv[++i], *eq = strchr(v, '=');
-      int k = -1;
-      if (eq) {
-        static const char *keys[3] = {"0.2", "0.5", "0.8"};
-        for (int m = 0; m < 3; m++)
-          if ((size_t)(eq - v) == strlen(keys[m]) && !strncmp(v, keys[m], (size_t)(eq - v))) k = m;
-        if (k < 0) {
-          fprintf(stderr, "segflux continuum: error: --dem CIN=FILE needs CIN = 0.2, 0.5 or 0.8, got '%.*s'\n",
-                  (int)(eq - v), v);
-          return 2;
-        }
-        dem_by[k] = eq + 1;
-      } else {
-        dem_single = v;
-      }
-    } else if (o[0] == '-') {
-      fprintf(stderr, "segflux continuum: error: unknown option '%s'\n", o);
-      usage(stderr);
-      return 2;
-    } else if (!config) {
-      config = o;
-    } else {
-      fprintf(stderr, "segflux continuum: error: more than one CONFIG given\n");
-      return 2;
+/* --dem FILE or --dem CIN=FILE (CIN one of 0.2, 0.5, 0.8): an option-table converter. */
+typedef struct dem_args {
+  const char *single, *by[3];
+} dem_args;
+
+static int parse_dem(const char *v, void *target) {
+  dem_args *d = target;
+  const char *eq = strchr(v, '=');
+  if (!eq) {
+    d->single = v;
+    return 1;
+  }
+  static const char *keys[3] = {"0.2", "0.5", "0.8"};
+  for (int m = 0; m < 3; m++)
+    if ((size_t)(eq - v) == strlen(keys[m]) && !strncmp(v, keys[m], (size_t)(eq - v))) {
+      d->by[m] = eq + 1;
+      return 1;
     }
-  }
-  if (!config || !out) {
-    if (config && !out) fprintf(stderr, "segflux continuum: error: --out DIR is required\n");
-    usage(stderr);
+  return 0;
+}
+
+typedef struct ct_args {
+  const char *config, *out, *from, *fit, *slfit;
+  int compare, convergence, plot, quiet, nx, nz, levels, model;
+  dem_args dem;
+} ct_args;
+
+static int ct_parse(int argc, char **argv, ct_args *a) {
+  const sf_opt opts[] = {
+      {.name = "--out", .kind = SF_OPT_STR, .target = &a->out, .arg = "DIR", .help = "output directory (created)"},
+      {.name = "--compare", .kind = SF_OPT_FLAG, .target = &a->compare,
+       .help = "run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\nvelocity (steady; needs A_l and "
+               "B_l or fit in [segregation]), and with\nSavage-Lun too when its parameters or sl_fit are given"},
+      {.name = "--fit", .kind = SF_OPT_STR, .target = &a->fit, .arg = "FILE",
+       .help = "quadratic A_l, B_l from a fit.json of `segflux fit` (overrides the config)"},
+      {.name = "--sl-fit", .kind = SF_OPT_STR, .target = &a->slfit, .arg = "FILE",
+       .help = "Savage-Lun parameters from an sl_fit.json of `segflux sl --fit` (the fit at\nthis R when the file has one, "
+               "else its global fit; overrides the config)"},
+      {.name = "--model", .kind = SF_OPT_CHOICE, .target = &a->model, .arg = "M", .choices = "none|linear|quadratic|savage-lun",
+       .help = "segregation model: none, linear, quadratic or savage-lun (overrides the config)"},
+      {.name = "--from", .kind = SF_OPT_STR, .target = &a->from, .arg = "CG.csv",
+       .help = "take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n(segflux cg), and its "
+               "deposition profile as the DEM overlay"},
+      {.name = "--dem", .kind = SF_OPT_FUNC, .target = &a->dem, .arg = "FILE", .fn = parse_dem,
+       .expects = "FILE or CIN=FILE with CIN = 0.2, 0.5 or 0.8",
+       .help = "DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\nsegflux cg) to overlay and "
+               "compare; with --compare give it per inlet as\n--dem 0.2=FILE (repeatable)"},
+      {.name = "--convergence", .kind = SF_OPT_FLAG, .target = &a->convergence,
+       .help = "grid-convergence study along x (nz fixed) and z (nx fixed), from the\nconfigured grid: writes "
+               "convergence_x.csv and convergence_z.csv"},
+      {.name = "--levels", .kind = SF_OPT_INT, .target = &a->levels, .arg = "N", .lo = 2, .hi = SF_ADS_CONV_MAX,
+       .help = "refinement levels for --convergence (default 4, at most 8)"},
+      {.name = "--nx", .kind = SF_OPT_INT, .target = &a->nx, .label = "--nx N, --nz N", .lo = 2, .hi = 1000000,
+       .help = "override [grid] nx and nz"},
+      {.name = "--nz", .kind = SF_OPT_INT, .target = &a->nz, .arg = "N", .lo = 2, .hi = 100000},
+      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot, .help = "do not run gnuplot (the .gp scripts are still written)"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "print errors and warnings only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "continuum",
+      .synopsis = "usage: segflux continuum CONFIG --out DIR [options]\n",
+      .description =
+          "Solves the continuum advection-diffusion-segregation model of the bounded heap described by the\n"
+          "INI file CONFIG (docs/continuum.md) and writes field.csv, field.vtk, field.png, deposition.csv,\n"
+          "deposition.png and summary.json (history.csv in transient mode) in DIR.\n",
+      .width = 16,
+      .max_pos = 1,
+      .pos_name = "CONFIG",
+      .opts = opts};
+  const char *pos[1] = {NULL};
+  int npos = 0;
+  const int st = sf_opt_parse(&cmd, argc, argv, pos, &npos);
+  if (st != SF_OPT_CONTINUE) return st;
+  a->config = pos[0];
+  if (!a->config || !a->out) {
+    if (!a->config) sf_app_error(2, "no CONFIG given");
+    else sf_app_error(2, "--out DIR is required");
+    sf_opt_usage(&cmd, stderr);
     return 2;
   }
+  return SF_OPT_CONTINUE;
+}
+
+int sf_cmd_continuum(int argc, char **argv) {
+  ct_args ca = {.plot = 1, .levels = 4, .model = -1};
+  const int arc = ct_parse(argc, argv, &ca);
+  if (arc != SF_OPT_CONTINUE) return arc;
+  const char *config = ca.config, *out = ca.out, *from = ca.from, *fit = ca.fit, *slfit = ca.slfit;
+  const char *dem_single = ca.dem.single, *const *dem_by = ca.dem.by;
+  const int compare = ca.compare, convergence = ca.convergence, plot = ca.plot, quiet = ca.quiet, nx = ca.nx, nz = ca.nz,
+            levels = ca.levels, model = ca.model;
   if (compare && convergence) {
-    fprintf(stderr, "segflux continuum: error: give --compare or --convergence, not both\n");
-    return 2;
+    return sf_app_error(2, "give --compare or --convergence, not both");
   }
   if (compare && dem_single) {
-    fprintf(stderr, "segflux continuum: error: with --compare give the DEM profiles per inlet: --dem 0.2=FILE\n");
-    return 2;
+    return sf_app_error(2, "with --compare give the DEM profiles per inlet: --dem 0.2=FILE");
   }
   if (!compare && (dem_by[0] || dem_by[1] || dem_by[2])) {
-    fprintf(stderr, "segflux continuum: error: --dem CIN=FILE is for --compare; give --dem FILE for one run\n");
-    return 2;
+    return sf_app_error(2, "--dem CIN=FILE is for --compare; give --dem FILE for one run");
   }
   if (quiet) sf_log_set_level(SF_LOG_WARN);
 
@@ -204,15 +178,12 @@ int sf_cmd_continuum(int argc, char **argv) {
   if (fit) {
     if (sf_ads_fit_load(fit, &par.A_l, &par.B_l) != SF_OK) return sf_app_fail();
     if (!(par.A_l >= 0.0 && par.A_l + par.B_l >= 0.0)) {
-      fprintf(stderr, "segflux continuum: error: %s: A_l = %g, B_l = %g: need A_l >= 0 and A_l + B_l >= 0\n", fit,
-              par.A_l, par.B_l);
-      return 1;
+      return sf_app_error(1, "%s: A_l = %g, B_l = %g: need A_l >= 0 and A_l + B_l >= 0", fit, par.A_l, par.B_l);
     }
   }
   if (slfit) {
     if (par.kind != SF_ADS_SIZE) {
-      fprintf(stderr, "segflux continuum: error: --sl-fit: Savage-Lun is for size-bidisperse mixtures\n");
-      return 1;
+      return sf_app_error(1, "--sl-fit: Savage-Lun is for size-bidisperse mixtures");
     }
     double Ru;
     if (sf_ads_slfit_load(slfit, par.d_l / par.d_s, &par.sl, &Ru) != SF_OK) return sf_app_fail();

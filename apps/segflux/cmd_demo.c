@@ -26,6 +26,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "options.h"
 #include "report.h"
 #include "segflux/continuum.h"
 #include "segflux/gnuplot.h"
@@ -52,24 +53,6 @@ static const demo_scale scales[] = {
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
 
-static void usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|tiny] [--no-plot] [--quiet]\n\n"
-          "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
-          "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
-          "segregation-velocity fits, the Savage-Lun model (evaluated and fitted), the continuum model with\n"
-          "linear, quadratic and Savage-Lun w_p compared with the DEM, and a report (DIR/report.md and a\n"
-          "self-contained DIR/report.html). Rerunning with the same DIR skips finished stages and resumes an\n"
-          "interrupted heap from its checkpoint (Ctrl-C stops cleanly).\n\n"
-          "  --out DIR       output directory (default out/demo)\n"
-          "  --threads N     OpenMP threads for the DEM (default: all cores)\n"
-          "  --scale S       demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n"
-          "                  (W = 50 d_l, about 35 min) or tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\n"
-          "                  a 2-minute smoke test whose fits are not meaningful)\n"
-          "  --no-plot       write the gnuplot scripts but do not run gnuplot\n"
-          "  --quiet         stage lines, warnings and errors only\n");
-}
-
 /* Call a subcommand entry point with a printf-built, space-separated argument list (no
  * argument contains a space: the paths are built here from DIR, which is checked). */
 static int call(int (*fn)(int, char **), const char *fmt, ...) {
@@ -84,7 +67,9 @@ static int call(int (*fn)(int, char **), const char *fmt, ...) {
   argv[argc] = NULL;
   sf_error_clear();
   fflush(stdout);
+  const char *me = sf_app_command();
   const int rc = fn(argc, argv);
+  sf_app_set_command(me); /* errors after the call are the demo's */
   fflush(stdout);
   return rc;
 }
@@ -188,48 +173,46 @@ static double jnum(const sf_json *j, const char *path) {
   return v;
 }
 
+/* The options of `segflux demo`; SF_OPT_CONTINUE or the exit status. */
+static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale) {
+  const sf_opt opts[] = {
+      {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (default out/demo)"},
+      {.name = "--threads", .kind = SF_OPT_INT, .target = threads, .arg = "N", .lo = 1, .hi = 4096,
+       .help = "OpenMP threads for the DEM (default: all cores)"},
+      {.name = "--scale", .kind = SF_OPT_CHOICE, .target = scale, .arg = "S", .choices = "demo|reduced|tiny",
+       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min) or "
+               "tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
+      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "stage lines, warnings and errors only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "demo",
+      .synopsis = "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|tiny] [--no-plot] [--quiet]\n",
+      .description =
+          "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
+          "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
+          "segregation-velocity fits, the Savage-Lun model (evaluated and fitted), the continuum model with\n"
+          "linear, quadratic and Savage-Lun w_p compared with the DEM, and a report (DIR/report.md and a\n"
+          "self-contained DIR/report.html). Rerunning with the same DIR skips finished stages and resumes an\n"
+          "interrupted heap from its checkpoint (Ctrl-C stops cleanly).\n",
+      .width = 13,
+      .max_pos = 0,
+      .opts = opts};
+  int npos = 0;
+  const char *pos[1] = {NULL};
+  const int st = sf_opt_parse(&cmd, argc, argv, pos, &npos);
+  if (st != SF_OPT_CONTINUE) return st;
+  if (strchr(*out, ' ') || strlen(*out) > 3000)
+    return sf_app_error(2, "--out DIR must not contain spaces and be under 3000 characters");
+  return SF_OPT_CONTINUE;
+}
+
 int sf_cmd_demo(int argc, char **argv) {
   const char *out = "out/demo";
-  int threads = 0, plot = 1, quiet = 0;
-  const demo_scale *sc = &scales[0];
-  for (int i = 1; i < argc; i++) {
-    const char *o = argv[i];
-    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-      usage(stdout);
-      return 0;
-    } else if (!strcmp(o, "--out") && i + 1 < argc) {
-      out = argv[++i];
-    } else if (!strcmp(o, "--threads") && i + 1 < argc) {
-      char *e;
-      const long v = strtol(argv[++i], &e, 10);
-      if (*e || v < 1 || v > 4096) {
-        fprintf(stderr, "segflux demo: error: --threads expects an integer in [1, 4096], got '%s'\n", argv[i]);
-        return 2;
-      }
-      threads = (int)v;
-    } else if (!strcmp(o, "--scale") && i + 1 < argc) {
-      const char *v = argv[++i];
-      sc = NULL;
-      for (size_t k = 0; k < sizeof scales / sizeof scales[0]; k++)
-        if (!strcmp(v, scales[k].name)) sc = &scales[k];
-      if (!sc) {
-        fprintf(stderr, "segflux demo: error: --scale expects demo, reduced or tiny, got '%s'\n", v);
-        return 2;
-      }
-    } else if (!strcmp(o, "--no-plot")) {
-      plot = 0;
-    } else if (!strcmp(o, "--quiet")) {
-      quiet = 1;
-    } else {
-      fprintf(stderr, "segflux demo: error: unknown argument '%s'\n", o);
-      usage(stderr);
-      return 2;
-    }
-  }
-  if (strchr(out, ' ') || strlen(out) > 3000) {
-    fprintf(stderr, "segflux demo: error: --out DIR must not contain spaces and be under 3000 characters\n");
-    return 2;
-  }
+  int threads = 0, plot = 1, quiet = 0, scale = 0;
+  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale);
+  if (arc != SF_OPT_CONTINUE) return arc;
+  const demo_scale *sc = &scales[scale];
   if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
   if (threads > 0) sf_threads_set(threads);
   const int nth = sf_threads_get();
@@ -264,16 +247,13 @@ int sf_cmd_demo(int argc, char **argv) {
       return 130;
     }
     if (rc != 0) {
-      fprintf(stderr, "segflux demo: error: the heap run for c_inlet = %.1f failed (see above; its files are in %s)\n",
-              cins[k], hd[k]);
-      return 1;
+      return sf_app_error(1, "the heap run for c_inlet = %.1f failed (see above; its files are in %s)", cins[k], hd[k]);
     }
     if (!exists("%s", cg[k])) {
-      fprintf(stderr,
-              "segflux demo: error: the heap for c_inlet = %.1f did not reach a steady state by t_end, so there is no "
-              "coarse-grained average (%s); see %s/run.json\n",
-              cins[k], cg[k], hd[k]);
-      return 1;
+      return sf_app_error(1,
+                          "the heap for c_inlet = %.1f did not reach a steady state by t_end, so there is no "
+                          "coarse-grained average (%s); see %s/run.json",
+                          cins[k], cg[k], hd[k]);
     }
   }
   for (int k = 0; k < NCASE; k++)
@@ -287,16 +267,14 @@ int sf_cmd_demo(int argc, char **argv) {
   snprintf(cond, sizeof cond, "%s/continuum", out);
   stage("stage 2/5: segregation-velocity fits (segflux fit) -> %s", fitd);
   if (call(sf_cmd_fit, "fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], fitd, np, q) != 0) {
-    fprintf(stderr, "segflux demo: error: segflux fit failed\n");
-    return 1;
+    return sf_app_error(1, "segflux fit failed");
   }
   /* 3. Savage-Lun */
   stage("stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
         slfd);
   if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", sld, np, q) != 0 ||
       call(sf_cmd_sl, "sl --fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
-    fprintf(stderr, "segflux demo: error: segflux sl failed\n");
-    return 1;
+    return sf_app_error(1, "segflux sl failed");
   }
 
   /* 4. continuum */
@@ -342,8 +320,7 @@ int sf_cmd_demo(int argc, char **argv) {
   if (st == SF_OK) st = sf_ads_compare(&par, cond, dp, plot, rows, &nrows);
   for (int k = 0; k < NCASE; k++) sf_ads_profile_free(&dem[k]);
   if (st != SF_OK) {
-    fprintf(stderr, "segflux demo: continuum stage failed\n");
-    return sf_app_fail();
+    return sf_app_error(1, "continuum stage failed: %s", sf_error_message());
   }
   if (!quiet) {
     printf("segflux demo: continuum kinematics (mean of the three runs): L = %.4g m, delta = %.4g m, q = %.4g m^2/s, "

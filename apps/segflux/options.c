@@ -153,7 +153,8 @@ int sf_opt_parse(const sf_opt_cmd *c, int argc, char **argv, const char **pos, i
   for (int i = 1; i < argc; i++) {
     const char *a = argv[i];
     if (a[0] != '-' || !a[1]) {
-      if (c->max_pos >= 0 && *npos >= c->max_pos)
+      if (c->max_pos == 0) return sf_app_usage_error("unexpected argument '%s'", a);
+      if (c->max_pos > 0 && *npos >= c->max_pos)
         return sf_app_usage_error("more than one %s given ('%s')", c->pos_name ? c->pos_name : "argument", a);
       pos[(*npos)++] = a;
       continue;
