@@ -35,6 +35,7 @@
 #include <unistd.h>
 
 #include "commands.h"
+#include "options.h"
 #include "segflux/dem.h"
 #include "segflux/heap.h"
 #include "segflux/ini.h"
@@ -94,26 +95,6 @@ static volatile sig_atomic_t sw_stop = 0;
 static void sw_on_signal(int sig) {
   (void)sig;
   sw_stop = 1;
-}
-
-static void sw_usage(FILE *out) {
-  fprintf(out,
-          "usage: segflux sweep SWEEP.ini [--jobs N] [--threads T] [--dry-run] [--slurm] [--case I]\n"
-          "       segflux sweep collect SWEEP.ini [--no-plot] [--quiet]\n"
-          "       segflux sweep status SWEEP.ini\n\n"
-          "Runs a study of bounded heaps over the lists of [sweep] R (or R_D), c_inlet and sets (docs/sweep.md):\n"
-          "up to `jobs` cases at a time, each with `threads` OpenMP threads, in OUT/cases/NAME. Rerunning skips\n"
-          "finished cases, resumes interrupted ones from their checkpoints and retries failed ones; a failing\n"
-          "case is reported and the others go on. Ctrl-C (or SIGTERM) checkpoints the running cases and stops.\n\n"
-          "  --jobs N      cases run at the same time (default [sweep] jobs, else 1)\n"
-          "  --threads T   OpenMP threads per case (default [sweep] threads, else 1)\n"
-          "  --dry-run     list the cases, their state and the cost estimate; run nothing\n"
-          "  --slurm       write OUT/slurm/array.sh, collect.sh and submit.sh for a SLURM cluster; run nothing\n"
-          "  --case I      run case I (0-based, the order of --dry-run) here and now: what each array task does\n"
-          "collect         fit each ratio's cases (segflux fit), aggregate A(R), B(R), c_s,peak(R), Phi_max(R) and\n"
-          "                the flux surface (segflux fit --aggregate), and fit Savage-Lun to all size cases, into\n"
-          "                OUT/collect; cases that are not done are listed and left out\n"
-          "status          the state of every case\n");
 }
 
 static sf_status sw_err(const sw_study *s, const char *key, const char *fmt, ...) {
@@ -666,9 +647,7 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
 
 static int sw_one(sw_study *s, int idx, int threads) {
   if (idx < 0 || idx >= s->ncase) {
-    fprintf(stderr, "segflux sweep: error: --case %d out of range (the sweep has %d cases, 0 to %d)\n", idx, s->ncase,
-            s->ncase - 1);
-    return 2;
+    return sf_app_error(2, "--case %d out of range (the sweep has %d cases, 0 to %d)", idx, s->ncase, s->ncase - 1);
   }
   sw_case *c = &s->cases[idx];
   if (c->state == SW_DONE) {
@@ -695,7 +674,9 @@ static int call_cmd(int (*fn)(int, char **), char **argv) {
   while (argv[argc]) argc++;
   sf_error_clear();
   fflush(stdout);
+  const char *me = sf_app_command();
   const int rc = fn(argc, argv);
+  sf_app_set_command(me); /* errors after the call are the sweep's */
   fflush(stdout);
   return rc;
 }
@@ -709,7 +690,7 @@ static int sw_collect(sw_study *s, int plot, int quiet) {
   char **all = calloc((size_t)s->ncase + 8, sizeof *all);
   char **argv = calloc((size_t)s->ncase + 16, sizeof *argv);
   if (!fits || !all || !argv) {
-    fprintf(stderr, "segflux sweep: error: out of memory\n");
+    sf_app_error(1, "out of memory");
     return 1;
   }
   for (int k = 0; k < s->ncase; k++)
@@ -758,7 +739,7 @@ static int sw_collect(sw_study *s, int plot, int quiet) {
     }
   }
   if (nfit == 0) {
-    fprintf(stderr, "segflux sweep collect: error: no finished case with a CG table to fit\n");
+    sf_app_error(1, "no finished case with a CG table to fit");
     rc = 1;
   }
   char agg[SW_PATH + 32];
@@ -806,53 +787,75 @@ static int sw_collect(sw_study *s, int plot, int quiet) {
   return rc;
 }
 
-int sf_cmd_sweep(int argc, char **argv) {
-  const char *path = NULL;
-  int jobs = 0, threads = 0, dry = 0, slurm = 0, one = -1, collect = 0, status = 0, plot = 1, quiet = 0;
-  for (int i = 1; i < argc; i++) {
-    const char *o = argv[i];
-    if (!strcmp(o, "--help") || !strcmp(o, "-h")) {
-      sw_usage(stdout);
-      return 0;
-    } else if ((!strcmp(o, "--jobs") || !strcmp(o, "--threads") || !strcmp(o, "--case")) && i + 1 < argc) {
-      char *e;
-      const long v = strtol(argv[++i], &e, 10);
-      if (*e || v < (o[2] == 'c' ? 0 : 1) || v > 1000000) {
-        fprintf(stderr, "segflux sweep: error: %s expects a %s integer, got '%s'\n", o, o[2] == 'c' ? "non-negative" : "positive",
-                argv[i]);
-        return 2;
-      }
-      if (o[2] == 'j') jobs = (int)v;
-      else if (o[2] == 't') threads = (int)v;
-      else one = (int)v;
-    } else if (!strcmp(o, "--dry-run")) {
-      dry = 1;
-    } else if (!strcmp(o, "--slurm")) {
-      slurm = 1;
-    } else if (!strcmp(o, "--no-plot")) {
-      plot = 0;
-    } else if (!strcmp(o, "--quiet")) {
-      quiet = 1;
-    } else if (o[0] == '-') {
-      fprintf(stderr, "segflux sweep: error: unknown option '%s'\n", o);
-      sw_usage(stderr);
-      return 2;
-    } else if (!path && !collect && !status && !strcmp(o, "collect")) {
-      collect = 1;
-    } else if (!path && !collect && !status && !strcmp(o, "status")) {
-      status = 1;
-    } else if (!path) {
-      path = o;
-    } else {
-      fprintf(stderr, "segflux sweep: error: more than one SWEEP file given\n");
-      return 2;
-    }
-  }
-  if (!path) {
-    sw_usage(stderr);
+/* What `segflux sweep` was asked for (its options and sub-verb). */
+typedef struct sw_args {
+  const char *path;
+  int jobs, threads, dry, slurm, one, collect, status, plot, quiet;
+} sw_args;
+
+static int sw_parse(int argc, char **argv, sw_args *a) {
+  const sf_opt opts[] = {
+      {.name = "--jobs", .kind = SF_OPT_INT, .target = &a->jobs, .arg = "N", .lo = 1, .hi = 1000000,
+       .help = "cases run at the same time (default [sweep] jobs, else 1)"},
+      {.name = "--threads", .kind = SF_OPT_INT, .target = &a->threads, .arg = "T", .lo = 1, .hi = 4096,
+       .help = "OpenMP threads per case (default [sweep] threads, else 1)"},
+      {.name = "--dry-run", .kind = SF_OPT_FLAG, .target = &a->dry,
+       .help = "list the cases, their state and the cost estimate; run nothing"},
+      {.name = "--slurm", .kind = SF_OPT_FLAG, .target = &a->slurm,
+       .help = "write OUT/slurm/array.sh, collect.sh and submit.sh for a SLURM cluster; run nothing"},
+      {.name = "--case", .kind = SF_OPT_INT, .target = &a->one, .arg = "I", .lo = 0, .hi = 1000000,
+       .help = "run case I (0-based, the order of --dry-run) here and now: what each array task does"},
+      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot,
+       .help = "collect: write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "collect: print errors and warnings only"},
+      {.kind = SF_OPT_END}};
+  const sf_opt_cmd cmd = {
+      .name = "sweep",
+      .synopsis = "usage: segflux sweep SWEEP.ini [--jobs N] [--threads T] [--dry-run] [--slurm] [--case I]\n"
+                  "       segflux sweep collect SWEEP.ini [--no-plot] [--quiet]\n"
+                  "       segflux sweep status SWEEP.ini\n",
+      .description =
+          "Runs a study of bounded heaps over the lists of [sweep] R (or R_D), c_inlet and sets (docs/sweep.md):\n"
+          "up to `jobs` cases at a time, each with `threads` OpenMP threads, in OUT/cases/NAME. Rerunning skips\n"
+          "finished cases, resumes interrupted ones from their checkpoints and retries failed ones; a failing\n"
+          "case is reported and the others go on. Ctrl-C (or SIGTERM) checkpoints the running cases and stops.\n",
+      .footer = "collect         fit each ratio's cases (segflux fit), aggregate A(R), B(R), c_s,peak(R), Phi_max(R) and\n"
+                "                the flux surface (segflux fit --aggregate), and fit Savage-Lun to all size cases, into\n"
+                "                OUT/collect; cases that are not done are listed and left out\n"
+                "status          the state of every case\n",
+      .width = 12,
+      .max_pos = 2,
+      .pos_name = "SWEEP file",
+      .opts = opts};
+  const char *pos[2] = {NULL, NULL};
+  int npos = 0;
+  const int st = sf_opt_parse(&cmd, argc, argv, pos, &npos);
+  if (st != SF_OPT_CONTINUE) return st;
+  int k = 0;
+  if (npos > 0 && !strcmp(pos[0], "collect")) a->collect = 1, k = 1;
+  else if (npos > 0 && !strcmp(pos[0], "status")) a->status = 1, k = 1;
+  if (npos > k + 1) return sf_app_usage_error("more than one SWEEP file given ('%s')", pos[k + 1]);
+  a->path = k < npos ? pos[k] : NULL;
+  if (!a->path) {
+    sf_app_error(2, "no SWEEP file given");
+    sf_opt_usage(&cmd, stderr);
     return 2;
   }
+  return SF_OPT_CONTINUE;
+}
+
+int sf_cmd_sweep(int argc, char **argv) {
+  sw_args a = {.one = -1, .plot = 1};
+  const int arc = sw_parse(argc, argv, &a);
+  if (arc != SF_OPT_CONTINUE) return arc;
+  if (a.collect) sf_app_set_command("sweep collect");
+  const char *path = a.path;
+  int jobs = a.jobs, threads = a.threads;
+  const int dry = a.dry, slurm = a.slurm, one = a.one, collect = a.collect, status = a.status, plot = a.plot,
+            quiet = a.quiet;
   sw_study s;
+  /* a directory or a NUL byte named as such, before the sweep file is parsed */
+  if (sf_ini_precheck(path, NULL) != SF_OK) return sf_app_fail();
   if (sw_load(path, &s) != SF_OK) return sf_app_fail();
   if (jobs == 0) jobs = s.jobs;
   if (threads == 0) threads = s.threads;
