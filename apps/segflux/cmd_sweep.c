@@ -855,7 +855,7 @@ int sf_cmd_sweep(int argc, char **argv) {
             quiet = a.quiet;
   sw_study s;
   /* a directory or a NUL byte named as such, before the sweep file is parsed */
-  if (sf_ini_precheck(path, NULL) != SF_OK) return sf_app_fail();
+  if (access(path, F_OK) == 0 && sf_ini_precheck(path, NULL) != SF_OK) return sf_app_fail();
   if (sw_load(path, &s) != SF_OK) return sf_app_fail();
   if (jobs == 0) jobs = s.jobs;
   if (threads == 0) threads = s.threads;

@@ -8,7 +8,7 @@
  * lines and header) and cg.vtk; the fitted angle is within 0.5 deg of 22 (a lattice
  * staircase, see tests/cg/surface.c); a quoted pattern is expanded; --t-min leaves out frames;
  * --every; --radius-threshold gives the same result as the types; density mode labels; the
- * usage errors exit 2 and the data errors exit 1 with "segflux: error: FILE:LINE: ...". */
+ * usage errors exit 2 and the data errors exit 1 with "segflux cg: error: FILE:LINE: ...". */
 #define _POSIX_C_SOURCE 200809L
 #include <stdint.h>
 #include <sys/wait.h>
@@ -183,7 +183,7 @@ int main(void) {
   free(out);
   st = run("heap_multi.lammpstrj --out o6 --t-min 1", &out);
   sf_test(st == 1, "--t-min on a dump without TIME: exit 1", "status %d", st);
-  sf_test_str(out, "segflux: error: heap_multi.lammpstrj:1: --t-min needs frame times", "... with a message naming --dt");
+  sf_test_str(out, "segflux cg: error: heap_multi.lammpstrj:1: --t-min needs frame times", "... with a message naming --dt");
   free(out);
   st = run("heap_multi.lammpstrj --out o7 --t-min 1.04 --dt 2.5e-5", &out);
   sf_test(st == 0 && strstr(out, "2 frames averaged (3 read, 1 before t_min)") != NULL,
@@ -202,11 +202,11 @@ int main(void) {
   static const char *const usage_cases[][2] = {
       {"heap_multi.lammpstrj", "--out DIR is required"},
       {"--out o9", "no dump files given"},
-      {"heap_multi.lammpstrj --out o9 --bogus", "unknown option or missing value: '--bogus'"},
+      {"heap_multi.lammpstrj --out o9 --bogus", "unknown option '--bogus'"},
       {"heap_multi.lammpstrj --out o9 --small 1 --light 2", "not both"},
       {"heap_multi.lammpstrj --out o9 --small 1", "name the types of both species"},
       {"heap_multi.lammpstrj --out o9 --small 1 --large 1", "type 1 is given for both species"},
-      {"heap_multi.lammpstrj --out o9 --small 1,x --large 2", "expected a type or a comma-separated list"},
+      {"heap_multi.lammpstrj --out o9 --small 1,x --large 2", "expects a type or a comma-separated list"},
       {"heap_multi.lammpstrj --out o9 --mode sizes", "--mode expects size or density"},
       {"heap_multi.lammpstrj --out o9 --bin-dx abc", "--bin-dx expects a number, got 'abc'"},
       {"'nothing.*.dump' --out o9", "no file matches 'nothing.*.dump'"},
@@ -226,7 +226,7 @@ int main(void) {
   fclose(fp);
   st = run("cut.dump --out o10", &out);
   sf_test(st == 1, "truncated dump: exit 1", "status %d", st);
-  sf_test_str(out, "segflux: error: cut.dump:10: file ends after 1 of 3 atoms (truncated)", "truncated dump: message");
+  sf_test_str(out, "segflux cg: error: cut.dump:10: file ends after 1 of 3 atoms (truncated)", "truncated dump: message");
   free(out);
   snprintf(p, sizeof p, "%s/novel.dump", dir);
   fp = fopen(p, "w");
@@ -242,7 +242,7 @@ int main(void) {
               "1 1 0.5 0.5 0.5 0 0 0 0.01\n2 2 0.1 0.5 0.5 0 0 0 0.01\n");
   fclose(fp);
   st = run("flat.dump --out o12", &out);
-  sf_test(st == 1 && strstr(out, "segflux: error: flat.dump:1 (frame at step 5): surface: free surface found in only 0") != NULL,
+  sf_test(st == 1 && strstr(out, "segflux cg: error: flat.dump:1 (frame at step 5): surface: free surface found in only 0") != NULL,
           "no heap in the frame: exit 1, FILE:LINE and step", "status %d: %s", st, out);
   free(out);
   st = run("--help", &out);

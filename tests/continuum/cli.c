@@ -153,7 +153,7 @@ int main(void) {
   rc = run(args, "bad");
   sf_test(rc == 1, "configuration error exits 1", "exit %d", rc);
   t = slurp2(dir, "bad.err");
-  sf_test_str(t, "segflux: error: ", "configuration error printed by the app");
+  sf_test_str(t, "segflux continuum: error: ", "configuration error printed by the app");
   sf_test_str(t, "bad.ini:8: [species] c_inlet: expected a number in [0, 1], got '2'",
               "configuration error names file, line, key and range");
   free(t);

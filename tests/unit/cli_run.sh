@@ -1,5 +1,5 @@
 # End-to-end checks of `segflux run` (run as: bash cli_run.sh SEGFLUX_BIN SOURCE_DIR):
-# a configuration error reaches the user as "segflux: error: FILE:LINE: [section] key: ..."
+# a configuration error reaches the user as "segflux run: error: FILE:LINE: [section] key: ..."
 # with exit status 1, and a tiny valid run exits 0 and writes its thermo log and dumps.
 # Prints one PASS/FAIL line per check and "N passed, M failed".
 set -u
@@ -56,7 +56,7 @@ sed 's/^e = 0.5$/e = 1.5/' good.ini > bad.ini
 err=$("$bin" run bad.ini --quiet 2>&1 >/dev/null)
 st=$?
 check "bad e: exit status 1" $([ $st -eq 1 ]; echo $?) "status $st"
-want="segflux: error: bad.ini:7: [contact] e: expected a number in (0, 1], got 1.5"
+want="segflux run: error: bad.ini:7: [contact] e: expected a number in (0, 1], got 1.5"
 case "$err" in *"$want"*) r=0 ;; *) r=1 ;; esac
 check "bad e: message names file, line, section and key" $r "got '$err', expected '$want'"
 
