@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "segflux/core.h"
+#include "segflux/ini.h"
 #include "segflux/version.h"
 
 static const sf_command commands[] = {
@@ -36,6 +37,7 @@ int main(int argc, char **argv) {
    * would otherwise move them to the heap after the first free and fragment it, inflating the
    * peak memory by tens of bytes per particle. */
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  sf_ini_install_error_printer(); /* iniparser's messages quote input lines: escaped */
   if (argc < 2) {
     usage(stderr);
     return 2;

@@ -26,5 +26,8 @@ sf_status sf_ini_check_keys(const dictionary *d, const char *path, const char *s
 sf_status sf_ini_precheck(const char *path, int *has_bom);
 sf_status sf_ini_load(const char *path, dictionary **d);
 const char *sf_ini_skip_bom(const char *line, int lineno);
+/* Make iniparser print its own messages (for readers that call iniparser_load directly) on
+ * stderr with control bytes escaped; sf_ini_load puts this printer back after its call. */
+void sf_ini_install_error_printer(void);
 
 #endif

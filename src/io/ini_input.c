@@ -8,7 +8,8 @@
  *     skipped: iniparser 4.1 takes it as part of the first line and refuses that line.
  * sf_ini_load runs these checks, hands iniparser a BOM-less copy when needed (an unnamed
  * temporary file, read through /proc/self/fd) and collects iniparser's own messages, with
- * the temporary's name replaced by the real path. */
+ * the temporary's name replaced by the real path. sf_ini_install_error_printer makes iniparser
+ * print its messages with control bytes escaped for the readers that call it directly. */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <stdarg.h>
@@ -59,6 +60,25 @@ static int ini_collect(const char *fmt, ...) {
   va_end(ap);
   return 0;
 }
+
+/* iniparser's own messages when nobody collects them (a reader that calls iniparser_load
+ * itself): on stderr as iniparser prints them, but with the quoted line escaped. */
+static int ini_print_escaped(const char *fmt, ...) {
+  char raw[2048], esc[2048];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(raw, sizeof raw, fmt, ap);
+  va_end(ap);
+  size_t n = strlen(raw);
+  while (n > 0 && raw[n - 1] == '\n') raw[--n] = 0;
+  for (char *q = raw; *q; q++)
+    if (*q == '\n') *q = ' ';
+  sf_str_escape(esc, sizeof esc, raw);
+  fprintf(stderr, "%s\n", esc);
+  return 0;
+}
+
+void sf_ini_install_error_printer(void) { iniparser_set_error_callback(ini_print_escaped); }
 
 /* A copy of path without its first three bytes (the BOM), as an unlinked temporary file. */
 static FILE *copy_without_bom(const char *path) {
@@ -115,7 +135,7 @@ sf_status sf_ini_load(const char *path, dictionary **d) {
   ini_msgs[0] = 0;
   iniparser_set_error_callback(ini_collect);
   *d = iniparser_load(load);
-  iniparser_set_error_callback(NULL);
+  sf_ini_install_error_printer();
   if (copy) fclose(copy);
   if (*d) return SF_OK;
   char msg[sizeof ini_msgs * 2];
