@@ -11,15 +11,21 @@
 
 static const char *app_command = NULL;
 
-void sf_app_set_command(const char *name) { app_command = name; }
-const char *sf_app_command(void) { return app_command; }
+void sf_app_set_command(const char *name) {
+  app_command = name;
+}
+const char *sf_app_command(void) {
+  return app_command;
+}
 
 /* "segflux CMD: error: MSG[SUFFIX]" on stderr, the message escaped. */
 static void print_error(const char *msg, const char *suffix) {
   char esc[4096];
   sf_str_escape(esc, sizeof esc, msg);
-  if (app_command) fprintf(stderr, "segflux %s: error: %s%s\n", app_command, esc, suffix);
-  else fprintf(stderr, "segflux: error: %s%s\n", esc, suffix);
+  if (app_command)
+    fprintf(stderr, "segflux %s: error: %s%s\n", app_command, esc, suffix);
+  else
+    fprintf(stderr, "segflux: error: %s%s\n", esc, suffix);
 }
 
 int sf_app_fail(void) {

@@ -83,32 +83,69 @@ typedef struct ct_args {
 static int ct_parse(int argc, char **argv, ct_args *a) {
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = &a->out, .arg = "DIR", .help = "output directory (created)"},
-      {.name = "--compare", .kind = SF_OPT_FLAG, .target = &a->compare,
-       .help = "run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\nvelocity (steady; needs A_l and "
-               "B_l or fit in [segregation]), and with\nSavage-Lun too when its parameters or sl_fit are given"},
-      {.name = "--fit", .kind = SF_OPT_STR, .target = &a->fit, .arg = "FILE",
+      {.name = "--compare",
+       .kind = SF_OPT_FLAG,
+       .target = &a->compare,
+       .help =
+           "run c_inlet = 0.2, 0.5, 0.8 with the linear and the quadratic segregation\nvelocity (steady; needs A_l and "
+           "B_l or fit in [segregation]), and with\nSavage-Lun too when its parameters or sl_fit are given"},
+      {.name = "--fit",
+       .kind = SF_OPT_STR,
+       .target = &a->fit,
+       .arg = "FILE",
        .help = "quadratic A_l, B_l from a fit.json of `segflux fit` (overrides the config)"},
-      {.name = "--sl-fit", .kind = SF_OPT_STR, .target = &a->slfit, .arg = "FILE",
-       .help = "Savage-Lun parameters from an sl_fit.json of `segflux sl --fit` (the fit at\nthis R when the file has one, "
-               "else its global fit; overrides the config)"},
-      {.name = "--model", .kind = SF_OPT_CHOICE, .target = &a->model, .arg = "M", .choices = "none|linear|quadratic|savage-lun",
+      {.name = "--sl-fit",
+       .kind = SF_OPT_STR,
+       .target = &a->slfit,
+       .arg = "FILE",
+       .help =
+           "Savage-Lun parameters from an sl_fit.json of `segflux sl --fit` (the fit at\nthis R when the file has one, "
+           "else its global fit; overrides the config)"},
+      {.name = "--model",
+       .kind = SF_OPT_CHOICE,
+       .target = &a->model,
+       .arg = "M",
+       .choices = "none|linear|quadratic|savage-lun",
        .help = "segregation model: none, linear, quadratic or savage-lun (overrides the config)"},
-      {.name = "--from", .kind = SF_OPT_STR, .target = &a->from, .arg = "CG.csv",
+      {.name = "--from",
+       .kind = SF_OPT_STR,
+       .target = &a->from,
+       .arg = "CG.csv",
        .help = "take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n(segflux cg), and its "
                "deposition profile as the DEM overlay"},
-      {.name = "--dem", .kind = SF_OPT_FUNC, .target = &a->dem, .arg = "FILE", .fn = parse_dem,
+      {.name = "--dem",
+       .kind = SF_OPT_FUNC,
+       .target = &a->dem,
+       .arg = "FILE",
+       .fn = parse_dem,
        .expects = "FILE or CIN=FILE with CIN = 0.2, 0.5 or 0.8",
-       .help = "DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\nsegflux cg) to overlay and "
-               "compare; with --compare give it per inlet as\n--dem 0.2=FILE (repeatable)"},
-      {.name = "--convergence", .kind = SF_OPT_FLAG, .target = &a->convergence,
+       .help =
+           "DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\nsegflux cg) to overlay and "
+           "compare; with --compare give it per inlet as\n--dem 0.2=FILE (repeatable)"},
+      {.name = "--convergence",
+       .kind = SF_OPT_FLAG,
+       .target = &a->convergence,
        .help = "grid-convergence study along x (nz fixed) and z (nx fixed), from the\nconfigured grid: writes "
                "convergence_x.csv and convergence_z.csv"},
-      {.name = "--levels", .kind = SF_OPT_INT, .target = &a->levels, .arg = "N", .lo = 2, .hi = SF_ADS_CONV_MAX,
+      {.name = "--levels",
+       .kind = SF_OPT_INT,
+       .target = &a->levels,
+       .arg = "N",
+       .lo = 2,
+       .hi = SF_ADS_CONV_MAX,
        .help = "refinement levels for --convergence (default 4, at most 8)"},
-      {.name = "--nx", .kind = SF_OPT_INT, .target = &a->nx, .label = "--nx N, --nz N", .lo = 2, .hi = 1000000,
+      {.name = "--nx",
+       .kind = SF_OPT_INT,
+       .target = &a->nx,
+       .label = "--nx N, --nz N",
+       .lo = 2,
+       .hi = 1000000,
        .help = "override [grid] nx and nz"},
       {.name = "--nz", .kind = SF_OPT_INT, .target = &a->nz, .arg = "N", .lo = 2, .hi = 100000},
-      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot, .help = "do not run gnuplot (the .gp scripts are still written)"},
+      {.name = "--no-plot",
+       .kind = SF_OPT_CLEAR,
+       .target = &a->plot,
+       .help = "do not run gnuplot (the .gp scripts are still written)"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "print errors and warnings only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
@@ -128,8 +165,10 @@ static int ct_parse(int argc, char **argv, ct_args *a) {
   if (st != SF_OPT_CONTINUE) return st;
   a->config = pos[0];
   if (!a->config || !a->out) {
-    if (!a->config) sf_app_error(2, "no CONFIG given");
-    else sf_app_error(2, "--out DIR is required");
+    if (!a->config)
+      sf_app_error(2, "no CONFIG given");
+    else
+      sf_app_error(2, "--out DIR is required");
     sf_opt_usage(&cmd, stderr);
     return 2;
   }
@@ -142,8 +181,8 @@ int sf_cmd_continuum(int argc, char **argv) {
   if (arc != SF_OPT_CONTINUE) return arc;
   const char *config = ca.config, *out = ca.out, *from = ca.from, *fit = ca.fit, *slfit = ca.slfit;
   const char *dem_single = ca.dem.single, *const *dem_by = ca.dem.by;
-  const int compare = ca.compare, convergence = ca.convergence, plot = ca.plot, quiet = ca.quiet, nx = ca.nx, nz = ca.nz,
-            levels = ca.levels, model = ca.model;
+  const int compare = ca.compare, convergence = ca.convergence, plot = ca.plot, quiet = ca.quiet, nx = ca.nx,
+            nz = ca.nz, levels = ca.levels, model = ca.model;
   if (compare && convergence) {
     return sf_app_error(2, "give --compare or --convergence, not both");
   }

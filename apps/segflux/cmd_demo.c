@@ -177,12 +177,24 @@ static double jnum(const sf_json *j, const char *path) {
 static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale) {
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (default out/demo)"},
-      {.name = "--threads", .kind = SF_OPT_INT, .target = threads, .arg = "N", .lo = 1, .hi = 4096,
+      {.name = "--threads",
+       .kind = SF_OPT_INT,
+       .target = threads,
+       .arg = "N",
+       .lo = 1,
+       .hi = 4096,
        .help = "OpenMP threads for the DEM (default: all cores)"},
-      {.name = "--scale", .kind = SF_OPT_CHOICE, .target = scale, .arg = "S", .choices = "demo|reduced|tiny",
+      {.name = "--scale",
+       .kind = SF_OPT_CHOICE,
+       .target = scale,
+       .arg = "S",
+       .choices = "demo|reduced|tiny",
        .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min) or "
                "tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
-      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--no-plot",
+       .kind = SF_OPT_CLEAR,
+       .target = plot,
+       .help = "write the gnuplot scripts but do not run gnuplot"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "stage lines, warnings and errors only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {

@@ -51,36 +51,73 @@ static int run_aggregate(const char *out, const char **dirs, int n, int plot, in
 
 /* The options of `segflux fit` (shared with sf_cmd_sl for --weights); SF_OPT_CONTINUE or the
  * exit status. */
-static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **out, int *plot, int *quiet, int *aggregate,
-                     const char **in, int *nin) {
+static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **out, int *plot, int *quiet,
+                     int *aggregate, const char **in, int *nin) {
   int weights = -1;
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (created)"},
-      {.name = "--aggregate", .kind = SF_OPT_FLAG, .target = aggregate,
+      {.name = "--aggregate",
+       .kind = SF_OPT_FLAG,
+       .target = aggregate,
        .help = "the inputs are fit directories of one ratio each (see above)"},
-      {.name = "--gammadot-min", .kind = SF_OPT_NUM, .target = &o->gammadot_min, .arg = "G", .lo = 0, .hi = INFINITY,
+      {.name = "--gammadot-min",
+       .kind = SF_OPT_NUM,
+       .target = &o->gammadot_min,
+       .arg = "G",
+       .lo = 0,
+       .hi = INFINITY,
        .help = "drop flowing bins with gammadot <= G 1/s (default 0.1)"},
-      {.name = "--weights", .kind = SF_OPT_CHOICE, .target = &weights, .arg = "W", .choices = "unit|count|samples",
+      {.name = "--weights",
+       .kind = SF_OPT_CHOICE,
+       .target = &weights,
+       .arg = "W",
+       .choices = "unit|count|samples",
        .help = "regression weight of a bin: unit (default), count (species particle count,\ncolumns n1, n2) or samples "
                "(column samples)"},
-      {.name = "--bin-width", .kind = SF_OPT_NUM, .target = &o->bin_width, .arg = "W", .lo = 0.001, .hi = 0.5,
+      {.name = "--bin-width",
+       .kind = SF_OPT_NUM,
+       .target = &o->bin_width,
+       .arg = "W",
+       .lo = 0.001,
+       .hi = 0.5,
        .help = "width of the averaging bins of 1 - c_i (default 0.02)"},
-      {.name = "--linear-all", .kind = SF_OPT_FLAG, .target = &o->linear_all,
+      {.name = "--linear-all",
+       .kind = SF_OPT_FLAG,
+       .target = &o->linear_all,
        .help = "linear fit on all inputs instead of the c_inlet = 0.5 ones"},
-      {.name = "--skip-nan", .kind = SF_OPT_FLAG, .target = &o->skip_nan,
+      {.name = "--skip-nan",
+       .kind = SF_OPT_FLAG,
+       .target = &o->skip_nan,
        .help = "skip (and count) flowing bins with NaN in a used column instead of failing"},
-      {.name = "--c-min", .kind = SF_OPT_NUM, .target = &o->c_min, .arg = "C", .lo = 0, .hi = 0.5, .open = SF_OPT_OPEN_HI,
+      {.name = "--c-min",
+       .kind = SF_OPT_NUM,
+       .target = &o->c_min,
+       .arg = "C",
+       .lo = 0,
+       .hi = 0.5,
+       .open = SF_OPT_OPEN_HI,
        .help = "ignore a species in bins where its concentration is <= C (default 0: only\nwhere it is absent); its "
                "velocity there rests on a sliver of a particle"},
-      {.name = "--tune", .kind = SF_OPT_NUM, .target = &o->tune, .arg = "T", .lo = 0, .hi = INFINITY, .open = SF_OPT_OPEN_LO,
-       .expects = "a positive number", .help = "bisquare tuning constant (default 4.685)"},
-      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--tune",
+       .kind = SF_OPT_NUM,
+       .target = &o->tune,
+       .arg = "T",
+       .lo = 0,
+       .hi = INFINITY,
+       .open = SF_OPT_OPEN_LO,
+       .expects = "a positive number",
+       .help = "bisquare tuning constant (default 4.685)"},
+      {.name = "--no-plot",
+       .kind = SF_OPT_CLEAR,
+       .target = plot,
+       .help = "write the gnuplot scripts but do not run gnuplot"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "print errors and warnings only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "fit",
-      .synopsis = "usage: segflux fit CG.csv... --out DIR [options]\n"
-                  "       segflux fit --aggregate DIR... --out AGG [--no-plot]\n",
+      .synopsis =
+          "usage: segflux fit CG.csv... --out DIR [options]\n"
+          "       segflux fit --aggregate DIR... --out AGG [--no-plot]\n",
       .description =
           "Fits the segregation velocity w_p,i/(d_s gammadot) of coarse-graining tables (segflux cg) against\n"
           "1 - c_i: a linear fit S'(1 - c_i) on the c_inlet = 0.5 inputs and a bisquare-robust quadratic\n"

@@ -88,41 +88,73 @@ typedef struct sl_args {
 static int sl_parse(int argc, char **argv, sl_args *a, sf_analysis_opts *o, const char **in, int *nin) {
   const sf_opt opts[] = {
       {.name = "model options:", .kind = SF_OPT_HEADING},
-      {.name = "--preset", .kind = SF_OPT_CHOICE, .target = &a->preset, .arg = "P", .choices = "paper|sl88",
+      {.name = "--preset",
+       .kind = SF_OPT_CHOICE,
+       .target = &a->preset,
+       .arg = "P",
+       .choices = "paper|sl88",
        .help = "paper (Ebar 0.477, M/N 0.781, k_av 0.466; default) or sl88 (0.701, 0.6, 0.712)"},
-      {.name = "--Ebar", .kind = SF_OPT_NUM, .target = &a->E, .arg = "E",
+      {.name = "--Ebar",
+       .kind = SF_OPT_NUM,
+       .target = &a->E,
+       .arg = "E",
        .help = "mean void ratio, in (E_m, 1], E_m = 2/sqrt(3) - 1"},
       {.name = "--MN", .kind = SF_OPT_NUM, .target = &a->MN, .arg = "M", .help = "M/N in [0.5, 2]"},
       {.name = "--kav", .kind = SF_OPT_NUM, .target = &a->K, .arg = "K", .help = "k_av in [0.466, 0.765]"},
       {.name = "--klt", .kind = SF_OPT_NUM, .target = &a->klt, .arg = "K", .help = "k_LT (default 1; fixed in fits)"},
-      {.name = "--scale", .kind = SF_OPT_CHOICE, .target = &a->scale_ds, .arg = "S", .choices = "dl|ds",
+      {.name = "--scale",
+       .kind = SF_OPT_CHOICE,
+       .target = &a->scale_ds,
+       .arg = "S",
+       .choices = "dl|ds",
        .help = "dl (default: w_p = d_l gammadot (...) as eq. (1) prints it) or ds"},
       {.name = "grid options:", .kind = SF_OPT_HEADING},
-      {.name = "--R-min", .kind = SF_OPT_NUM, .target = &a->Rmin, .label = "--R-min R, --R-max R",
+      {.name = "--R-min",
+       .kind = SF_OPT_NUM,
+       .target = &a->Rmin,
+       .label = "--R-min R, --R-max R",
        .help = "size-ratio range (default 1 to 3)"},
       {.name = "--R-max", .kind = SF_OPT_NUM, .target = &a->Rmax, .arg = "R"},
       {.name = "--R-step", .kind = SF_OPT_NUM, .target = &a->Rstep, .arg = "H", .help = "step in R (default 0.1)"},
-      {.name = "--nc", .kind = SF_OPT_INT, .target = &a->nc, .arg = "N", .lo = 3, .hi = 100000,
+      {.name = "--nc",
+       .kind = SF_OPT_INT,
+       .target = &a->nc,
+       .arg = "N",
+       .lo = 3,
+       .hi = 100000,
        .help = "points in c_s on [0, 1] (default 101)"},
       {.name = "fit options:", .kind = SF_OPT_HEADING},
       {.name = "--fit", .kind = SF_OPT_FLAG, .target = &a->fit, .help = "fit to the CG.csv inputs"},
-      {.name = "--no-per-ratio", .kind = SF_OPT_CLEAR, .target = &a->per_ratio, .help = "fit all size ratios together only"},
-      {.name = "--robust", .kind = SF_OPT_FLAG, .target = &a->robust,
+      {.name = "--no-per-ratio",
+       .kind = SF_OPT_CLEAR,
+       .target = &a->per_ratio,
+       .help = "fit all size ratios together only"},
+      {.name = "--robust",
+       .kind = SF_OPT_FLAG,
+       .target = &a->robust,
        .help = "bisquare-reweighted fit (default: plain least squares, as the paper)"},
-      {.name = "--gammadot-min", .kind = SF_OPT_NUM, .target = &o->gammadot_min, .arg = "G",
-       .label = "--gammadot-min G, --weights W, --skip-nan, --bin-width W, --c-min C", .help = "as for segflux fit"},
+      {.name = "--gammadot-min",
+       .kind = SF_OPT_NUM,
+       .target = &o->gammadot_min,
+       .arg = "G",
+       .label = "--gammadot-min G, --weights W, --skip-nan, --bin-width W, --c-min C",
+       .help = "as for segflux fit"},
       {.name = "--weights", .kind = SF_OPT_CHOICE, .target = &a->weights, .arg = "W", .choices = "unit|count|samples"},
       {.name = "--skip-nan", .kind = SF_OPT_FLAG, .target = &o->skip_nan},
       {.name = "--bin-width", .kind = SF_OPT_NUM, .target = &o->bin_width, .arg = "W"},
       {.name = "--c-min", .kind = SF_OPT_NUM, .target = &o->c_min, .arg = "C"},
       {.name = "--out", .kind = SF_OPT_STR, .target = &a->out, .arg = "DIR", .help = "output directory (created)"},
-      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot, .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--no-plot",
+       .kind = SF_OPT_CLEAR,
+       .target = &a->plot,
+       .help = "write the gnuplot scripts but do not run gnuplot"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "print errors and warnings only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "sl",
-      .synopsis = "usage: segflux sl --out DIR [model options] [grid options]\n"
-                  "       segflux sl --fit CG.csv... --out DIR [fit options]\n",
+      .synopsis =
+          "usage: segflux sl --out DIR [model options] [grid options]\n"
+          "       segflux sl --fit CG.csv... --out DIR [fit options]\n",
       .description =
           "Evaluates the Savage-Lun (1988) segregation model, eqs. (1)-(3) of the paper, on a grid of c_s and R\n"
           "(sl_grid.csv, sl_peaks.csv with the range of c_s,peak and Phi_max over the paper's parameter box,\n"
@@ -146,8 +178,17 @@ int sf_cmd_sl(int argc, char **argv) {
   sf_sl_params p;
   sf_analysis_opts o;
   sf_analysis_opts_default(&o);
-  sl_args a = {.Rmin = 1.0, .Rmax = 3.0, .Rstep = 0.1, .E = NAN, .MN = NAN, .K = NAN, .klt = 1.0, .nc = 101,
-               .per_ratio = 1, .plot = 1, .weights = -1};
+  sl_args a = {.Rmin = 1.0,
+               .Rmax = 3.0,
+               .Rstep = 0.1,
+               .E = NAN,
+               .MN = NAN,
+               .K = NAN,
+               .klt = 1.0,
+               .nc = 101,
+               .per_ratio = 1,
+               .plot = 1,
+               .weights = -1};
   int nin = 0;
   const char **in = calloc((size_t)argc + 1, sizeof *in);
   if (!in) return sf_app_error(1, "out of memory");
@@ -156,8 +197,10 @@ int sf_cmd_sl(int argc, char **argv) {
     free(in);
     return rc;
   }
-  if (a.preset == 1) sf_sl_params_sl88(&p);
-  else sf_sl_params_paper(&p);
+  if (a.preset == 1)
+    sf_sl_params_sl88(&p);
+  else
+    sf_sl_params_paper(&p);
   const char *out = a.out;
   double Rmin = a.Rmin, Rmax = a.Rmax;
   const double Rstep = a.Rstep, E = a.E, MN = a.MN, K = a.K, klt = a.klt;

@@ -795,34 +795,57 @@ typedef struct sw_args {
 
 static int sw_parse(int argc, char **argv, sw_args *a) {
   const sf_opt opts[] = {
-      {.name = "--jobs", .kind = SF_OPT_INT, .target = &a->jobs, .arg = "N", .lo = 1, .hi = 1000000,
+      {.name = "--jobs",
+       .kind = SF_OPT_INT,
+       .target = &a->jobs,
+       .arg = "N",
+       .lo = 1,
+       .hi = 1000000,
        .help = "cases run at the same time (default [sweep] jobs, else 1)"},
-      {.name = "--threads", .kind = SF_OPT_INT, .target = &a->threads, .arg = "T", .lo = 1, .hi = 4096,
+      {.name = "--threads",
+       .kind = SF_OPT_INT,
+       .target = &a->threads,
+       .arg = "T",
+       .lo = 1,
+       .hi = 4096,
        .help = "OpenMP threads per case (default [sweep] threads, else 1)"},
-      {.name = "--dry-run", .kind = SF_OPT_FLAG, .target = &a->dry,
+      {.name = "--dry-run",
+       .kind = SF_OPT_FLAG,
+       .target = &a->dry,
        .help = "list the cases, their state and the cost estimate; run nothing"},
-      {.name = "--slurm", .kind = SF_OPT_FLAG, .target = &a->slurm,
+      {.name = "--slurm",
+       .kind = SF_OPT_FLAG,
+       .target = &a->slurm,
        .help = "write OUT/slurm/array.sh, collect.sh and submit.sh for a SLURM cluster; run nothing"},
-      {.name = "--case", .kind = SF_OPT_INT, .target = &a->one, .arg = "I", .lo = 0, .hi = 1000000,
+      {.name = "--case",
+       .kind = SF_OPT_INT,
+       .target = &a->one,
+       .arg = "I",
+       .lo = 0,
+       .hi = 1000000,
        .help = "run case I (0-based, the order of --dry-run) here and now: what each array task does"},
-      {.name = "--no-plot", .kind = SF_OPT_CLEAR, .target = &a->plot,
+      {.name = "--no-plot",
+       .kind = SF_OPT_CLEAR,
+       .target = &a->plot,
        .help = "collect: write the gnuplot scripts but do not run gnuplot"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &a->quiet, .help = "collect: print errors and warnings only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "sweep",
-      .synopsis = "usage: segflux sweep SWEEP.ini [--jobs N] [--threads T] [--dry-run] [--slurm] [--case I]\n"
-                  "       segflux sweep collect SWEEP.ini [--no-plot] [--quiet]\n"
-                  "       segflux sweep status SWEEP.ini\n",
+      .synopsis =
+          "usage: segflux sweep SWEEP.ini [--jobs N] [--threads T] [--dry-run] [--slurm] [--case I]\n"
+          "       segflux sweep collect SWEEP.ini [--no-plot] [--quiet]\n"
+          "       segflux sweep status SWEEP.ini\n",
       .description =
           "Runs a study of bounded heaps over the lists of [sweep] R (or R_D), c_inlet and sets (docs/sweep.md):\n"
           "up to `jobs` cases at a time, each with `threads` OpenMP threads, in OUT/cases/NAME. Rerunning skips\n"
           "finished cases, resumes interrupted ones from their checkpoints and retries failed ones; a failing\n"
           "case is reported and the others go on. Ctrl-C (or SIGTERM) checkpoints the running cases and stops.\n",
-      .footer = "collect         fit each ratio's cases (segflux fit), aggregate A(R), B(R), c_s,peak(R), Phi_max(R) and\n"
-                "                the flux surface (segflux fit --aggregate), and fit Savage-Lun to all size cases, into\n"
-                "                OUT/collect; cases that are not done are listed and left out\n"
-                "status          the state of every case\n",
+      .footer =
+          "collect         fit each ratio's cases (segflux fit), aggregate A(R), B(R), c_s,peak(R), Phi_max(R) and\n"
+          "                the flux surface (segflux fit --aggregate), and fit Savage-Lun to all size cases, into\n"
+          "                OUT/collect; cases that are not done are listed and left out\n"
+          "status          the state of every case\n",
       .width = 12,
       .max_pos = 2,
       .pos_name = "SWEEP file",
@@ -832,8 +855,10 @@ static int sw_parse(int argc, char **argv, sw_args *a) {
   const int st = sf_opt_parse(&cmd, argc, argv, pos, &npos);
   if (st != SF_OPT_CONTINUE) return st;
   int k = 0;
-  if (npos > 0 && !strcmp(pos[0], "collect")) a->collect = 1, k = 1;
-  else if (npos > 0 && !strcmp(pos[0], "status")) a->status = 1, k = 1;
+  if (npos > 0 && !strcmp(pos[0], "collect"))
+    a->collect = 1, k = 1;
+  else if (npos > 0 && !strcmp(pos[0], "status"))
+    a->status = 1, k = 1;
   if (npos > k + 1) return sf_app_usage_error("more than one SWEEP file given ('%s')", pos[k + 1]);
   a->path = k < npos ? pos[k] : NULL;
   if (!a->path) {

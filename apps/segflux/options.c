@@ -31,17 +31,23 @@ static void expects_text(const sf_opt *o, char *buf, size_t n) {
   switch (o->kind) {
     case SF_OPT_INT:
     case SF_OPT_LLONG:
-      if (o->hi >= 1e12) snprintf(buf, n, "an integer >= %.0f", o->lo); /* a bound nobody reaches */
-      else snprintf(buf, n, "an integer in [%.0f, %.0f]", o->lo, o->hi);
+      if (o->hi >= 1e12)
+        snprintf(buf, n, "an integer >= %.0f", o->lo); /* a bound nobody reaches */
+      else
+        snprintf(buf, n, "an integer in [%.0f, %.0f]", o->lo, o->hi);
       return;
     case SF_OPT_NUM:
-      if (o->lo == 0 && o->hi == 0) snprintf(buf, n, "a number");
-      else if (isinf(o->hi)) snprintf(buf, n, "a number %s %g", o->open & SF_OPT_OPEN_LO ? ">" : ">=", o->lo);
+      if (o->lo == 0 && o->hi == 0)
+        snprintf(buf, n, "a number");
+      else if (isinf(o->hi))
+        snprintf(buf, n, "a number %s %g", o->open & SF_OPT_OPEN_LO ? ">" : ">=", o->lo);
       else
         snprintf(buf, n, "a number in %c%g, %g%c", o->open & SF_OPT_OPEN_LO ? '(' : '[', o->lo, o->hi,
                  o->open & SF_OPT_OPEN_HI ? ')' : ']');
       return;
-    case SF_OPT_NUM2: snprintf(buf, n, "two numbers"); return;
+    case SF_OPT_NUM2:
+      snprintf(buf, n, "two numbers");
+      return;
     case SF_OPT_CHOICE: {
       /* "a|b|c" -> "a, b or c" */
       size_t o2 = 0;
@@ -60,7 +66,9 @@ static void expects_text(const sf_opt *o, char *buf, size_t n) {
       buf[o2] = 0;
       return;
     }
-    default: snprintf(buf, n, "a value"); return;
+    default:
+      snprintf(buf, n, "a value");
+      return;
   }
 }
 
@@ -108,7 +116,9 @@ static int convert(const sf_opt *o, char **val) {
   long long ll;
   double d, d2;
   switch (o->kind) {
-    case SF_OPT_STR: *(const char **)o->target = val[0]; return 1;
+    case SF_OPT_STR:
+      *(const char **)o->target = val[0];
+      return 1;
     case SF_OPT_INT:
       if (!parse_ll(val[0], (long long)o->lo, (long long)o->hi, &ll)) return 0;
       *(int *)o->target = (int)ll;
@@ -132,8 +142,10 @@ static int convert(const sf_opt *o, char **val) {
       *(int *)o->target = k;
       return 1;
     }
-    case SF_OPT_FUNC: return o->fn(val[0], o->target);
-    default: return 0;
+    case SF_OPT_FUNC:
+      return o->fn(val[0], o->target);
+    default:
+      return 0;
   }
 }
 
@@ -170,8 +182,10 @@ int sf_opt_parse(const sf_opt_cmd *c, int argc, char **argv, const char **pos, i
       if (nv == 2) return sf_app_usage_error("%s needs two values (%s)", a, o->arg ? o->arg : "A B");
       return sf_app_usage_error("%s needs a value (%s)", a, o->arg ? o->arg : "VALUE");
     }
-    if (o->kind == SF_OPT_FLAG) *(int *)o->target = 1;
-    else if (o->kind == SF_OPT_CLEAR) *(int *)o->target = 0;
+    if (o->kind == SF_OPT_FLAG)
+      *(int *)o->target = 1;
+    else if (o->kind == SF_OPT_CLEAR)
+      *(int *)o->target = 0;
     else if (!convert(o, argv + i + 1)) {
       char want[256];
       expects_text(o, want, sizeof want);
@@ -187,12 +201,17 @@ int sf_opt_parse(const sf_opt_cmd *c, int argc, char **argv, const char **pos, i
 /* One entry of the usage: the label, then the help in its column, continued lines indented. */
 static void usage_entry(const sf_opt_cmd *c, const sf_opt *o, FILE *out) {
   char label[256];
-  if (o->label) snprintf(label, sizeof label, "%s", o->label);
-  else if (o->arg) snprintf(label, sizeof label, "%s %s", o->name, o->arg);
-  else snprintf(label, sizeof label, "%s", o->name);
+  if (o->label)
+    snprintf(label, sizeof label, "%s", o->label);
+  else if (o->arg)
+    snprintf(label, sizeof label, "%s %s", o->name, o->arg);
+  else
+    snprintf(label, sizeof label, "%s", o->name);
   const int w = c->width;
-  if ((int)strlen(label) > w) fprintf(out, "  %s\n%*s", label, w + 4, "");
-  else fprintf(out, "  %-*s  ", w, label);
+  if ((int)strlen(label) > w)
+    fprintf(out, "  %s\n%*s", label, w + 4, "");
+  else
+    fprintf(out, "  %-*s  ", w, label);
   for (const char *p = o->help; *p; p++) {
     fputc(*p, out);
     if (*p == '\n' && p[1]) fprintf(out, "%*s", w + 4, "");
@@ -205,8 +224,10 @@ void sf_opt_usage(const sf_opt_cmd *c, FILE *out) {
   if (c->description) fprintf(out, "\n%s", c->description);
   fputc('\n', out);
   for (const sf_opt *o = c->opts; o->kind != SF_OPT_END; o++) {
-    if (o->kind == SF_OPT_HEADING) fprintf(out, "%s\n", o->name);
-    else if (o->help) usage_entry(c, o, out);
+    if (o->kind == SF_OPT_HEADING)
+      fprintf(out, "%s\n", o->name);
+    else if (o->help)
+      usage_entry(c, o, out);
   }
   if (c->footer) fputs(c->footer, out);
 }

@@ -27,7 +27,7 @@ enum { SF_OPT_OPEN_LO = 1, SF_OPT_OPEN_HI = 2 }; /* open ends of an SF_OPT_NUM r
 typedef int (*sf_opt_fn)(const char *arg, void *target);
 
 typedef struct sf_opt {
-  const char *name;    /* "--steps" (SF_OPT_HEADING: the heading) */
+  const char *name; /* "--steps" (SF_OPT_HEADING: the heading) */
   sf_opt_kind kind;
   void *target;
   const char *arg;     /* the argument in the usage ("N"); NULL for flags */

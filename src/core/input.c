@@ -21,10 +21,14 @@ static size_t utf8_len(const unsigned char *s) {
   const unsigned char c = s[0];
   size_t n;
   unsigned cp;
-  if (c >= 0xc2 && c <= 0xdf) n = 2, cp = c & 0x1fu;
-  else if (c >= 0xe0 && c <= 0xef) n = 3, cp = c & 0x0fu;
-  else if (c >= 0xf0 && c <= 0xf4) n = 4, cp = c & 0x07u;
-  else return 0;
+  if (c >= 0xc2 && c <= 0xdf)
+    n = 2, cp = c & 0x1fu;
+  else if (c >= 0xe0 && c <= 0xef)
+    n = 3, cp = c & 0x0fu;
+  else if (c >= 0xf0 && c <= 0xf4)
+    n = 4, cp = c & 0x07u;
+  else
+    return 0;
   for (size_t k = 1; k < n; k++) {
     if ((s[k] & 0xc0) != 0x80) return 0;
     cp = (cp << 6) | (s[k] & 0x3fu);
@@ -48,10 +52,14 @@ size_t sf_str_escape(char *dst, size_t n, const char *src) {
     } else if (*s >= 0x80 && (u = utf8_len(s)) > 0) {
       piece = (const char *)s, len = u;
     } else {
-      if (*s == '\n') snprintf(tmp, sizeof tmp, "\\n");
-      else if (*s == '\r') snprintf(tmp, sizeof tmp, "\\r");
-      else if (*s == '\t') snprintf(tmp, sizeof tmp, "\\t");
-      else snprintf(tmp, sizeof tmp, "\\x%02x", (unsigned)*s);
+      if (*s == '\n')
+        snprintf(tmp, sizeof tmp, "\\n");
+      else if (*s == '\r')
+        snprintf(tmp, sizeof tmp, "\\r");
+      else if (*s == '\t')
+        snprintf(tmp, sizeof tmp, "\\t");
+      else
+        snprintf(tmp, sizeof tmp, "\\x%02x", (unsigned)*s);
       piece = tmp, len = strlen(tmp), u = 1;
     }
     if (o + len >= n) break; /* truncated at a whole character or escape */
@@ -66,9 +74,12 @@ size_t sf_str_escape(char *dst, size_t n, const char *src) {
 int sf_str_needs_escape(const char *src) {
   for (const unsigned char *s = (const unsigned char *)src; *s;) {
     size_t u;
-    if (*s >= 0x20 && *s < 0x7f) s++;
-    else if (*s >= 0x80 && (u = utf8_len(s)) > 0) s += u;
-    else return 1;
+    if (*s >= 0x20 && *s < 0x7f)
+      s++;
+    else if (*s >= 0x80 && (u = utf8_len(s)) > 0)
+      s += u;
+    else
+      return 1;
   }
   return 0;
 }

@@ -417,7 +417,8 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   if (fx + fw > W) {
     /* without a feed_width key the width is derived from q: name q's line, not the header's */
     if (get(c, sec, "feed_width"))
-      return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw, W);
+      return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw,
+                     W);
     return cfg_err(c, sec, "q",
                    "the feed zone derived from q (feed_width = max(4 d_ref, q / (0.15 feed_velocity)) = %g m, from "
                    "feed_x = %g m) must fit in W = %g m: lower q, or give feed_width",

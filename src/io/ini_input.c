@@ -32,7 +32,8 @@ sf_status sf_ini_precheck(const char *path, int *has_bom) {
   while (st == SF_OK && (n = fread(buf, 1, sizeof buf, f)) > 0) {
     if (total == 0 && n >= 3 && !memcmp(buf, bom, 3) && has_bom) *has_bom = 1;
     for (size_t k = 0; k < n; k++) {
-      if (buf[k] == '\n') line++;
+      if (buf[k] == '\n')
+        line++;
       else if (buf[k] == 0) {
         st = SF_ERROR(SF_ECONFIG, "%s:%ld: NUL byte in the file (a binary file, or text saved as UTF-16?)", path, line);
         break;
@@ -78,7 +79,9 @@ static int ini_print_escaped(const char *fmt, ...) {
   return 0;
 }
 
-void sf_ini_install_error_printer(void) { iniparser_set_error_callback(ini_print_escaped); }
+void sf_ini_install_error_printer(void) {
+  iniparser_set_error_callback(ini_print_escaped);
+}
 
 /* A copy of path without its first three bytes (the BOM), as an unlinked temporary file. */
 static FILE *copy_without_bom(const char *path) {

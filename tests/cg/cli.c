@@ -183,7 +183,8 @@ int main(void) {
   free(out);
   st = run("heap_multi.lammpstrj --out o6 --t-min 1", &out);
   sf_test(st == 1, "--t-min on a dump without TIME: exit 1", "status %d", st);
-  sf_test_str(out, "segflux cg: error: heap_multi.lammpstrj:1: --t-min needs frame times", "... with a message naming --dt");
+  sf_test_str(out, "segflux cg: error: heap_multi.lammpstrj:1: --t-min needs frame times",
+              "... with a message naming --dt");
   free(out);
   st = run("heap_multi.lammpstrj --out o7 --t-min 1.04 --dt 2.5e-5", &out);
   sf_test(st == 0 && strstr(out, "2 frames averaged (3 read, 1 before t_min)") != NULL,
@@ -226,7 +227,8 @@ int main(void) {
   fclose(fp);
   st = run("cut.dump --out o10", &out);
   sf_test(st == 1, "truncated dump: exit 1", "status %d", st);
-  sf_test_str(out, "segflux cg: error: cut.dump:10: file ends after 1 of 3 atoms (truncated)", "truncated dump: message");
+  sf_test_str(out, "segflux cg: error: cut.dump:10: file ends after 1 of 3 atoms (truncated)",
+              "truncated dump: message");
   free(out);
   snprintf(p, sizeof p, "%s/novel.dump", dir);
   fp = fopen(p, "w");
@@ -242,7 +244,9 @@ int main(void) {
               "1 1 0.5 0.5 0.5 0 0 0 0.01\n2 2 0.1 0.5 0.5 0 0 0 0.01\n");
   fclose(fp);
   st = run("flat.dump --out o12", &out);
-  sf_test(st == 1 && strstr(out, "segflux cg: error: flat.dump:1 (frame at step 5): surface: free surface found in only 0") != NULL,
+  sf_test(st == 1 &&
+              strstr(out, "segflux cg: error: flat.dump:1 (frame at step 5): surface: free surface found in only 0") !=
+                  NULL,
           "no heap in the frame: exit 1, FILE:LINE and step", "status %d: %s", st, out);
   free(out);
   st = run("--help", &out);

@@ -69,8 +69,7 @@ done < "$corpus/MANIFEST"
 SETUP='mkdir cfgdir' expect "directory as run CONFIG" 1 "cannot read configuration 'cfgdir': is a directory" cfgdir -- run cfgdir
 SETUP='mkdir cfgdir' expect "directory as continuum CONFIG" 1 "cannot read configuration 'cfgdir': is a directory" cfgdir -- continuum cfgdir --out o
 SETUP='mkdir cfgdir' expect "directory as SWEEP file" 1 "cannot read configuration 'cfgdir': is a directory" cfgdir -- sweep cfgdir --dry-run
-SETUP="mkdir pdir.csv; sed -e 's/^create = lattice\$/file = pdir.csv/' -e '/^lo = 0 0 0.001/d' -e '/^hi = 0.012 0.012 0.008/d' -e '/^spacing/d' -e '/^velocity/d' good.ini > pdir.ini" \
-  expect "directory as the particle file" 1 "cannot read particle file 'pdir.csv': is a directory" pdir.csv -- run pdir.ini --quiet
+SETUP='mkdir pdir.csv' expect "directory as the particle file" 1 "cannot read particle file 'pdir.csv': is a directory" pdir.csv -- run particle_dir.ini --quiet
 SETUP='mkdir -p out/checkpoint.sfck' expect "directory as the checkpoint" 1 "cannot read checkpoint 'out/checkpoint.sfck': is a directory" checkpoint.sfck -- run good.ini --resume --quiet
 
 echo "$npass passed, $nfail failed"

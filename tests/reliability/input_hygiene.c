@@ -28,12 +28,17 @@ static void escapes(void) {
   sf_test(!strcmp(out, "tab\\tnl\\ncr\\r del\\x7f"), "tab, newline, CR, DEL escaped", "got '%s'", out);
   sf_str_escape(out, sizeof out, "d = 2 \xc2\xb5m, 20\xc2\xb0, \xe2\x89\xa4");
   sf_test(!strcmp(out, "d = 2 \xc2\xb5m, 20\xc2\xb0, \xe2\x89\xa4"), "valid UTF-8 kept", "got '%s'", out);
-  sf_str_escape(out, sizeof out, "csi\xc2\x9b" "31m raw\x9b lone\xff overlong\xc0\xaf");
+  sf_str_escape(out, sizeof out,
+                "csi\xc2\x9b"
+                "31m raw\x9b lone\xff overlong\xc0\xaf");
   sf_test(!strcmp(out, "csi\\xc2\\x9b31m raw\\x9b lone\\xff overlong\\xc0\\xaf"), "C1 control, invalid UTF-8 escaped",
           "got '%s'", out);
-  sf_test(!sf_str_needs_escape("plain text \xc2\xb5m") && sf_str_needs_escape("a\x1b"), "sf_str_needs_escape", "%s", "");
+  sf_test(!sf_str_needs_escape("plain text \xc2\xb5m") && sf_str_needs_escape("a\x1b"), "sf_str_needs_escape", "%s",
+          "");
   char small[5];
-  const size_t n = sf_str_escape(small, sizeof small, "ab\x1b" "cdef");
+  const size_t n = sf_str_escape(small, sizeof small,
+                                 "ab\x1b"
+                                 "cdef");
   sf_test(n == 2 && !strcmp(small, "ab"), "truncation at a whole escape", "got '%s' (%zu)", small, n);
   sf_error_clear();
   SF_ERROR(SF_ECONFIG, "bad value '%s'", "\x1b]0;title\x07");
