@@ -84,7 +84,8 @@ static int add_paths(const char *arg, char ***paths, size_t *n, size_t *cap) {
 }
 
 /* The options of `segflux cg`, their usage and the checks between them; SF_OPT_CONTINUE, or
- * the exit status. */
+ * the exit status. Longer than the house limit only through its option table (one entry per
+ * option, 34 of them: data, not logic). */
 typedef struct cg_args {
   const char *out;
   cg_types small, large;
