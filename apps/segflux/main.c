@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "segflux/core.h"
+#include "segflux/ini.h"
 #include "segflux/version.h"
 
 static const sf_command commands[] = {
@@ -19,12 +20,6 @@ static const sf_command commands[] = {
     {"sl", "Savage-Lun kinetic-sieving model: evaluate on a (c_s, R) grid, or --fit to CG tables", sf_cmd_sl},
 };
 static const int ncommands = (int)(sizeof commands / sizeof commands[0]);
-
-int sf_app_fail(void) {
-  fprintf(stderr, "segflux: error: %s\n", sf_error_message());
-  if (getenv("SEGFLUX_DEBUG")) fprintf(stderr, "segflux: (recorded at %s)\n", sf_error_where());
-  return 1;
-}
 
 static void usage(FILE *out) {
   fprintf(out,
@@ -42,6 +37,7 @@ int main(int argc, char **argv) {
    * would otherwise move them to the heap after the first free and fragment it, inflating the
    * peak memory by tens of bytes per particle. */
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  sf_ini_install_error_printer(); /* iniparser's messages quote input lines: escaped */
   if (argc < 2) {
     usage(stderr);
     return 2;
@@ -58,14 +54,12 @@ int main(int argc, char **argv) {
           char *hargv[] = {argv[2], "--help", NULL};
           return commands[i].run(2, hargv);
         }
-      fprintf(stderr, "segflux: error: unknown command '%s'\n", argv[2]);
-      return 2;
+      return sf_app_error(2, "unknown command '%s'", argv[2]);
     }
     usage(stdout);
     return 0;
   }
   for (int i = 0; i < ncommands; i++)
     if (!strcmp(cmd, commands[i].name)) return commands[i].run(argc - 1, argv + 1);
-  fprintf(stderr, "segflux: error: unknown command '%s' (try 'segflux help')\n", cmd);
-  return 2;
+  return sf_app_error(2, "unknown command '%s' (try 'segflux help')", cmd);
 }
