@@ -1,7 +1,7 @@
-/* `segflux run CONFIG [--resume]`: load the configuration, set up the DEM (or the bounded
- * heap), run it with thermo output, dumps, surface tracking and steady-state detection,
- * periodic health checks, checkpoints and a progress line, and print a summary with the
- * particle-timesteps per second (PTPS).
+/* `segflux run CONFIG [--resume]`: load the configuration, set up the DEM (or a scenario: the
+ * bounded heap of src/heap, whose run logic samples the surface, detects the steady state and
+ * ends the run), run it with thermo output, dumps, periodic health checks, checkpoints and a
+ * progress line, and print a summary with the particle-timesteps per second (PTPS).
  *
  * Events are scheduled by step number (thermo, dumps, health, surface samples) or by wall
  * clock (checkpoints, progress). None of them changes the dynamics, so a run that is stopped
@@ -46,11 +46,33 @@ static void run_usage(FILE *out) {
           "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n");
 }
 
-/* Loop state stored in checkpoints. */
+/* Loop state stored in checkpoints (section "run"). */
 typedef struct run_state {
   int64_t start_step;
   double wall_used; /* wall seconds of earlier sessions */
 } run_state;
+
+static sf_status run_state_write(sf_ckw *w, const void *ctx) {
+  const run_state *rs = ctx;
+  sf_ckw_i64(w, rs->start_step);
+  sf_ckw_f64(w, rs->wall_used);
+  return SF_OK;
+}
+
+static sf_status run_state_read(sf_ckr *r, void *ctx) {
+  run_state *rs = ctx;
+  rs->start_step = sf_ckr_i64(r);
+  rs->wall_used = sf_ckr_f64(r);
+  return SF_OK;
+}
+
+/* The checkpoint's sections after the DEM state: the scenario's, then the loop's. */
+static int ck_sections(sf_ck_section sec[2], sf_heap *heap, run_state *rs) {
+  int n = 0;
+  if (heap) sec[n++] = (sf_ck_section){"heap", sf_heap_checkpoint_write, sf_heap_checkpoint_read, heap};
+  sec[n++] = (sf_ck_section){"run", run_state_write, run_state_read, rs};
+  return n;
+}
 
 static sf_status write_dump(const sf_sim *sim, const sf_run_config *rc) {
   char name[SF_PATH_LEN], path[2 * SF_PATH_LEN];
@@ -129,7 +151,7 @@ static sf_status cg_write(const sf_cg *cg, const sf_run_config *rc) {
 
 /* OUTDIR/run.json: what the run did, for scripts, `segflux demo` and `segflux sweep` (a run
  * that reached its end has "completed": true; one stopped by a signal false). */
-static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const sf_run_config *rc, const char *config,
+static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf_run_config *rc, const char *config,
                                 int completed, double wall, double ptps, double particle_steps, long long cg_frames) {
   char path[2 * SF_PATH_LEN];
   snprintf(path, sizeof path, "%s/run.json", rc->outdir);
@@ -146,28 +168,10 @@ static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const
   fprintf(f, "  \"wall_s\": %.6g,\n  \"ptps\": %.6g,\n  \"particle_steps\": %.6g,\n  \"threads\": %d,\n  \"lost\": %lld,\n",
           wall, ptps, particle_steps, sf_threads_get(), (long long)sim->nlost);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
-  if (sim->feed) {
-    const sf_feed *fd = sim->feed;
-    fprintf(f, ",\n  \"feed\": {\"q\": %.10g, \"c_inlet\": %.10g, \"fed_volume\": %.10g, \"requested_volume\": %.10g, "
-               "\"c_inlet_fed\": %.10g, \"n_fed\": %lld}",
-            fd->q, fd->c_inlet, fd->vol_fed, sf_feed_target(fd, sim->time), fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0,
-            (long long)fd->n_fed);
-  }
-  if (rc->is_heap)
-    fprintf(f, ",\n  \"heap\": {\"W\": %.10g, \"T\": %.10g, \"slope_deg\": %.10g, \"d_ref\": %.10g}", rc->heap_W, rc->heap_T,
-            rc->heap_slope * 180.0 / M_PI, rc->heap_dref);
-  if (surf) {
-    fprintf(f, ",\n  \"surface\": {\"steady\": %s, \"t_steady\": ", surf->steady ? "true" : "false");
-    if (surf->steady) fprintf(f, "%.10g", surf->t_steady);
-    else fputs("null", f);
-    fprintf(f, ", \"v_r\": %.10g, \"v_r_cv\": %.10g, \"alpha_deg\": %.10g}", isfinite(surf->vr_mean) ? surf->vr_mean : 0.0,
-            isfinite(surf->vr_cv) ? surf->vr_cv : 0.0, isfinite(surf->alpha) ? surf->alpha * 180.0 / M_PI : 0.0);
-  }
+  if (heap) sf_heap_write_json(heap, sim, f);
   fputs("\n}\n", f);
   return sf_afile_commit(&af);
 }
-
-static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
 
 int sf_cmd_run(int argc, char **argv) {
   const char *config = NULL;
@@ -201,7 +205,9 @@ int sf_cmd_run(int argc, char **argv) {
     return 2;
   }
   sf_sim *sim = NULL;
-  sf_surface *surf = NULL;
+  sf_heap *heap = NULL;
+  sf_ck_section cks[2];
+  int ncks = 0;
   sf_pvd *pvd = NULL;
   sf_cg *cg = NULL;
   int64_t cg_frames = 0;
@@ -219,15 +225,8 @@ int sf_cmd_run(int argc, char **argv) {
   snprintf(ckpath, sizeof ckpath, "%s/%s", rc.outdir, rc.checkpoint_name);
   snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
   snprintf(cgstate, sizeof cgstate, "%s/%s.cg", rc.outdir, rc.checkpoint_name);
-  if (rc.is_heap) {
-    if (sf_surface_create(&surf, 0.0, rc.heap_W, rc.surface_bin, 0.5 * rc.heap_dref, 0.0, rc.heap_T) != SF_OK) goto fail;
-    /* v_r statistics between the feed zone and the end wall */
-    surf->kmin = (int)ceil(sim->feed->x1 / rc.surface_bin) + 1;
-    surf->kmax = surf->nbins - 2;
-    surf->tol_x = rc.steady_tol_x;
-    surf->tol_t = rc.steady_tol_t;
-    surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
-  }
+  heap = rc.heap;
+  ncks = ck_sections(cks, heap, &rs);
   if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
   if (rc.cg_every > 0) {
     sf_cg_params par;
@@ -236,9 +235,9 @@ int sf_cmd_run(int argc, char **argv) {
     par.d2 = sim->nspecies > 1 ? sim->species[1].diameter : sim->species[0].diameter;
     par.rho1 = sim->species[0].density;
     par.rho2 = sim->nspecies > 1 ? sim->species[1].density : sim->species[0].density;
-    if (sim->feed) {
-      par.q = sim->feed->q;
-      par.c_inlet = sim->feed->c_inlet;
+    if (heap) {
+      par.q = heap->cfg.q;
+      par.c_inlet = heap->cfg.c_inlet;
     }
     if (sf_cg_create(&cg, &par) != SF_OK) goto fail;
   }
@@ -250,7 +249,7 @@ int sf_cmd_run(int argc, char **argv) {
   }
   if (resume) {
     if (sf_sim_setup_params(sim) != SF_OK) goto fail;
-    if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    if (sf_checkpoint_read(ckpath, sim, cks, ncks) != SF_OK) goto fail;
     if (cg) {
       if (access(cgstate, F_OK) == 0 && sf_cg_state_read(cg, cgstate, sim->step) == SF_OK) {
         sf_cg_info ci;
@@ -274,6 +273,7 @@ int sf_cmd_run(int argc, char **argv) {
     if (sf_sim_setup(sim) != SF_OK) goto fail;
     rs.start_step = sim->step;
   }
+  if (heap && sf_heap_setup(heap, sim) != SF_OK) goto fail;
   if (sf_afile_open(&thf, thpath, "w+") != SF_OK) goto fail;
   th = thf.fp;
   if (resume) {
@@ -295,7 +295,7 @@ int sf_cmd_run(int argc, char **argv) {
   /* the end: steps, or for the heap a time and/or steady state plus an averaging time */
   int64_t end = rc.steps >= 0 ? rs.start_step + rc.steps : INT64_MAX;
   if (resume && rc.steps >= 0) end = rs.start_step + rc.steps;
-  if (rc.is_heap && rc.steps < 0 && rc.t_end > 0) end = (int64_t)llround(rc.t_end / sim->dt);
+  if (heap) end = sf_heap_end_step(heap, sim, rc.steps, end);
   if (!quiet) {
     printf("segflux run: %s%zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s)",
            resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin, sf_threads_get());
@@ -308,7 +308,7 @@ int sf_cmd_run(int argc, char **argv) {
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
-  const int64_t surf_every = rc.is_heap ? (int64_t)fmax(1.0, llround(rc.surface_interval / sim->dt)) : 0;
+  const int64_t surf_every = heap ? heap->surf_every : 0;
   if (!resume && rc.dump_every > 0 && !rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
   if (!resume && pvd) {
     char wpath[2 * SF_PATH_LEN];
@@ -342,33 +342,13 @@ int sf_cmd_run(int argc, char **argv) {
       sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
       goto fail;
     }
-    if (surf && sim->step % surf_every == 0) {
-      const int was_steady = surf->steady;
-      if (sf_surface_sample(surf, sim) != SF_OK) goto fail;
-      /* the surface under the feed zone, bin by bin (the base where no heap is yet) */
-      {
-        sf_feed *f = sim->feed;
-        const int last = (surf->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW;
-        const int k0 = (int)floor(f->x0 / surf->dx), k1 = (int)ceil(f->x1 / surf->dx);
-        f->zs_n = 0;
-        f->zs_x0 = k0 * surf->dx;
-        f->zs_dx = surf->dx;
-        for (int k = k0; k < k1 && k < surf->nbins && f->zs_n < SF_FEED_MAXBINS; k++) {
-          const double xc = (k + 0.5) * surf->dx;
-          const double h = surf->h[last][k];
-          f->zs[f->zs_n++] = isfinite(h) ? fmax(h, base_height(&rc, xc)) : base_height(&rc, xc);
-        }
-        f->z_surface = base_height(&rc, f->x1);
-      }
-      if (surf->steady && !was_steady) {
+    if (heap) {
+      int became_steady = 0;
+      if (sf_heap_sample(heap, sim, &end, &became_steady) != SF_OK) goto fail;
+      if (became_steady) {
         if (!quiet) {
           if (tty) printf("\n");
-          printf("segflux run: steady state at t = %.3f s: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg\n",
-                 sim->time, surf->vr_mean, surf->vr_cv, surf->alpha * 180.0 / M_PI);
-        }
-        if (rc.t_after_steady >= 0) {
-          int64_t e2 = sim->step + (int64_t)llround(rc.t_after_steady / sim->dt);
-          if (e2 < end) end = e2;
+          sf_heap_print_steady(heap, sim, stdout);
         }
         if (rc.dump_every > 0 && rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
       }
@@ -378,9 +358,8 @@ int sf_cmd_run(int argc, char **argv) {
       double ket, ker;
       sf_sim_energy(sim, &ket, &ker);
       const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
-      const double fed = sim->feed ? sim->feed->vol_fed : 0.0;
-      const double req = sim->feed ? sf_feed_target(sim->feed, sim->time) : 0.0;
-      const double fed0 = sim->feed ? sim->feed->vol_sp[0] : 0.0;
+      double fed = 0.0, req = 0.0, fed0 = 0.0;
+      if (heap) sf_heap_volumes(heap, sim->time, &fed, &fed0, &req);
       fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
               sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
               (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
@@ -397,15 +376,15 @@ int sf_cmd_run(int argc, char **argv) {
       t_last = now;
       s_last = sim->step;
     }
-    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
-        write_dump(sim, &rc) != SF_OK)
+    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 &&
+        (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) && write_dump(sim, &rc) != SF_OK)
       goto fail;
     /* in-situ coarse-graining: heaps from steady state on (the paper's averaging), else always */
-    if (cg && sim->step % rc.cg_every == 0 && (!surf || surf->steady)) {
+    if (cg && sim->step % rc.cg_every == 0 && (!heap || sf_heap_is_steady(heap))) {
       if (cg_add(cg, sim) != SF_OK) goto fail;
       cg_frames++;
     }
-    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
+    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) &&
         write_vtk(sim, &rc, pvd) != SF_OK)
       goto fail;
     if (!quiet && tty && now - t_prog > 0.5) {
@@ -415,9 +394,7 @@ int sf_cmd_run(int argc, char **argv) {
       const double frac = end != INT64_MAX ? (double)sim->step / (double)end : NAN;
       const double eta = (end != INT64_MAX && rate > 0) ? (double)(end - sim->step) / rate : NAN;
       char extra[160] = "";
-      if (surf && sim->feed)
-        snprintf(extra, sizeof extra, " fed %.3g/%.3g m^3%s", sim->feed->vol_fed, sf_feed_target(sim->feed, sim->time),
-                 surf->steady ? " steady" : "");
+      if (heap) sf_heap_progress(heap, sim, extra, sizeof extra);
       printf("\r t = %.4f s  %5.1f%%  ETA %6.0f s  N = %zu  %.3g PTPS%s   ", sim->time, 100.0 * frac, eta, sim->p.n,
              el > 0 ? (double)sim->p.n * rate : 0.0, extra);
       fflush(stdout);
@@ -425,7 +402,7 @@ int sf_cmd_run(int argc, char **argv) {
     }
     if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
       rs.wall_used += now - t_ck;
-      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
       if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
       if (publish_file(th, thpath) != SF_OK) goto fail;
       if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
@@ -437,7 +414,7 @@ int sf_cmd_run(int argc, char **argv) {
     const double wall = sf_time_now() - t_start;
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
-      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
       if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
     }
     if (cg && cg_frames > 0) {
@@ -456,18 +433,7 @@ int sf_cmd_run(int argc, char **argv) {
              sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
-      if (sim->feed) {
-        const sf_feed *f = sim->feed;
-        const double req = sf_feed_target(f, sim->time);
-        printf("segflux run: fed %lld particles, %.6g m^3 of %.6g m^3 requested (%+.3g largest-particle volumes), "
-               "c_inlet fed %.4f (requested %.4f), %lld placements retried\n",
-               (long long)f->n_fed, f->vol_fed, req,
-               (f->vol_fed - req) / (M_PI / 6 * pow(fmax(sim->species[0].diameter, sim->species[1].diameter), 3)),
-               f->vol_fed > 0 ? f->vol_sp[0] / f->vol_fed : 0.0, f->c_inlet, (long long)f->blocked);
-      }
-      if (surf)
-        printf("segflux run: surface: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg, %s\n", surf->vr_mean, surf->vr_cv,
-               surf->alpha * 180.0 / M_PI, surf->steady ? "steady" : "not steady");
+      if (heap) sf_heap_print_summary(heap, sim, stdout);
       printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc.outdir);
     }
   }
@@ -475,14 +441,13 @@ int sf_cmd_run(int argc, char **argv) {
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
   {
     const double wall = sf_time_now() - t_start;
-    if (write_run_json(sim, surf, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
+    if (write_run_json(sim, heap, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
                        particle_steps, (long long)cg_frames) != SF_OK)
       goto fail;
   }
   rcode = stop_requested ? 130 : 0;
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
-  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;
 fail:
@@ -493,7 +458,6 @@ fail:
   }
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
-  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
   return rcode;
 }

@@ -371,19 +371,20 @@ static sf_status sw_prepare(const sw_study *s, sw_case *c) {
   sf_run_config rc;
   SF_CHECK(sf_sim_create(&sim));
   st = sf_config_load(c->ini, sim, &rc);
-  if (st == SF_OK && !(rc.is_heap && sim->feed)) st = SF_ERROR(SF_ECONFIG, "%s: not a heap configuration", c->ini);
+  if (st == SF_OK && !rc.heap) st = SF_ERROR(SF_ECONFIG, "%s: not a heap configuration", c->ini);
   if (st == SF_OK) {
-    const double q = sim->feed->q, W = rc.heap_W, T = rc.heap_T;
+    const sf_heap_config *hc = &rc.heap->cfg;
+    const double q = hc->q, W = hc->W, T = hc->T;
     const double ts =
-        (0.5 * W * W * fmax(tan(27.0 * 3.14159265358979323846 / 180.0) - tan(rc.heap_slope), 0.0) + 10.0 * rc.heap_dref * W) /
+        (0.5 * W * W * fmax(tan(27.0 * 3.14159265358979323846 / 180.0) - tan(hc->slope), 0.0) + 10.0 * hc->d_ref * W) /
             q +
         0.5;
     const double d0 = sim->species[0].diameter, d1 = sim->species[1].diameter;
     const double v0 = 3.14159265358979323846 / 6 * d0 * d0 * d0, v1 = 3.14159265358979323846 / 6 * d1 * d1 * d1;
     const double nv = c->c_inlet / v0 + (1 - c->c_inlet) / v1;
     const double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
-    const double ta = rc.t_after_steady > 0 ? rc.t_after_steady : 0.0;
-    const double tend = rc.t_end > 0 ? fmin(rc.t_end, ts + ta) : ts + ta;
+    const double ta = hc->t_after_steady > 0 ? hc->t_after_steady : 0.0;
+    const double tend = hc->t_end > 0 ? fmin(hc->t_end, ts + ta) : ts + ta;
     const double Ns = q * fmin(ts, tend) * T * nv;
     c->est_psteps = Ns * (fmin(ts, tend) / 2 + fmax(tend - ts, 0.0)) / dt;
   }

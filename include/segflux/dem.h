@@ -88,13 +88,24 @@ typedef struct sf_wall {
 } sf_wall;
 
 typedef struct sf_nbr sf_nbr;
+typedef struct sf_sim sf_sim;
+
+/* Pre-step hook: called by sf_sim_run before each step's kick with the time at the end of the
+ * step, e.g. an inserter that adds particles with sf_sim_insert_particle (a scenario's inflow).
+ * The simulation owns ctx: free_ctx(ctx) runs in sf_sim_destroy. */
+typedef sf_status (*sf_sim_prestep_fn)(sf_sim *sim, void *ctx, double t_next);
+typedef struct sf_sim_hook {
+  sf_sim_prestep_fn fn;
+  void *ctx;
+  void (*free_ctx)(void *ctx);
+} sf_sim_hook;
 
 /* Per-phase timers (seconds, cumulative). */
 typedef struct sf_timers {
   double force, integrate, rebuild, other;
 } sf_timers;
 
-typedef struct sf_sim {
+struct sf_sim {
   sf_particles p;
   int nspecies;
   sf_species species[SF_MAX_SPECIES];
@@ -123,13 +134,15 @@ typedef struct sf_sim {
   int half_pending;    /* velocities lag by half a kick (fused kick-drift in progress) */
   int need_rebuild;
   sf_nbr *nbr;
-  struct sf_feed *feed; /* optional (bounded heap); owned, destroyed with the simulation */
+  sf_sim_hook prestep; /* optional (sf_sim_set_prestep) */
   sf_timers timers;
-} sf_sim;
+};
 
 sf_status sf_sim_create(sf_sim **out);
 void sf_sim_destroy(sf_sim **sim);
 
+/* Install the pre-step hook (replacing and freeing any earlier one). */
+void sf_sim_set_prestep(sf_sim *sim, sf_sim_prestep_fn fn, void *ctx, void (*free_ctx)(void *ctx));
 /* Add a species; returns its index in *idx. */
 sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx);
 /* Override the contact law for one species pair (symmetric). */
@@ -161,7 +174,7 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap);
 void sf_sim_energy(const sf_sim *sim, double *ke_trans, double *ke_rot);
 double sf_sim_potential_gravity(const sf_sim *sim);  /* sum m (-g.x), J */
 double sf_sim_elastic_energy(const sf_sim *sim);     /* sum 1/2 k_n delta^2 over contacts, J */
-size_t sf_sim_bytes(const sf_sim *sim);              /* heap bytes held by particles and lists */
+size_t sf_sim_bytes(const sf_sim *sim);              /* bytes allocated for particles and lists */
 /* Find a particle index by id (linear search), -1 if absent. */
 long sf_sim_find(const sf_sim *sim, int64_t id);
 /* Resolve (tc, e, mu, ...) into kernel parameters. */

@@ -1,12 +1,17 @@
-/* segflux bounded heap (the paper's Fig. 1): geometry, feed at a 2D flow rate q with inlet
- * concentration c_inlet by volume, and free-surface tracking with steady-state detection.
- * Units SI; see docs/heap.md. */
+/* segflux bounded heap (the paper's Fig. 1), src/heap: geometry, feed at a 2D flow rate q with
+ * inlet concentration c_inlet by volume, free-surface tracking with steady-state detection,
+ * its [heap] configuration section, its run logic (sampling, steady state, end of the run)
+ * and its checkpoint section. The DEM core knows nothing of it: the feed runs as the
+ * simulation's pre-step hook (sf_sim_set_prestep). Units SI; see docs/heap.md. */
 #ifndef SEGFLUX_HEAP_H
 #define SEGFLUX_HEAP_H
 
 #include <stdint.h>
+#include <stdio.h>
 
+#include "segflux/checkpoint.h"
 #include "segflux/dem.h"
+#include "segflux/ini.h"
 
 #include <gsl/gsl_rng.h>
 
@@ -41,7 +46,7 @@ typedef struct sf_feed {
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed);
 void sf_feed_destroy(sf_feed **f);
-/* Insert every particle due by time t_next (called by sf_sim_run before each step). */
+/* Insert every particle due by time t_next (the heap's pre-step hook runs it before each step). */
 sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next);
 /* Requested fed volume at time t. */
 double sf_feed_target(const sf_feed *f, double t);
@@ -80,5 +85,66 @@ void sf_surface_destroy(sf_surface **s);
 sf_status sf_surface_sample(sf_surface *s, const sf_sim *sim);
 /* Latest height in the bin containing x (NAN when none). */
 double sf_surface_height(const sf_surface *s, double x);
+
+/* The [heap] section (docs/heap.md): every default, with its unit and reason, is in the one
+ * table of src/heap/heap_config.c. Lengths in m, angles in rad, rates in m^2/s. */
+typedef struct sf_heap_config {
+  int density_mode;       /* 0: size bidisperse (small, large), 1: density (heavy, light) */
+  double d_s, d_l, rho;   /* size mode: diameters, m; density, kg/m^3 */
+  double d, rho_l, rho_h; /* density mode: diameter, m; densities, kg/m^3 */
+  double spread;          /* relative half-width of the diameter distribution */
+  double d_ref;           /* d_l (size) or d (density): the unit `dl` */
+  double W, T, H;         /* box length, gap, height, m */
+  double slope;           /* base slope, rad */
+  double q, c_inlet;      /* 2D volume flow rate, m^2/s; inlet volume concentration of species 1 */
+  double feed_x, feed_width, drop, band, feed_velocity; /* feed zone, m; inlet speed, m/s */
+  double t_end;                                         /* s, < 0: none */
+  double t_after_steady;                                /* s after steady state, < 0: none */
+  double surface_interval;                              /* s */
+  double surface_bin;                                   /* m */
+  double steady_tol_x, steady_tol_t;
+  uint64_t seed;        /* feed random seed */
+  double skin;          /* default neighbour skin for a heap, m ([run] skin overrides) */
+  double dump_interval; /* default dump interval, s ([output] dump_every/dump_interval override) */
+} sf_heap_config;
+
+/* Read [heap] from an open configuration into hc (defaults for what is absent). */
+sf_status sf_heap_config_read(const sf_ini *ini, sf_heap_config *hc);
+
+/* A heap attached to a simulation: its configuration, feed and surface tracker, and the run
+ * logic's state. */
+typedef struct sf_heap {
+  sf_heap_config cfg;
+  sf_feed *feed;
+  sf_surface *surf;
+  int64_t surf_every; /* steps between surface samples (set by sf_heap_setup) */
+} sf_heap;
+
+/* Build the heap into a created simulation: its two species, box, five walls and feed. The
+ * simulation owns the heap (its pre-step hook; destroyed with it); *out borrows it. */
+sf_status sf_heap_create(sf_heap **out, const sf_heap_config *hc, sf_sim *sim);
+/* After the simulation's set-up (dt known): the surface sampling interval. */
+sf_status sf_heap_setup(sf_heap *h, const sf_sim *sim);
+void sf_heap_destroy(sf_heap **h);
+/* The run's last step: the t_end step when no step count is given (steps < 0), else end. */
+int64_t sf_heap_end_step(const sf_heap *h, const sf_sim *sim, int64_t steps, int64_t end);
+/* At a multiple of surf_every: sample the surface, hand its height under the feed zone to the
+ * feed, and on the transition to steady state set *became_steady and lower *end to
+ * t_after_steady later. */
+sf_status sf_heap_sample(sf_heap *h, const sf_sim *sim, int64_t *end, int *became_steady);
+int sf_heap_is_steady(const sf_heap *h);
+/* Fed and requested volumes (m^3) for the thermo log. */
+void sf_heap_volumes(const sf_heap *h, double t, double *fed, double *fed0, double *requested);
+/* run.json members ("feed", "heap", "surface"), each preceded by ",\n". */
+void sf_heap_write_json(const sf_heap *h, const sf_sim *sim, FILE *f);
+/* The summary lines of `segflux run` and the progress line's suffix. */
+void sf_heap_print_summary(const sf_heap *h, const sf_sim *sim, FILE *f);
+void sf_heap_progress(const sf_heap *h, const sf_sim *sim, char *buf, size_t n);
+void sf_heap_print_steady(const sf_heap *h, const sf_sim *sim, FILE *f);
+
+/* Checkpoint section (feed bookkeeping and random state, surface history), written field by
+ * field with its own version. */
+sf_status sf_heap_checkpoint_write(sf_ckw *w, const void *heap);
+sf_status sf_heap_checkpoint_read(sf_ckr *r, void *heap);
 
 #endif

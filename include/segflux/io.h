@@ -30,14 +30,8 @@ typedef struct sf_run_config {
   int dump_start_steady;        /* dumps (and VTK frames) begin once the heap is steady */
   int64_t cg_every;             /* steps between in-situ coarse-graining frames (cg/cg.csv), 0 = none */
   int64_t vtk_every;            /* steps between ParaView frames (vtk/particles_STEP.vtu), 0 = none */
-  /* bounded heap ([heap]) */
-  int is_heap;
-  double heap_W, heap_T, heap_slope, heap_dref;
-  double t_end;                 /* s, < 0: none */
-  double t_after_steady;        /* s after steady state, < 0: none */
-  double surface_interval;      /* s */
-  double surface_bin;           /* m */
-  double steady_tol_x, steady_tol_t;
+  /* a scenario section ([heap]): owned by the simulation (its pre-step hook), NULL if none */
+  struct sf_heap *heap;
 } sf_run_config;
 
 /* Load CONFIG into a created (not yet set up) simulation. Errors name the file, the line

@@ -14,7 +14,6 @@
 
 #include "contact_kernel.h"
 #include "dem_internal.h"
-#include "segflux/heap.h"
 
 sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out) {
   if (!(c->tc > 0.0) || !isfinite(c->tc))
@@ -61,9 +60,16 @@ void sf_sim_destroy(sf_sim **psim) {
   sf_sim *sim = *psim;
   sf_particles_free(&sim->p);
   sf_nbr_destroy(&sim->nbr);
-  sf_feed_destroy(&sim->feed);
+  if (sim->prestep.free_ctx) sim->prestep.free_ctx(sim->prestep.ctx);
   free(sim);
   *psim = NULL;
+}
+
+void sf_sim_set_prestep(sf_sim *sim, sf_sim_prestep_fn fn, void *ctx, void (*free_ctx)(void *ctx)) {
+  if (sim->prestep.free_ctx && sim->prestep.ctx != ctx) sim->prestep.free_ctx(sim->prestep.ctx);
+  sim->prestep.fn = fn;
+  sim->prestep.ctx = ctx;
+  sim->prestep.free_ctx = free_ctx;
 }
 
 sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx) {
@@ -131,8 +137,8 @@ long sf_sim_find(const sf_sim *sim, int64_t id) {
 static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
   const sf_particles *p = &sim->p;
   const sf_nbr *nb = sim->nbr;
-  /* the list covers the particles present at the last build; particles inserted since (the
-   * feed places them where nothing is near) have no entries until the next one */
+  /* the list covers the particles present at the last build; particles inserted since (an
+   * inserter places them where nothing is near) have no entries until the next one */
   const size_t nl = nb->nbuilt < p->n ? nb->nbuilt : p->n;
   for (size_t i = 0; i < nl; i++) {
     for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
@@ -236,7 +242,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
       sf_integrate_kick(sim);
       sim->half_pending = 0;
     }
-    if (sim->feed) SF_CHECK(sf_feed_step(sim, sim->feed, sim->time + sim->dt));
+    if (sim->prestep.fn) SF_CHECK(sim->prestep.fn(sim, sim->prestep.ctx, sim->time + sim->dt));
     sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;

@@ -4,8 +4,9 @@
  * bitwise identically to an uninterrupted one: time and counters, the particle arrays in their
  * current (sorted) order including forces and predictor increments, the neighbour and wall
  * lists with their tangential springs and contact flags, the slabs and cell grids of the last
- * build, the feed bookkeeping with the random generator's state, and the surface tracker's
- * history. Parameters (species, contact laws, walls, box) come from the configuration, which
+ * build, then the sections of the scenario and the run loop (the heap's feed and surface
+ * tracker, src/heap/heap_checkpoint.c), each tagged and written field by field by its owner
+ * with the sf_ckw_* primitives below. Parameters (species, contact laws, walls, box) come from the configuration, which
  * the resumed run reads again; the checkpoint records the time step and skin and refuses a
  * configuration that changed them.
  *
@@ -21,13 +22,12 @@
 #include <string.h>
 #include <zlib.h>
 
-#include "segflux/heap.h"
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 3u
+#define CK_VERSION 4u
 
-typedef struct ckw {
+typedef struct sf_ckw {
   FILE *fp;
   uLong crc;
   int bad;
@@ -44,7 +44,7 @@ static void wr_blk(ckw *w, const void *p, size_t n) {
   wr(w, p, n);
 }
 
-typedef struct ckr {
+typedef struct sf_ckr {
   const unsigned char *buf;
   size_t n, pos;
   int bad;
@@ -91,6 +91,68 @@ static void *rd_alloc(ckr *r, size_t *len, size_t elem, size_t min_elems) {
   return p;
 }
 
+void sf_ckw_bytes(sf_ckw *w, const void *p, size_t n) {
+  wr(w, p, n);
+}
+void sf_ckw_u64(sf_ckw *w, uint64_t v) {
+  wr_u64(w, v);
+}
+void sf_ckw_i64(sf_ckw *w, int64_t v) {
+  wr(w, &v, sizeof v);
+}
+void sf_ckw_f64(sf_ckw *w, double v) {
+  wr(w, &v, sizeof v);
+}
+void sf_ckw_blk(sf_ckw *w, const void *p, size_t n) {
+  wr_blk(w, p, n);
+}
+uint64_t sf_ckr_u64(sf_ckr *r) {
+  return rd_u64(r);
+}
+int64_t sf_ckr_i64(sf_ckr *r) {
+  int64_t v = 0;
+  rd(r, &v, sizeof v);
+  return v;
+}
+double sf_ckr_f64(sf_ckr *r) {
+  double v = 0.0;
+  rd(r, &v, sizeof v);
+  return v;
+}
+void sf_ckr_blk(sf_ckr *r, void *p, size_t n) {
+  rd_blk(r, p, n);
+}
+void sf_ckr_fail(sf_ckr *r) {
+  r->bad = 1;
+}
+int sf_ckr_bad(const sf_ckr *r) {
+  return r->bad;
+}
+
+/* Sections: the tag as a block, then the owner's fields. */
+static sf_status write_sections(ckw *w, const sf_ck_section *sec, int nsec) {
+  for (int k = 0; k < nsec; k++) {
+    wr_blk(w, sec[k].tag, strlen(sec[k].tag));
+    SF_CHECK(sec[k].write(w, sec[k].ctx));
+  }
+  return SF_OK;
+}
+
+static sf_status read_sections(ckr *r, const sf_ck_section *sec, int nsec) {
+  for (int k = 0; k < nsec && !r->bad; k++) {
+    char tag[64];
+    const size_t n = strlen(sec[k].tag);
+    if (n >= sizeof tag) return SF_ERROR(SF_EINVAL, "checkpoint section tag too long");
+    rd_blk(r, tag, n);
+    if (r->bad || memcmp(tag, sec[k].tag, n) != 0) {
+      r->bad = 1;
+      break;
+    }
+    SF_CHECK(sec[k].read(r, sec[k].ctx));
+  }
+  return SF_OK;
+}
+
 static void particle_arrays(sf_particles *p, void **ptr[28], size_t esz[28], int *na) {
   void **a[] = {(void **)&p->x,  (void **)&p->y,  (void **)&p->z,  (void **)&p->vx, (void **)&p->vy,
                 (void **)&p->vz, (void **)&p->wx, (void **)&p->wy, (void **)&p->wz, (void **)&p->fx,
@@ -106,8 +168,7 @@ static void particle_arrays(sf_particles *p, void **ptr[28], size_t esz[28], int
   }
 }
 
-sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surface *surf,
-                              const void *extra, size_t extra_len) {
+sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_ck_section *sec, int nsec) {
   sf_afile af;
   SF_CHECK(sf_afile_open(&af, path, "wb"));
   ckw w = {af.fp, crc32(0L, Z_NULL, 0), 0};
@@ -158,26 +219,12 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
     wr_u64(&w, base);
   }
   wr_blk(&w, nb->sidx, nb->nbuilt * sizeof(int32_t));
-  /* feed */
-  const sf_feed *f = sim->feed;
-  wr_u64(&w, f ? 1 : 0);
-  if (f) {
-    const double fd[5] = {f->vol_fed, f->vol_sp[0], f->vol_sp[1], f->next_d, f->z_surface};
-    const int64_t fi[5] = {f->n_fed, f->n_sp[0], f->n_sp[1], f->blocked, f->next_sp};
-    wr_blk(&w, fd, sizeof fd);
-    wr_blk(&w, fi, sizeof fi);
-    wr_blk(&w, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
-    const double zsg[2] = {f->zs_x0, f->zs_dx};
-    const int64_t zsn = f->zs_n;
-    wr_blk(&w, &zsn, sizeof zsn);
-    wr_blk(&w, zsg, sizeof zsg);
-    wr_blk(&w, f->zs, sizeof f->zs);
+  /* the scenario's and the run loop's sections */
+  const sf_status sst = write_sections(&w, sec, nsec);
+  if (sst != SF_OK) {
+    sf_afile_abort(&af);
+    return sst;
   }
-  /* surface tracker */
-  wr_u64(&w, surf ? 1 : 0);
-  if (surf) wr_blk(&w, surf, sizeof *surf);
-  /* caller's run-loop state */
-  wr_blk(&w, extra, extra_len);
   const uint32_t crc = (uint32_t)w.crc;
   if (!w.bad && fwrite(&crc, sizeof crc, 1, af.fp) != 1) w.bad = 1;
   if (!w.bad && fwrite("END\n", 1, 4, af.fp) != 4) w.bad = 1;
@@ -188,7 +235,7 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
   return sf_afile_commit(&af);
 }
 
-sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, void *extra, size_t extra_len) {
+sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section *sec, int nsec) {
   FILE *fp = fopen(path, "rb");
   if (!fp) return SF_ERROR(SF_EIO, "cannot open checkpoint '%s': %s", path, strerror(errno));
   fseek(fp, 0, SEEK_END);
@@ -361,43 +408,7 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, vo
     /* the per-entry owners and species pairs are derived, not stored */
     if ((st = sf_nbr_fill_owners(sim)) != SF_OK) goto out;
   }
-  {
-    const uint64_t has_feed = rd_u64(&r);
-    if (r.bad || (has_feed != 0) != (sim->feed != NULL)) goto bad;
-    if (has_feed) {
-      sf_feed *f = sim->feed;
-      double fd[5];
-      int64_t fi[5];
-      rd_blk(&r, fd, sizeof fd);
-      rd_blk(&r, fi, sizeof fi);
-      rd_blk(&r, gsl_rng_state(f->rng), gsl_rng_size(f->rng));
-      double zsg[2];
-      int64_t zsn = 0;
-      rd_blk(&r, &zsn, sizeof zsn);
-      rd_blk(&r, zsg, sizeof zsg);
-      rd_blk(&r, f->zs, sizeof f->zs);
-      if (r.bad || fi[4] < -1 || fi[4] > 1 || zsn < 0 || zsn > SF_FEED_MAXBINS) goto bad;
-      f->zs_n = (int)zsn;
-      f->zs_x0 = zsg[0];
-      f->zs_dx = zsg[1];
-      f->vol_fed = fd[0];
-      f->vol_sp[0] = fd[1];
-      f->vol_sp[1] = fd[2];
-      f->next_d = fd[3];
-      f->z_surface = fd[4];
-      f->n_fed = fi[0];
-      f->n_sp[0] = fi[1];
-      f->n_sp[1] = fi[2];
-      f->blocked = fi[3];
-      f->next_sp = (int)fi[4];
-    }
-  }
-  {
-    const uint64_t has_surf = rd_u64(&r);
-    if (r.bad || (has_surf != 0) != (surf != NULL)) goto bad;
-    if (has_surf) rd_blk(&r, surf, sizeof *surf);
-  }
-  rd_blk(&r, extra, extra_len);
+  if ((st = read_sections(&r, sec, nsec)) != SF_OK) goto out;
   if (r.bad || r.pos != r.n) goto bad;
   sim->half_pending = 0;
   sim->is_setup = 1;

@@ -30,115 +30,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-typedef struct cfg {
-  const char *path;
-  dictionary *d;
-} cfg;
-
-static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-static sf_status cfg_err(const cfg *c, const char *sec, const char *key, const char *fmt, ...) {
-  char msg[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  return sf_ini_error(c->path, sec, key, msg);
-}
-
-static const char *get(const cfg *c, const char *sec, const char *key) {
-  char full[512];
-  snprintf(full, sizeof full, "%s:%s", sec, key);
-  return iniparser_getstring(c->d, full, NULL);
-}
-
-static sf_status need(const cfg *c, const char *sec, const char *key, const char **out) {
-  *out = get(c, sec, key);
-  if (!*out || !**out) return cfg_err(c, sec, key, "required key is missing");
-  return SF_OK;
-}
-
-/* Parse n numbers separated by spaces or commas. */
-static int parse_nums(const char *s, double *v, int n) {
-  const char *p = s;
-  for (int k = 0; k < n; k++) {
-    while (*p == ' ' || *p == '\t' || *p == ',') p++;
-    char *e;
-    errno = 0;
-    v[k] = strtod(p, &e);
-    if (e == p || errno == ERANGE || !isfinite(v[k])) return 0;
-    p = e;
-  }
-  while (*p == ' ' || *p == '\t' || *p == ',') p++;
-  return *p == 0;
-}
-
-/* Range codes for get_num. */
-enum { R_ANY, R_POS, R_NONNEG, R_UNIT_OC, R_FRAC, R_INT_POS, R_INT_NONNEG };
-static const char *range_text(int r) {
-  switch (r) {
-    case R_POS: return "a number > 0";
-    case R_NONNEG: return "a number >= 0";
-    case R_UNIT_OC: return "a number in (0, 1]";
-    case R_FRAC: return "a number in [0, 1)";
-    case R_INT_POS: return "an integer >= 1";
-    case R_INT_NONNEG: return "an integer >= 0";
-    default: return "a finite number";
-  }
-}
-
-static int in_range(double v, int r) {
-  switch (r) {
-    case R_POS: return v > 0.0;
-    case R_NONNEG: return v >= 0.0;
-    case R_UNIT_OC: return v > 0.0 && v <= 1.0;
-    case R_FRAC: return v >= 0.0 && v < 1.0;
-    case R_INT_POS: return v >= 1.0 && v == floor(v) && v < 9.2e18;
-    case R_INT_NONNEG: return v >= 0.0 && v == floor(v) && v < 9.2e18;
-    default: return 1;
-  }
-}
-
-/* Optional number: *out keeps its default when the key is absent. */
-static sf_status get_num(const cfg *c, const char *sec, const char *key, int range, double *out) {
-  const char *s = get(c, sec, key);
-  if (!s) return SF_OK;
-  double v;
-  if (!parse_nums(s, &v, 1)) return cfg_err(c, sec, key, "expected %s, got '%s'", range_text(range), s);
-  if (!in_range(v, range)) return cfg_err(c, sec, key, "expected %s, got %s", range_text(range), s);
-  *out = v;
-  return SF_OK;
-}
-
-static sf_status need_num(const cfg *c, const char *sec, const char *key, int range, double *out) {
-  const char *s;
-  SF_CHECK(need(c, sec, key, &s));
-  return get_num(c, sec, key, range, out);
-}
-
-static sf_status get_vec(const cfg *c, const char *sec, const char *key, int required, double v[3]) {
-  const char *s = get(c, sec, key);
-  if (!s) return required ? cfg_err(c, sec, key, "required key is missing (three numbers x y z)") : SF_OK;
-  if (!parse_nums(s, v, 3)) return cfg_err(c, sec, key, "expected three numbers 'x y z', got '%s'", s);
-  return SF_OK;
-}
-
-static sf_status get_bool(const cfg *c, const char *sec, const char *key, int *out) {
-  const char *s = get(c, sec, key);
-  if (!s) return SF_OK;
-  if (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1") || !strcasecmp(s, "on")) *out = 1;
-  else if (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0") || !strcasecmp(s, "off")) *out = 0;
-  else return cfg_err(c, sec, key, "expected true or false, got '%s'", s);
-  return SF_OK;
-}
-
-static sf_status get_str(const cfg *c, const char *sec, const char *key, char *out, size_t n) {
-  const char *s = get(c, sec, key);
-  if (!s) return SF_OK;
-  if (strlen(s) >= n) return cfg_err(c, sec, key, "value too long (at most %zu characters)", n - 1);
-  strcpy(out, s);
-  return SF_OK;
-}
+typedef sf_ini cfg;
 
 /* Schema: the keys each kind of section accepts. */
 static const char *keys_domain[] = {"lo", "hi", "periodic", NULL};
@@ -180,20 +72,20 @@ static sf_status check_schema(const cfg *c) {
     const char *sec = iniparser_getsecname(c->d, s);
     const char **schema = schema_for(sec);
     if (!schema)
-      return cfg_err(c, sec, NULL,
-                     "unknown section (expected domain, gravity, contact, contact.A.B, species.NAME, "
-                     "wall.NAME, particles, heap, run or output)");
+      return sf_ini_errf(c, sec, NULL,
+                         "unknown section (expected domain, gravity, contact, contact.A.B, species.NAME, "
+                         "wall.NAME, particles, heap, run or output)");
     SF_CHECK(sf_ini_check_keys(c->d, c->path, sec, schema));
   }
   return SF_OK;
 }
 
 static sf_status read_contact(const cfg *c, const char *sec, sf_contact_spec *cs) {
-  SF_CHECK(get_num(c, sec, "tc", R_POS, &cs->tc));
-  SF_CHECK(get_num(c, sec, "e", R_UNIT_OC, &cs->e));
-  SF_CHECK(get_num(c, sec, "mu", R_NONNEG, &cs->mu));
-  SF_CHECK(get_num(c, sec, "kt_ratio", R_POS, &cs->kt_ratio));
-  SF_CHECK(get_num(c, sec, "gt_ratio", R_NONNEG, &cs->gt_ratio));
+  SF_CHECK(sf_ini_num(c, sec, "tc", SF_INI_POS, &cs->tc));
+  SF_CHECK(sf_ini_num(c, sec, "e", SF_INI_UNIT_OC, &cs->e));
+  SF_CHECK(sf_ini_num(c, sec, "mu", SF_INI_NONNEG, &cs->mu));
+  SF_CHECK(sf_ini_num(c, sec, "kt_ratio", SF_INI_POS, &cs->kt_ratio));
+  SF_CHECK(sf_ini_num(c, sec, "gt_ratio", SF_INI_NONNEG, &cs->gt_ratio));
   return SF_OK;
 }
 
@@ -210,22 +102,22 @@ static sf_status parse_type_map(const cfg *c, const sf_sim *sim, const char *s, 
   char *save = NULL;
   for (char *tok = strtok_r(buf, " \t,", &save); tok; tok = strtok_r(NULL, " \t,", &save)) {
     char *eq = strchr(tok, '=');
-    if (!eq) return cfg_err(c, "particles", "type_map", "expected entries TYPE=SPECIES[:fixed], got '%s'", tok);
+    if (!eq) return sf_ini_errf(c, "particles", "type_map", "expected entries TYPE=SPECIES[:fixed], got '%s'", tok);
     *eq = 0;
     char *e;
     long t = strtol(tok, &e, 10);
     if (*e || t < 1 || t >= maxt)
-      return cfg_err(c, "particles", "type_map", "type must be an integer in [1, %d], got '%s'", maxt - 1, tok);
+      return sf_ini_errf(c, "particles", "type_map", "type must be an integer in [1, %d], got '%s'", maxt - 1, tok);
     char *name = eq + 1, *colon = strchr(name, ':');
     int fx = 0;
     if (colon) {
       *colon = 0;
       if (strcasecmp(colon + 1, "fixed"))
-        return cfg_err(c, "particles", "type_map", "only ':fixed' may follow a species name, got ':%s'", colon + 1);
+        return sf_ini_errf(c, "particles", "type_map", "only ':fixed' may follow a species name, got ':%s'", colon + 1);
       fx = 1;
     }
     int a = species_index(sim, name);
-    if (a < 0) return cfg_err(c, "particles", "type_map", "unknown species '%s'", name);
+    if (a < 0) return sf_ini_errf(c, "particles", "type_map", "unknown species '%s'", name);
     map[t] = a;
     fixed[t] = fx;
   }
@@ -236,12 +128,12 @@ static sf_status parse_type_map(const cfg *c, const sf_sim *sim, const char *s, 
 static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   const char *sec = "particles";
   double lo[3], hi[3], spacing = 0.0, vsig = 0.0;
-  SF_CHECK(get_vec(c, sec, "lo", 1, lo));
-  SF_CHECK(get_vec(c, sec, "hi", 1, hi));
-  SF_CHECK(need_num(c, sec, "spacing", R_POS, &spacing));
-  SF_CHECK(get_num(c, sec, "velocity", R_NONNEG, &vsig));
+  SF_CHECK(sf_ini_vec(c, sec, "lo", 1, lo));
+  SF_CHECK(sf_ini_vec(c, sec, "hi", 1, hi));
+  SF_CHECK(sf_ini_need_num(c, sec, "spacing", SF_INI_POS, &spacing));
+  SF_CHECK(sf_ini_num(c, sec, "velocity", SF_INI_NONNEG, &vsig));
   double frac[SF_MAX_SPECIES] = {0};
-  const char *fs = get(c, sec, "fraction");
+  const char *fs = sf_ini_get(c, sec, "fraction");
   if (!fs) {
     frac[0] = 1.0;
   } else {
@@ -251,11 +143,11 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
     for (char *tok = strtok_r(buf, " \t,", &save); tok; tok = strtok_r(NULL, " \t,", &save)) {
       char *eq = strchr(tok, '=');
       double v;
-      if (!eq || !parse_nums(eq + 1, &v, 1) || v < 0)
-        return cfg_err(c, sec, "fraction", "expected entries SPECIES=VOLUME_FRACTION, got '%s'", tok);
+      if (!eq || !sf_ini_parse_nums(eq + 1, &v, 1) || v < 0)
+        return sf_ini_errf(c, sec, "fraction", "expected entries SPECIES=VOLUME_FRACTION, got '%s'", tok);
       *eq = 0;
       int a = species_index(sim, tok);
-      if (a < 0) return cfg_err(c, sec, "fraction", "unknown species '%s'", tok);
+      if (a < 0) return sf_ini_errf(c, sec, "fraction", "unknown species '%s'", tok);
       frac[a] = v;
     }
   }
@@ -263,7 +155,7 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   for (int a = 0; a < sim->nspecies; a++)
     if (frac[a] > 0) dmax = fmax(dmax, sim->species[a].diameter * (1.0 + sim->species[a].spread));
   if (spacing < dmax)
-    return cfg_err(c, sec, "spacing", "must be at least the largest diameter %g m, got %g", dmax, spacing);
+    return sf_ini_errf(c, sec, "spacing", "must be at least the largest diameter %g m, got %g", dmax, spacing);
   /* number probabilities from volume fractions */
   double w[SF_MAX_SPECIES], wsum = 0.0;
   for (int a = 0; a < sim->nspecies; a++) {
@@ -271,7 +163,7 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
     w[a] = frac[a] / (d * d * d);
     wsum += w[a];
   }
-  if (!(wsum > 0)) return cfg_err(c, sec, "fraction", "all fractions are zero");
+  if (!(wsum > 0)) return sf_ini_errf(c, sec, "fraction", "all fractions are zero");
   gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
   if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
   gsl_rng_set(rng, (unsigned long)seed);
@@ -297,193 +189,6 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
       }
   gsl_rng_free(rng);
   return st;
-}
-
-/* A length with an optional unit: m, cm, mm, or dl / d (multiples of the reference diameter). */
-static sf_status get_len(const cfg *c, const char *sec, const char *key, double dref, int required, double *out) {
-  const char *s = get(c, sec, key);
-  if (!s) return required ? cfg_err(c, sec, key, "required key is missing (a length, e.g. '200 dl' or '0.88 m')") : SF_OK;
-  char *e;
-  errno = 0;
-  double v = strtod(s, &e);
-  if (e == s || errno == ERANGE || !isfinite(v)) return cfg_err(c, sec, key, "expected a length like '200 dl' or '0.88 m', got '%s'", s);
-  while (*e == ' ') e++;
-  double f = 1.0;
-  if (!*e || !strcmp(e, "m")) f = 1.0;
-  else if (!strcmp(e, "cm")) f = 1e-2;
-  else if (!strcmp(e, "mm")) f = 1e-3;
-  else if (!strcasecmp(e, "dl") || !strcasecmp(e, "d")) f = dref;
-  else return cfg_err(c, sec, key, "unknown length unit '%s' (use m, cm, mm or dl)", e);
-  if (!(v > 0)) return cfg_err(c, sec, key, "expected a length > 0, got '%s'", s);
-  *out = v * f;
-  return SF_OK;
-}
-
-/* A 2D flow rate: m2/s (default), cm2/s or mm2/s. */
-static sf_status get_rate(const cfg *c, const char *sec, const char *key, double *out) {
-  const char *s = get(c, sec, key);
-  if (!s) return cfg_err(c, sec, key, "required key is missing (a 2D flow rate, e.g. '40 cm2/s')");
-  char *e;
-  errno = 0;
-  double v = strtod(s, &e);
-  if (e == s || errno == ERANGE || !isfinite(v)) return cfg_err(c, sec, key, "expected a flow rate like '40 cm2/s', got '%s'", s);
-  while (*e == ' ') e++;
-  double f = 1.0;
-  if (!*e || !strcmp(e, "m2/s")) f = 1.0;
-  else if (!strcmp(e, "cm2/s")) f = 1e-4;
-  else if (!strcmp(e, "mm2/s")) f = 1e-6;
-  else return cfg_err(c, sec, key, "unknown flow-rate unit '%s' (use m2/s, cm2/s or mm2/s)", e);
-  if (!(v > 0)) return cfg_err(c, sec, key, "expected a flow rate > 0, got '%s'", s);
-  *out = v * f;
-  return SF_OK;
-}
-
-/* [heap]: the bounded heap of the paper's Fig. 1 (docs/heap.md). Builds species, box, walls
- * and the feed; the surface tracker's parameters go to rc. */
-static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
-  const char *sec = "heap";
-  const char *mode = get(c, sec, "mode");
-  int density = 0;
-  if (mode && !strcasecmp(mode, "density")) density = 1;
-  else if (mode && strcasecmp(mode, "size")) return cfg_err(c, sec, "mode", "expected size or density, got '%s'", mode);
-  double spread = 0.1;
-  SF_CHECK(get_num(c, sec, "spread", R_FRAC, &spread));
-  sf_species s0, s1;
-  memset(&s0, 0, sizeof s0);
-  memset(&s1, 0, sizeof s1);
-  s0.spread = s1.spread = spread;
-  double dref;
-  if (!density) {
-    double ds = 2e-3, dl = 4.4e-3, rho = 2500;
-    SF_CHECK(get_len(c, sec, "d_s", 1.0, 0, &ds));
-    SF_CHECK(get_len(c, sec, "d_l", 1.0, 0, &dl));
-    SF_CHECK(get_num(c, sec, "rho", R_POS, &rho));
-    if (!(dl >= ds)) return cfg_err(c, sec, "d_l", "expected d_l >= d_s (%g m), got %g m", ds, dl);
-    snprintf(s0.name, sizeof s0.name, "small");
-    snprintf(s1.name, sizeof s1.name, "large");
-    s0.diameter = ds;
-    s1.diameter = dl;
-    s0.density = s1.density = rho;
-    dref = dl;
-  } else {
-    double d = 3e-3, rl = 2500, rh = 7500;
-    SF_CHECK(get_len(c, sec, "d", 1.0, 0, &d));
-    SF_CHECK(get_num(c, sec, "rho_l", R_POS, &rl));
-    SF_CHECK(get_num(c, sec, "rho_h", R_POS, &rh));
-    if (!(rh >= rl)) return cfg_err(c, sec, "rho_h", "expected rho_h >= rho_l (%g kg/m^3), got %g", rl, rh);
-    snprintf(s0.name, sizeof s0.name, "heavy");
-    snprintf(s1.name, sizeof s1.name, "light");
-    s0.diameter = s1.diameter = d;
-    s0.density = rh;
-    s1.density = rl;
-    dref = d;
-  }
-  SF_CHECK(sf_sim_add_species(sim, &s0, NULL));
-  SF_CHECK(sf_sim_add_species(sim, &s1, NULL));
-  /* the fast feed stream would trigger list rebuilds every few steps with the usual
-   * 0.2 d_s skin; 0.4 d_s halves the rebuilds for a few more list entries ([run] skin) */
-  sim->skin = 0.4 * fmin(s0.diameter, s1.diameter);
-  double W = 200 * dref, T = 6 * dref, slope = 25.0;
-  SF_CHECK(get_len(c, sec, "w", dref, 0, &W));
-  SF_CHECK(get_len(c, sec, "t", dref, 0, &T));
-  SF_CHECK(get_num(c, sec, "slope", R_NONNEG, &slope));
-  if (slope >= 60.0) return cfg_err(c, sec, "slope", "expected a base slope in [0, 60) degrees, got %g", slope);
-  const double th = slope * M_PI / 180.0;
-  const double zbase_left = W * tan(th);
-  double H = zbase_left + 0.5 * W * tan(th) + 40 * dref + 0.1;
-  SF_CHECK(get_len(c, sec, "h", dref, 0, &H));
-  double q = 0, cin = 0.5;
-  SF_CHECK(get_rate(c, sec, "q", &q));
-  SF_CHECK(get_num(c, sec, "c_inlet", R_NONNEG, &cin));
-  if (cin > 1.0) return cfg_err(c, sec, "c_inlet", "expected a volume concentration in [0, 1], got %g", cin);
-  /* Feed defaults (the paper gives none): particles start at 0.5 m/s downwards (models.md),
-   * 1 cm above the surface, in a band 2 d_l high. The zone is wide enough that the inlet
-   * stream's solid fraction q / (width v_in) stays at or below 0.15, so random placement with
-   * clearance keeps up with q; at least 4 d_l. */
-  double fx = 0.0, drop = 0.01, band = 2 * dref, vin = 0.5;
-  SF_CHECK(get_num(c, sec, "feed_velocity", R_POS, &vin));
-  double fw = fmax(4 * dref, q / (0.15 * vin));
-  {
-    const char *fxs = get(c, sec, "feed_x");
-    if (fxs) {
-      double v;
-      if (!parse_nums(fxs, &v, 1) || v < 0) SF_CHECK(get_len(c, sec, "feed_x", dref, 0, &fx));
-      else fx = v;
-    }
-  }
-  SF_CHECK(get_len(c, sec, "feed_width", dref, 0, &fw));
-  SF_CHECK(get_len(c, sec, "drop", dref, 0, &drop));
-  SF_CHECK(get_len(c, sec, "band", dref, 0, &band));
-  if (fx + fw > W) return cfg_err(c, sec, "feed_width", "the feed zone (feed_x + feed_width = %g m) must fit in W = %g m", fx + fw, W);
-  double seed = (double)rc->seed;
-  SF_CHECK(get_num(c, sec, "seed", R_INT_NONNEG, &seed));
-  rc->seed = (uint64_t)seed;
-  /* box and walls */
-  sim->lo[0] = sim->lo[1] = sim->lo[2] = 0.0;
-  sim->hi[0] = W;
-  sim->hi[1] = T;
-  sim->hi[2] = H;
-  sim->periodic[0] = sim->periodic[1] = sim->periodic[2] = 0;
-  const struct {
-    const char *name;
-    double p[3], n[3];
-    int sticking;
-  } walls[5] = {
-      {"front", {0, 0, 0}, {0, 1, 0}, 0},
-      {"back", {0, T, 0}, {0, -1, 0}, 0},
-      {"left", {0, 0, 0}, {1, 0, 0}, 0},
-      {"right", {W, 0, 0}, {-1, 0, 0}, 0},
-      {"base", {W, 0, 0}, {sin(th), 0, cos(th)}, 1},
-  };
-  for (int k = 0; k < 5; k++) {
-    sf_wall w;
-    memset(&w, 0, sizeof w);
-    snprintf(w.name, sizeof w.name, "%s", walls[k].name);
-    memcpy(w.p, walls[k].p, sizeof w.p);
-    memcpy(w.n, walls[k].n, sizeof w.n);
-    w.sticking = walls[k].sticking;
-    w.contact = sim->contact;
-    SF_CHECK(sf_sim_add_wall(sim, &w, NULL));
-  }
-  /* feed */
-  sf_feed *f = NULL;
-  SF_CHECK(sf_feed_create(&f, rc->seed));
-  f->q = q;
-  f->T = T;
-  f->c_inlet = cin;
-  f->x0 = fx;
-  f->x1 = fx + fw;
-  f->y0 = 0.0;
-  f->y1 = T;
-  f->drop = drop;
-  f->band = band;
-  f->vin = vin;
-  f->species[0] = 0;
-  f->species[1] = 1;
-  f->z_surface = (W - f->x1) * tan(th);
-  sf_feed_destroy(&sim->feed);
-  sim->feed = f;
-  /* run length and surface tracking */
-  rc->is_heap = 1;
-  rc->heap_W = W;
-  rc->heap_T = T;
-  rc->heap_slope = th;
-  rc->heap_dref = dref;
-  rc->t_end = -1;
-  rc->t_after_steady = -1;
-  SF_CHECK(get_num(c, sec, "t_end", R_POS, &rc->t_end));
-  SF_CHECK(get_num(c, sec, "t_after_steady", R_NONNEG, &rc->t_after_steady));
-  rc->surface_interval = 0.05;
-  rc->surface_bin = 2 * dref;
-  rc->steady_tol_x = 0.2;
-  rc->steady_tol_t = 0.1;
-  SF_CHECK(get_num(c, sec, "surface_interval", R_POS, &rc->surface_interval));
-  SF_CHECK(get_len(c, sec, "surface_bin", dref, 0, &rc->surface_bin));
-  SF_CHECK(get_num(c, sec, "steady_tol_x", R_POS, &rc->steady_tol_x));
-  SF_CHECK(get_num(c, sec, "steady_tol_t", R_POS, &rc->steady_tol_t));
-  if (rc->t_end < 0 && rc->t_after_steady < 0)
-    return cfg_err(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
-  return SF_OK;
 }
 
 /* iniparser silently drops keys given before any [section] and lets a repeated key
@@ -620,11 +325,14 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       const char *sec = iniparser_getsecname(d, s);
       if (!strncmp(sec, "species.", 8) || !strncmp(sec, "wall.", 5) || !strcmp(sec, "particles") ||
           !strcmp(sec, "domain") || !strncmp(sec, "contact.", 8)) {
-        st = cfg_err(cp, sec, NULL, "not allowed together with [heap] (the heap defines its own species, box and walls)");
+        st = sf_ini_errf(cp, sec, NULL,
+                         "not allowed together with [heap] (the heap defines its own species, box and walls)");
         goto done;
       }
     }
-    TRY(load_heap(cp, sim, rc));
+    sf_heap_config hc;
+    TRY(sf_heap_config_read(cp, &hc));
+    TRY(sf_heap_create(&rc->heap, &hc, sim));
   }
   /* species, in file order */
   for (int s = 0; s < nsec && !is_heap; s++) {
@@ -633,15 +341,15 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     sf_species sp;
     memset(&sp, 0, sizeof sp);
     if (strlen(sec + 8) >= SF_NAME_LEN) {
-      st = cfg_err(cp, sec, NULL, "species name too long (at most %d characters)", SF_NAME_LEN - 1);
+      st = sf_ini_errf(cp, sec, NULL, "species name too long (at most %d characters)", SF_NAME_LEN - 1);
       goto done;
     }
     snprintf(sp.name, sizeof sp.name, "%s", sec + 8);
-    TRY(need_num(cp, sec, "diameter", R_POS, &sp.diameter));
-    TRY(need_num(cp, sec, "density", R_POS, &sp.density));
-    TRY(get_num(cp, sec, "spread", R_FRAC, &sp.spread));
+    TRY(sf_ini_need_num(cp, sec, "diameter", SF_INI_POS, &sp.diameter));
+    TRY(sf_ini_need_num(cp, sec, "density", SF_INI_POS, &sp.density));
+    TRY(sf_ini_num(cp, sec, "spread", SF_INI_FRAC, &sp.spread));
     if (sim->nspecies >= SF_MAX_SPECIES) {
-      st = cfg_err(cp, sec, NULL, "too many species (at most %d)", SF_MAX_SPECIES);
+      st = sf_ini_errf(cp, sec, NULL, "too many species (at most %d)", SF_MAX_SPECIES);
       goto done;
     }
     TRY(sf_sim_add_species(sim, &sp, NULL));
@@ -654,13 +362,13 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     snprintf(buf, sizeof buf, "%s", sec + 8);
     char *dot = strchr(buf, '.');
     if (!dot) {
-      st = cfg_err(cp, sec, NULL, "expected [contact.SPECIES_A.SPECIES_B]");
+      st = sf_ini_errf(cp, sec, NULL, "expected [contact.SPECIES_A.SPECIES_B]");
       goto done;
     }
     *dot = 0;
     int a = species_index(sim, buf), b = species_index(sim, dot + 1);
     if (a < 0 || b < 0) {
-      st = cfg_err(cp, sec, NULL, "unknown species '%s'", a < 0 ? buf : dot + 1);
+      st = sf_ini_errf(cp, sec, NULL, "unknown species '%s'", a < 0 ? buf : dot + 1);
       goto done;
     }
     sf_contact_spec cs = sim->contact;
@@ -673,17 +381,18 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     goto done;
   }
   /* domain */
-  TRY(get_vec(cp, "domain", "lo", 0, sim->lo));
-  TRY(get_vec(cp, "domain", "hi", 0, sim->hi));
-  const int have_lo = is_heap || get(cp, "domain", "lo") != NULL, have_hi = is_heap || get(cp, "domain", "hi") != NULL;
+  TRY(sf_ini_vec(cp, "domain", "lo", 0, sim->lo));
+  TRY(sf_ini_vec(cp, "domain", "hi", 0, sim->hi));
+  const int have_lo = is_heap || sf_ini_get(cp, "domain", "lo") != NULL,
+            have_hi = is_heap || sf_ini_get(cp, "domain", "hi") != NULL;
   {
-    const char *per = get(cp, "domain", "periodic");
+    const char *per = sf_ini_get(cp, "domain", "periodic");
     if (per) {
       for (const char *q = per; *q; q++) {
         if (*q == ' ' || *q == ',' || *q == '\t') continue;
         char ch = (char)tolower((unsigned char)*q);
         if (ch < 'x' || ch > 'z') {
-          st = cfg_err(cp, "domain", "periodic", "expected a list of axes from x, y, z, got '%s'", per);
+          st = sf_ini_errf(cp, "domain", "periodic", "expected a list of axes from x, y, z, got '%s'", per);
           goto done;
         }
         sim->periodic[ch - 'x'] = 1;
@@ -691,9 +400,9 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     }
   }
   {
-    const char *gs = get(cp, "gravity", "g");
-    if (gs && !parse_nums(gs, sim->g, 3)) {
-      st = cfg_err(cp, "gravity", "g", "expected three numbers 'gx gy gz' in m/s^2, got '%s'", gs);
+    const char *gs = sf_ini_get(cp, "gravity", "g");
+    if (gs && !sf_ini_parse_nums(gs, sim->g, 3)) {
+      st = sf_ini_errf(cp, "gravity", "g", "expected three numbers 'gx gy gz' in m/s^2, got '%s'", gs);
       goto done;
     }
   }
@@ -705,25 +414,29 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     sf_wall w;
     memset(&w, 0, sizeof w);
     snprintf(w.name, sizeof w.name, "%s", sec + 5);
-    TRY(get_vec(cp, sec, "point", 1, w.p));
-    TRY(get_vec(cp, sec, "normal", 1, w.n));
+    TRY(sf_ini_vec(cp, sec, "point", 1, w.p));
+    TRY(sf_ini_vec(cp, sec, "normal", 1, w.n));
     if (!(fabs(w.n[0]) + fabs(w.n[1]) + fabs(w.n[2]) > 0)) {
-      st = cfg_err(cp, sec, "normal", "must be a non-zero vector");
+      st = sf_ini_errf(cp, sec, "normal", "must be a non-zero vector");
       goto done;
     }
-    const int bu = get(cp, sec, "u") != NULL, bh = get(cp, sec, "half_u") != NULL, bv = get(cp, sec, "half_v") != NULL;
+    const int bu = sf_ini_get(cp, sec, "u") != NULL, bh = sf_ini_get(cp, sec, "half_u") != NULL,
+              bv = sf_ini_get(cp, sec, "half_v") != NULL;
     if (bu || bh || bv) {
       if (!(bu && bh && bv)) {
-        st = cfg_err(cp, sec, !bu ? "u" : !bh ? "half_u" : "half_v",
-                     "a bounded wall needs all of u, half_u and half_v");
+        st = sf_ini_errf(cp, sec,
+                         !bu   ? "u"
+                         : !bh ? "half_u"
+                               : "half_v",
+                         "a bounded wall needs all of u, half_u and half_v");
         goto done;
       }
       w.bounded = 1;
-      TRY(get_vec(cp, sec, "u", 1, w.u));
-      TRY(need_num(cp, sec, "half_u", R_POS, &w.hu));
-      TRY(need_num(cp, sec, "half_v", R_POS, &w.hv));
+      TRY(sf_ini_vec(cp, sec, "u", 1, w.u));
+      TRY(sf_ini_need_num(cp, sec, "half_u", SF_INI_POS, &w.hu));
+      TRY(sf_ini_need_num(cp, sec, "half_v", SF_INI_POS, &w.hv));
     }
-    TRY(get_bool(cp, sec, "sticking", &w.sticking));
+    TRY(sf_ini_bool(cp, sec, "sticking", &w.sticking));
     w.contact = sim->contact;
     TRY(read_contact(cp, sec, &w.contact));
     TRY(sf_sim_add_wall(sim, &w, NULL));
@@ -733,7 +446,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   {
     double v;
     v = 0.0;
-    TRY(get_num(cp, "run", "dt", R_POS, &v));
+    TRY(sf_ini_num(cp, "run", "dt", SF_INI_POS, &v));
     sim->dt = v;
     if (sim->dt > 0.0) {
       /* the same limit sf_sim_setup applies, reported at the key */
@@ -743,30 +456,30 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
           tcmin = fmin(tcmin, sim->has_pair_contact[a][b] ? sim->pair_contact[a][b].tc : sim->contact.tc);
       for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
       if (sim->dt > tcmin / 10.0) {
-        st = cfg_err(cp, "run", "dt",
-                     "expected at most tc/10 = %g s (smallest collision time %g s; the contact would be "
-                     "under-resolved), got %g",
-                     tcmin / 10.0, tcmin, sim->dt);
+        st = sf_ini_errf(cp, "run", "dt",
+                         "expected at most tc/10 = %g s (smallest collision time %g s; the contact would be "
+                         "under-resolved), got %g",
+                         tcmin / 10.0, tcmin, sim->dt);
         goto done;
       }
     }
-    TRY(get_num(cp, "run", "skin", R_POS, &sim->skin));
+    TRY(sf_ini_num(cp, "run", "skin", SF_INI_POS, &sim->skin));
     double steps = -1, time = -1;
-    TRY(get_num(cp, "run", "steps", R_INT_NONNEG, &steps));
-    TRY(get_num(cp, "run", "time", R_NONNEG, &time));
+    TRY(sf_ini_num(cp, "run", "steps", SF_INI_INT_NONNEG, &steps));
+    TRY(sf_ini_num(cp, "run", "time", SF_INI_NONNEG, &time));
     if (steps >= 0 && time >= 0) {
-      st = cfg_err(cp, "run", "time", "give either steps or time, not both");
+      st = sf_ini_errf(cp, "run", "time", "give either steps or time, not both");
       goto done;
     }
     if (steps < 0 && time < 0 && !is_heap) {
-      st = cfg_err(cp, "run", "steps", "required key is missing (give steps or time)");
+      st = sf_ini_errf(cp, "run", "steps", "required key is missing (give steps or time)");
       goto done;
     }
     double thr = 0, seed = 1, he = 1000, mo = 0.1;
-    TRY(get_num(cp, "run", "threads", R_INT_NONNEG, &thr));
-    TRY(get_num(cp, "run", "seed", R_INT_NONNEG, &seed));
-    TRY(get_num(cp, "run", "health_every", R_INT_POS, &he));
-    TRY(get_num(cp, "run", "max_overlap", R_POS, &mo));
+    TRY(sf_ini_num(cp, "run", "threads", SF_INI_INT_NONNEG, &thr));
+    TRY(sf_ini_num(cp, "run", "seed", SF_INI_INT_NONNEG, &seed));
+    TRY(sf_ini_num(cp, "run", "health_every", SF_INI_INT_POS, &he));
+    TRY(sf_ini_num(cp, "run", "max_overlap", SF_INI_POS, &mo));
     rc->threads = (int)thr;
     rc->seed = (uint64_t)seed;
     rc->health_every = (int64_t)he;
@@ -789,38 +502,38 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
 
   /* output */
   {
-    TRY(get_str(cp, "output", "dir", rc->outdir, sizeof rc->outdir));
-    TRY(get_str(cp, "output", "dump", rc->dump_pattern, sizeof rc->dump_pattern));
+    TRY(sf_ini_str(cp, "output", "dir", rc->outdir, sizeof rc->outdir));
+    TRY(sf_ini_str(cp, "output", "dump", rc->dump_pattern, sizeof rc->dump_pattern));
     if (!strchr(rc->dump_pattern, '*')) {
-      st = cfg_err(cp, "output", "dump", "file name must contain '*' (replaced by the step number), got '%s'",
-                   rc->dump_pattern);
+      st = sf_ini_errf(cp, "output", "dump", "file name must contain '*' (replaced by the step number), got '%s'",
+                       rc->dump_pattern);
       goto done;
     }
-    TRY(get_str(cp, "output", "thermo", rc->thermo_name, sizeof rc->thermo_name));
+    TRY(sf_ini_str(cp, "output", "thermo", rc->thermo_name, sizeof rc->thermo_name));
     double de = -1, di = -1, te = 1000;
-    TRY(get_num(cp, "output", "dump_every", R_INT_NONNEG, &de));
-    TRY(get_num(cp, "output", "dump_interval", R_NONNEG, &di));
-    TRY(get_num(cp, "output", "thermo_every", R_INT_POS, &te));
+    TRY(sf_ini_num(cp, "output", "dump_every", SF_INI_INT_NONNEG, &de));
+    TRY(sf_ini_num(cp, "output", "dump_interval", SF_INI_NONNEG, &di));
+    TRY(sf_ini_num(cp, "output", "thermo_every", SF_INI_INT_POS, &te));
     if (de >= 0 && di >= 0) {
-      st = cfg_err(cp, "output", "dump_interval", "give either dump_every or dump_interval, not both");
+      st = sf_ini_errf(cp, "output", "dump_interval", "give either dump_every or dump_interval, not both");
       goto done;
     }
     rc->dump_every = de >= 0 ? (int64_t)de : 0;
-    if (is_heap && de < 0 && di < 0) di = 0.05; /* the paper's output interval */
+    if (rc->heap && de < 0 && di < 0) di = rc->heap->cfg.dump_interval;
     if (di > 0) {
       double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
       rc->dump_every = (int64_t)llround(di / dt);
       if (rc->dump_every < 1) rc->dump_every = 1;
     }
     rc->thermo_every = (int64_t)te;
-    TRY(get_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
-    TRY(get_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
+    TRY(sf_ini_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
+    TRY(sf_ini_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
     {
       double ce = -1, ci = -1;
-      TRY(get_num(cp, "output", "cg_every", R_INT_NONNEG, &ce));
-      TRY(get_num(cp, "output", "cg_interval", R_NONNEG, &ci));
+      TRY(sf_ini_num(cp, "output", "cg_every", SF_INI_INT_NONNEG, &ce));
+      TRY(sf_ini_num(cp, "output", "cg_interval", SF_INI_NONNEG, &ci));
       if (ce >= 0 && ci >= 0) {
-        st = cfg_err(cp, "output", "cg_interval", "give either cg_every or cg_interval, not both");
+        st = sf_ini_errf(cp, "output", "cg_interval", "give either cg_every or cg_interval, not both");
         goto done;
       }
       rc->cg_every = ce >= 0 ? (int64_t)ce : 0;
@@ -832,10 +545,10 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     }
     {
       double ve = -1, vi = -1;
-      TRY(get_num(cp, "output", "vtk_every", R_INT_NONNEG, &ve));
-      TRY(get_num(cp, "output", "vtk_interval", R_NONNEG, &vi));
+      TRY(sf_ini_num(cp, "output", "vtk_every", SF_INI_INT_NONNEG, &ve));
+      TRY(sf_ini_num(cp, "output", "vtk_interval", SF_INI_NONNEG, &vi));
       if (ve >= 0 && vi >= 0) {
-        st = cfg_err(cp, "output", "vtk_interval", "give either vtk_every or vtk_interval, not both");
+        st = sf_ini_errf(cp, "output", "vtk_interval", "give either vtk_every or vtk_interval, not both");
         goto done;
       }
       rc->vtk_every = ve >= 0 ? (int64_t)ve : 0;
@@ -845,12 +558,12 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
         if (rc->vtk_every < 1) rc->vtk_every = 1;
       }
     }
-    TRY(get_num(cp, "output", "checkpoint_every", R_ANY, &rc->checkpoint_every));
-    const char *ds = get(cp, "output", "dump_start");
+    TRY(sf_ini_num(cp, "output", "checkpoint_every", SF_INI_ANY, &rc->checkpoint_every));
+    const char *ds = sf_ini_get(cp, "output", "dump_start");
     if (ds) {
       if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
       else if (strcmp(ds, "0")) {
-        st = cfg_err(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
+        st = sf_ini_errf(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
         goto done;
       }
     }
@@ -858,22 +571,22 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
 
   /* particles */
   if (!is_heap) {
-    const char *file = get(cp, "particles", "file");
-    const char *create = get(cp, "particles", "create");
+    const char *file = sf_ini_get(cp, "particles", "file");
+    const char *create = sf_ini_get(cp, "particles", "create");
     double mo = sim->max_initial_overlap;
-    TRY(get_num(cp, "particles", "max_overlap", R_POS, &mo));
+    TRY(sf_ini_num(cp, "particles", "max_overlap", SF_INI_POS, &mo));
     sim->max_initial_overlap = mo;
     if (file && create) {
-      st = cfg_err(cp, "particles", "create", "give either file or create, not both");
+      st = sf_ini_errf(cp, "particles", "create", "give either file or create, not both");
       goto done;
     }
     if (!file && !create) {
-      st = cfg_err(cp, "particles", "file", "required key is missing (give file or create)");
+      st = sf_ini_errf(cp, "particles", "file", "required key is missing (give file or create)");
       goto done;
     }
     if (create) {
       if (strcasecmp(create, "lattice")) {
-        st = cfg_err(cp, "particles", "create", "expected 'lattice', got '%s'", create);
+        st = sf_ini_errf(cp, "particles", "create", "expected 'lattice', got '%s'", create);
         goto done;
       }
       TRY(create_lattice(cp, sim, rc->seed));
@@ -885,14 +598,14 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
         snprintf(fpath, sizeof fpath, "%.*s/%s", (int)(slash - path), path, file);
       else
         snprintf(fpath, sizeof fpath, "%s", file);
-      const char *fmt = get(cp, "particles", "format");
+      const char *fmt = sf_ini_get(cp, "particles", "format");
       const size_t fl = strlen(file);
       int is_csv = fl > 4 && !strcasecmp(file + fl - 4, ".csv");
       if (fmt) {
         if (!strcasecmp(fmt, "csv")) is_csv = 1;
         else if (!strcasecmp(fmt, "lammps")) is_csv = 0;
         else {
-          st = cfg_err(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
+          st = sf_ini_errf(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
           goto done;
         }
       }
@@ -904,7 +617,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
           map[t] = t - 1 < sim->nspecies ? t - 1 : -1;
           fixed[t] = 0;
         }
-        const char *tm = get(cp, "particles", "type_map");
+        const char *tm = sf_ini_get(cp, "particles", "type_map");
         if (tm) TRY(parse_type_map(cp, sim, tm, map, fixed, 64));
         double blo[3], bhi[3];
         int have_box = 0;
@@ -917,8 +630,8 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     }
   }
   if (!is_heap && (!have_lo || !have_hi)) {
-    if (!get(cp, "particles", "file") || strstr(get(cp, "particles", "file"), ".csv")) {
-      st = cfg_err(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
+    if (!sf_ini_get(cp, "particles", "file") || strstr(sf_ini_get(cp, "particles", "file"), ".csv")) {
+      st = sf_ini_errf(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
       goto done;
     }
   }

@@ -1,11 +1,19 @@
-/* INI helpers shared by every segflux configuration reader (src/io/config.c for `segflux run`,
- * src/continuum/ads_config.c for `segflux continuum`). iniparser keeps no line numbers, so an
- * error message locates the key itself: the file is scanned for the "[section]" header and
- * then for the "key =" (or "key :") line inside that section. */
+/* The INI layer shared by every segflux configuration reader (src/io/config.c and the scenario
+ * sections such as src/heap/heap_config.c for `segflux run`, src/continuum/ads_config.c for
+ * `segflux continuum`, apps/segflux/cmd_sweep.c for `segflux sweep`): typed getters with
+ * ranges and units (lengths m, cm, mm, d_l; 2D flow rates m2/s, cm2/s, mm2/s) and errors of
+ * the form "FILE:LINE: [section] key: expected ..., got ...".
+ *
+ * iniparser keeps no line numbers, so an error message locates the key itself: the file is
+ * scanned for the "[section]" header and then for the "key =" (or "key :") line inside that
+ * section. */
 #define _POSIX_C_SOURCE 200809L
 #include "segflux/ini.h"
 
 #include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,4 +92,165 @@ sf_status sf_ini_check_keys(const dictionary *d, const char *path, const char *s
   }
   free(keys);
   return st;
+}
+
+sf_status sf_ini_errf(const sf_ini *c, const char *sec, const char *key, const char *fmt, ...) {
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  return sf_ini_error(c->path, sec, key, msg);
+}
+
+const char *sf_ini_get(const sf_ini *c, const char *sec, const char *key) {
+  char full[512];
+  int n = snprintf(full, sizeof full, "%s:%s", sec, key);
+  if (n < 0 || (size_t)n >= sizeof full) return NULL;
+  for (char *q = full; *q; q++) *q = (char)tolower((unsigned char)*q);
+  return iniparser_getstring(c->d, full, NULL);
+}
+
+int sf_ini_parse_nums(const char *s, double *v, int n) {
+  const char *p = s;
+  for (int k = 0; k < n; k++) {
+    while (*p == ' ' || *p == '\t' || *p == ',') p++;
+    char *e;
+    errno = 0;
+    v[k] = strtod(p, &e);
+    if (e == p || errno == ERANGE || !isfinite(v[k])) return 0;
+    p = e;
+  }
+  while (*p == ' ' || *p == '\t' || *p == ',') p++;
+  return *p == 0;
+}
+
+static const char *range_text(sf_ini_range r) {
+  switch (r) {
+    case SF_INI_POS:
+      return "a number > 0";
+    case SF_INI_NONNEG:
+      return "a number >= 0";
+    case SF_INI_UNIT_OC:
+      return "a number in (0, 1]";
+    case SF_INI_FRAC:
+      return "a number in [0, 1)";
+    case SF_INI_INT_POS:
+      return "an integer >= 1";
+    case SF_INI_INT_NONNEG:
+      return "an integer >= 0";
+    default:
+      return "a finite number";
+  }
+}
+
+static int in_range(double v, sf_ini_range r) {
+  switch (r) {
+    case SF_INI_POS:
+      return v > 0.0;
+    case SF_INI_NONNEG:
+      return v >= 0.0;
+    case SF_INI_UNIT_OC:
+      return v > 0.0 && v <= 1.0;
+    case SF_INI_FRAC:
+      return v >= 0.0 && v < 1.0;
+    case SF_INI_INT_POS:
+      return v >= 1.0 && v == floor(v) && v < 9.2e18;
+    case SF_INI_INT_NONNEG:
+      return v >= 0.0 && v == floor(v) && v < 9.2e18;
+    default:
+      return 1;
+  }
+}
+
+sf_status sf_ini_num(const sf_ini *c, const char *sec, const char *key, sf_ini_range r, double *out) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return SF_OK;
+  double v;
+  if (!sf_ini_parse_nums(s, &v, 1)) return sf_ini_errf(c, sec, key, "expected %s, got '%s'", range_text(r), s);
+  if (!in_range(v, r)) return sf_ini_errf(c, sec, key, "expected %s, got %s", range_text(r), s);
+  *out = v;
+  return SF_OK;
+}
+
+sf_status sf_ini_need_num(const sf_ini *c, const char *sec, const char *key, sf_ini_range r, double *out) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s || !*s) return sf_ini_errf(c, sec, key, "required key is missing");
+  return sf_ini_num(c, sec, key, r, out);
+}
+
+sf_status sf_ini_vec(const sf_ini *c, const char *sec, const char *key, int required, double v[3]) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return required ? sf_ini_errf(c, sec, key, "required key is missing (three numbers x y z)") : SF_OK;
+  if (!sf_ini_parse_nums(s, v, 3)) return sf_ini_errf(c, sec, key, "expected three numbers 'x y z', got '%s'", s);
+  return SF_OK;
+}
+
+sf_status sf_ini_bool(const sf_ini *c, const char *sec, const char *key, int *out) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return SF_OK;
+  if (!strcasecmp(s, "true") || !strcasecmp(s, "yes") || !strcmp(s, "1") || !strcasecmp(s, "on"))
+    *out = 1;
+  else if (!strcasecmp(s, "false") || !strcasecmp(s, "no") || !strcmp(s, "0") || !strcasecmp(s, "off"))
+    *out = 0;
+  else
+    return sf_ini_errf(c, sec, key, "expected true or false, got '%s'", s);
+  return SF_OK;
+}
+
+sf_status sf_ini_str(const sf_ini *c, const char *sec, const char *key, char *out, size_t n) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return SF_OK;
+  if (strlen(s) >= n) return sf_ini_errf(c, sec, key, "value too long (at most %zu characters)", n - 1);
+  strcpy(out, s);
+  return SF_OK;
+}
+
+sf_status sf_ini_len(const sf_ini *c, const char *sec, const char *key, double dref, int required, double *out) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s)
+    return required ? sf_ini_errf(c, sec, key, "required key is missing (a length, e.g. '200 dl' or '0.88 m')") : SF_OK;
+  char *e;
+  errno = 0;
+  double v = strtod(s, &e);
+  if (e == s || errno == ERANGE || !isfinite(v))
+    return sf_ini_errf(c, sec, key, "expected a length like '200 dl' or '0.88 m', got '%s'", s);
+  while (*e == ' ') e++;
+  double f = 1.0;
+  if (!*e || !strcmp(e, "m"))
+    f = 1.0;
+  else if (!strcmp(e, "cm"))
+    f = 1e-2;
+  else if (!strcmp(e, "mm"))
+    f = 1e-3;
+  else if (!strcasecmp(e, "dl") || !strcasecmp(e, "d"))
+    f = dref;
+  else
+    return sf_ini_errf(c, sec, key, "unknown length unit '%s' (use m, cm, mm or dl)", e);
+  if (!(v > 0)) return sf_ini_errf(c, sec, key, "expected a length > 0, got '%s'", s);
+  *out = v * f;
+  return SF_OK;
+}
+
+sf_status sf_ini_rate(const sf_ini *c, const char *sec, const char *key, double *out) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return sf_ini_errf(c, sec, key, "required key is missing (a 2D flow rate, e.g. '40 cm2/s')");
+  char *e;
+  errno = 0;
+  double v = strtod(s, &e);
+  if (e == s || errno == ERANGE || !isfinite(v))
+    return sf_ini_errf(c, sec, key, "expected a flow rate like '40 cm2/s', got '%s'", s);
+  while (*e == ' ') e++;
+  double f = 1.0;
+  if (!*e || !strcmp(e, "m2/s"))
+    f = 1.0;
+  else if (!strcmp(e, "cm2/s"))
+    f = 1e-4;
+  else if (!strcmp(e, "mm2/s"))
+    f = 1e-6;
+  else
+    return sf_ini_errf(c, sec, key, "unknown flow-rate unit '%s' (use m2/s, cm2/s or mm2/s)", e);
+  if (!(v > 0)) return sf_ini_errf(c, sec, key, "expected a flow rate > 0, got '%s'", s);
+  *out = v * f;
+  return SF_OK;
 }

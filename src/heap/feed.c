@@ -22,7 +22,7 @@
 
 #include <gsl/gsl_rng.h>
 
-#include "dem_internal.h"
+#include "heap_internal.h"
 #include "segflux/heap.h"
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
@@ -46,9 +46,13 @@ void sf_feed_destroy(sf_feed **pf) {
   *pf = NULL;
 }
 
-double sf_feed_target(const sf_feed *f, double t) { return t > f->t0 ? f->q * f->T * (t - f->t0) : 0.0; }
+double sf_feed_target(const sf_feed *f, double t) {
+  return t > f->t0 ? f->q * f->T * (t - f->t0) : 0.0;
+}
 
-static double sphere_volume(double d) { return M_PI / 6.0 * d * d * d; }
+static double sphere_volume(double d) {
+  return M_PI / 6.0 * d * d * d;
+}
 
 /* Draw the next particle: species by volume deficit, diameter from the species' spread. */
 static void draw_next(const sf_sim *sim, sf_feed *f) {
@@ -90,7 +94,8 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
     const double za = feed_floor(f, x[0]) + f->drop + r;
     x[2] = za + f->band * gsl_rng_uniform(f->rng);
     tries++;
-    if (x[2] + r > sim->hi[2]) return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
+    if (x[2] + r > sim->hi[2])
+      return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
     if (!sf_nbr_is_free(sim, x, r, clearance)) {
       f->blocked++;
       continue;

@@ -17,13 +17,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dem_internal.h"
+#include "heap_internal.h"
 #include "segflux/heap.h"
 
 sf_status sf_surface_create(sf_surface **out, double x0, double x1, double dx, double dz, double y0, double y1) {
   if (!(dx > 0) || !(dz > 0) || !(x1 > x0)) return SF_ERROR(SF_EINVAL, "surface tracker: invalid bins");
   int nb = (int)ceil((x1 - x0) / dx);
-  if (nb > SF_SURF_MAXBINS) return SF_ERROR(SF_EINVAL, "surface tracker: too many bins (%d, at most %d)", nb, SF_SURF_MAXBINS);
+  if (nb > SF_SURF_MAXBINS)
+    return SF_ERROR(SF_EINVAL, "surface tracker: too many bins (%d, at most %d)", nb, SF_SURF_MAXBINS);
   sf_surface *s = calloc(1, sizeof *s);
   if (!s) return SF_ERROR(SF_ENOMEM, "out of memory");
   s->nbins = nb;
