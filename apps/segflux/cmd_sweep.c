@@ -122,9 +122,7 @@ static sf_status sw_err(const sw_study *s, const char *key, const char *fmt, ...
   va_start(ap, fmt);
   vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
-  const int line = sf_ini_locate(s->path, "sweep", key);
-  if (line > 0) return SF_ERROR(SF_ECONFIG, "%s:%d: [sweep] %s: %s", s->path, line, key, msg);
-  return SF_ERROR(SF_ECONFIG, "%s: [sweep] %s: %s", s->path, key, msg);
+  return sf_ini_error(s->path, "sweep", key, msg);
 }
 
 /* "a, b, c" or "start:stop:step" (inclusive, to within step/1000) */
@@ -161,33 +159,63 @@ static sf_status parse_list(const sw_study *s, const char *sec, const char *key,
   return SF_OK;
 }
 
-/* a length "2 mm", "0.4 cm", "0.002 m" or "0.002" (m) */
-static int parse_len(const char *v, double *out) {
-  char *e;
-  const double x = strtod(v, &e);
-  if (e == v || !(x > 0)) return 0;
-  while (*e == ' ') e++;
-  double f = 1;
-  if (!*e || !strcmp(e, "m")) f = 1;
-  else if (!strcmp(e, "cm")) f = 1e-2;
-  else if (!strcmp(e, "mm")) f = 1e-3;
-  else return 0;
-  *out = x * f;
+/* A set name becomes part of a directory name: a plain identifier (a letter, then letters,
+ * digits, '_' or '-'), at most 63 characters, so that it can neither leave the sweep's
+ * output directory nor be truncated into another set's name. */
+static int sw_plain_name(const char *t) {
+  const size_t n = strlen(t);
+  if (n == 0 || n > 63 || !isalpha((unsigned char)t[0])) return 0;
+  for (const char *c = t; *c; c++)
+    if (!(isalnum((unsigned char)*c) || *c == '_' || *c == '-')) return 0;
   return 1;
 }
 
-static const char *sget(dictionary *d, const char *sec, const char *key) {
-  char k[256];
-  snprintf(k, sizeof k, "%s:%s", sec, key);
-  return iniparser_getstring(d, k, NULL);
+/* One set [set.NAME] of the sweep: its fixed diameter or density and the heap keys it sets. */
+static sf_status sw_load_set(const sw_study *s, const sf_ini *ci, const char *t, sw_set *z) {
+  const char *path = s->path;
+  sf_status st = SF_OK;
+  snprintf(z->name, sizeof z->name, "%s", t);
+  char sec[96];
+  snprintf(sec, sizeof sec, "set.%s", t);
+  for (char *c = sec; *c; c++) *c = (char)tolower((unsigned char)*c);
+  if (!iniparser_find_entry(ci->d, sec)) return sw_err(s, "sets", "no section [set.%s] for set '%s'", t, t);
+  const char *lk[4] = {"d_s", "d_l", "d", "rho_l"};
+  double *lv[4] = {&z->d_s, &z->d_l, &z->d, &z->rho_l};
+  for (int k = 0; k < 4 && st == SF_OK; k++) {
+    const char *x = sf_ini_get(ci, sec, lk[k]);
+    if (!x) continue;
+    const int ok = k == 3 ? sf_ini_parse_qty(ci, x, SF_INI_Q_DENSITY, lv[k]) == 1 && *lv[k] > 0
+                          : sf_ini_parse_qty(ci, x, SF_INI_Q_LENGTH, lv[k]) == 1 && *lv[k] > 0;
+    if (!ok)
+      st = sf_ini_errf(ci, sec, lk[k], "expected %s, got '%s'",
+                       k == 3 ? "a density > 0 (kg/m3)" : "a length like '2 mm'", x);
+  }
+  if (st == SF_OK && !s->density && z->d_s > 0 && z->d_l > 0)
+    st = SF_ERROR(SF_ECONFIG, "%s:%d: [%s]: give d_s or d_l (the fixed diameter), not both", path,
+                  sf_ini_locate(path, sec, "d_l"), sec);
+  if (st == SF_OK && !s->density && (z->d > 0 || z->rho_l > 0))
+    st = SF_ERROR(SF_ECONFIG, "%s: [%s]: d and rho_l are for mode = density", path, sec);
+  if (st == SF_OK && s->density && (z->d_s > 0 || z->d_l > 0))
+    st = SF_ERROR(SF_ECONFIG, "%s: [%s]: d_s and d_l are for mode = size", path, sec);
+  const char *x = sf_ini_get(ci, sec, "q");
+  snprintf(z->q, sizeof z->q, "%s", x ? x : "");
+  x = sf_ini_get(ci, sec, "W");
+  snprintf(z->W, sizeof z->W, "%s", x ? x : "");
+  x = sf_ini_get(ci, sec, "T");
+  snprintf(z->T, sizeof z->T, "%s", x ? x : "");
+  x = sf_ini_get(ci, sec, "t_end");
+  snprintf(z->t_end, sizeof z->t_end, "%s", x ? x : "");
+  return st;
 }
 
 static sf_status sw_load(const char *path, sw_study *s) {
   memset(s, 0, sizeof *s);
   snprintf(s->path, sizeof s->path, "%s", path);
   if (access(path, R_OK) != 0) return SF_ERROR(SF_EIO, "cannot read sweep file '%s': %s", path, strerror(errno));
-  dictionary *d = iniparser_load(path);
-  if (!d) return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file", path);
+  sf_ini ini;
+  SF_CHECK(sf_ini_open(&ini, path));
+  const sf_ini *ci = &ini;
+  dictionary *d = ini.d;
   sf_status st = SF_OK;
   static const char *keys[] = {"name", "base", "out", "mode", "r", "r_d", "c_inlet", "sets", "jobs", "threads",
                                "ptps_per_core", "slurm_time", "slurm_partition", NULL};
@@ -203,7 +231,7 @@ static sf_status sw_load(const char *path, sw_study *s) {
   const char *v;
   if (st == SF_OK && !iniparser_find_entry(d, "sweep")) st = SF_ERROR(SF_ECONFIG, "%s: no [sweep] section", path);
   if (st == SF_OK) {
-    v = sget(d, "sweep", "name");
+    v = sf_ini_get(ci, "sweep", "name");
     const char *slash = strrchr(path, '/');
     snprintf(s->name, sizeof s->name, "%s", v ? v : (slash ? slash + 1 : path));
     char *dot = strrchr(s->name, '.');
@@ -212,47 +240,52 @@ static sf_status sw_load(const char *path, sw_study *s) {
       if (!(isalnum((unsigned char)*c) || *c == '-' || *c == '_' || *c == '.')) *c = '_';
   }
   if (st == SF_OK) {
-    v = sget(d, "sweep", "base");
+    v = sf_ini_get(ci, "sweep", "base");
     if (!v || !*v) st = sw_err(s, "base", "required key is missing (the heap configuration each case starts from)");
     else if (v[0] == '/' || !strrchr(path, '/')) snprintf(s->base, sizeof s->base, "%s", v);
     else snprintf(s->base, sizeof s->base, "%.*s/%s", (int)(strrchr(path, '/') - path), path, v);
     if (st == SF_OK && access(s->base, R_OK) != 0) st = sw_err(s, "base", "cannot read '%s'", s->base);
   }
   if (st == SF_OK) {
-    v = sget(d, "sweep", "out");
+    v = sf_ini_get(ci, "sweep", "out");
     snprintf(s->out, sizeof s->out, "%s", v && *v ? v : "");
     if (!*s->out) snprintf(s->out, sizeof s->out, "out/sweep/%s", s->name);
     if (strlen(s->out) > SW_DIR || strchr(s->out, ' ')) st = sw_err(s, "out", "the path must have no spaces and be under %d characters", SW_DIR);
   }
   if (st == SF_OK) {
-    v = sget(d, "sweep", "mode");
+    v = sf_ini_get(ci, "sweep", "mode");
     if (!v || !strcasecmp(v, "size")) s->density = 0;
     else if (!strcasecmp(v, "density")) s->density = 1;
     else st = sw_err(s, "mode", "expected size or density, got '%s'", v);
   }
   if (st == SF_OK) {
     const char *rk = s->density ? "r_d" : "r", *other = s->density ? "r" : "r_d";
-    if (sget(d, "sweep", other))
+    if (sf_ini_get(ci, "sweep", other))
       st = sw_err(s, s->density ? "R" : "R_D", "only used with mode = %s", s->density ? "size" : "density");
-    else if (!(v = sget(d, "sweep", rk)))
+    else if (!(v = sf_ini_get(ci, "sweep", rk)))
       st = sw_err(s, s->density ? "R_D" : "R", "required key is missing (a list like '1.5, 2.2, 3' or '1.1:3.0:0.1')");
     else st = parse_list(s, "sweep", s->density ? "R_D" : "R", v, 1.0, 100.0, s->ratios, &s->nratio);
   }
   if (st == SF_OK) {
-    v = sget(d, "sweep", "c_inlet");
+    v = sf_ini_get(ci, "sweep", "c_inlet");
     if (!v) st = sw_err(s, "c_inlet", "required key is missing (a list like '0.2, 0.5, 0.8')");
     else st = parse_list(s, "sweep", "c_inlet", v, 0.0, 1.0, s->cins, &s->ncin);
   }
-  s->jobs = iniparser_getint(d, "sweep:jobs", 1);
-  s->threads = iniparser_getint(d, "sweep:threads", 1);
-  if (st == SF_OK && (s->jobs < 1 || s->jobs > 1024)) st = sw_err(s, "jobs", "expected an integer in [1, 1024]");
-  if (st == SF_OK && (s->threads < 1 || s->threads > 1024)) st = sw_err(s, "threads", "expected an integer in [1, 1024]");
-  s->ptps_per_core = iniparser_getdouble(d, "sweep:ptps_per_core", 8e6);
-  if (st == SF_OK && !(s->ptps_per_core > 0)) st = sw_err(s, "ptps_per_core", "expected a number > 0");
-  snprintf(s->slurm_time, sizeof s->slurm_time, "%s", (v = sget(d, "sweep", "slurm_time")) ? v : "");
-  snprintf(s->slurm_partition, sizeof s->slurm_partition, "%s", (v = sget(d, "sweep", "slurm_partition")) ? v : "");
+  {
+    long long jobs = 1, threads = 1;
+    double ptps = 8e6;
+    if (st == SF_OK) st = sf_ini_int(ci, "sweep", "jobs", 1, 1024, &jobs);
+    if (st == SF_OK) st = sf_ini_int(ci, "sweep", "threads", 1, 1024, &threads);
+    if (st == SF_OK) st = sf_ini_num(ci, "sweep", "ptps_per_core", SF_INI_POS, &ptps);
+    s->jobs = (int)jobs;
+    s->threads = (int)threads;
+    s->ptps_per_core = ptps;
+  }
+  snprintf(s->slurm_time, sizeof s->slurm_time, "%s", (v = sf_ini_get(ci, "sweep", "slurm_time")) ? v : "");
+  snprintf(s->slurm_partition, sizeof s->slurm_partition, "%s",
+           (v = sf_ini_get(ci, "sweep", "slurm_partition")) ? v : "");
   /* sets */
-  if (st == SF_OK && (v = sget(d, "sweep", "sets"))) {
+  if (st == SF_OK && (v = sf_ini_get(ci, "sweep", "sets"))) {
     char buf[1024];
     snprintf(buf, sizeof buf, "%s", v);
     for (char *t = strtok(buf, ", "); t && st == SF_OK; t = strtok(NULL, ", ")) {
@@ -260,68 +293,44 @@ static sf_status sw_load(const char *path, sw_study *s) {
         st = sw_err(s, "sets", "more than %d sets", SW_MAXSET);
         break;
       }
-      sw_set *z = &s->sets[s->nset++];
-      snprintf(z->name, sizeof z->name, "%s", t);
-      char sec[96];
-      snprintf(sec, sizeof sec, "set.%s", t);
-      for (char *c = sec; *c; c++) *c = (char)tolower((unsigned char)*c);
-      if (!iniparser_find_entry(d, sec)) {
-        st = sw_err(s, "sets", "no section [set.%s] for set '%s'", t, t);
+      if (!sw_plain_name(t)) {
+        st = sw_err(s, "sets",
+                    "expected set names that are plain identifiers (a letter, then letters, digits, "
+                    "'_' or '-', at most 63 characters), got '%s'",
+                    t);
         break;
       }
-      const char *lk[4] = {"d_s", "d_l", "d", "rho_l"};
-      double *lv[4] = {&z->d_s, &z->d_l, &z->d, &z->rho_l};
-      for (int k = 0; k < 4 && st == SF_OK; k++) {
-        const char *x = sget(d, sec, lk[k]);
-        if (!x) continue;
-        const int ok = k == 3 ? (*lv[k] = strtod(x, NULL)) > 0 : parse_len(x, lv[k]);
-        if (!ok)
-          st = SF_ERROR(SF_ECONFIG, "%s:%d: [%s] %s: expected %s, got '%s'", path, sf_ini_locate(path, sec, lk[k]), sec,
-                        lk[k], k == 3 ? "a density > 0 (kg/m3)" : "a length like '2 mm'", x);
-      }
-      if (st == SF_OK && !s->density && z->d_s > 0 && z->d_l > 0)
-        st = SF_ERROR(SF_ECONFIG, "%s:%d: [%s]: give d_s or d_l (the fixed diameter), not both", path,
-                      sf_ini_locate(path, sec, "d_l"), sec);
-      if (st == SF_OK && !s->density && (z->d > 0 || z->rho_l > 0))
-        st = SF_ERROR(SF_ECONFIG, "%s: [%s]: d and rho_l are for mode = density", path, sec);
-      if (st == SF_OK && s->density && (z->d_s > 0 || z->d_l > 0))
-        st = SF_ERROR(SF_ECONFIG, "%s: [%s]: d_s and d_l are for mode = size", path, sec);
-      const char *x = sget(d, sec, "q");
-      snprintf(z->q, sizeof z->q, "%s", x ? x : "");
-      x = sget(d, sec, "W");
-      snprintf(z->W, sizeof z->W, "%s", x ? x : "");
-      x = sget(d, sec, "T");
-      snprintf(z->T, sizeof z->T, "%s", x ? x : "");
-      x = sget(d, sec, "t_end");
-      snprintf(z->t_end, sizeof z->t_end, "%s", x ? x : "");
+      st = sw_load_set(s, ci, t, &s->sets[s->nset++]);
     }
   }
   if (st == SF_OK && s->nset == 0) {
     s->nset = 1;
     memset(&s->sets[0], 0, sizeof s->sets[0]);
   }
-  iniparser_freedict(d);
+  sf_ini_close(&ini);
   return st;
 }
 
 /* Write the case's configuration and estimate its cost from the resolved heap. */
 static sf_status sw_prepare(const sw_study *s, sw_case *c) {
   SF_CHECK(sf_mkdir_p(c->dir));
-  dictionary *d = iniparser_load(s->base);
-  if (!d) return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file", s->base);
+  sf_ini bi;
+  SF_CHECK(sf_ini_open(&bi, s->base));
+  const sf_ini *bc = &bi;
+  dictionary *d = bi.d;
   const sw_set *z = &s->sets[c->set];
   char v[128];
   sf_status st = SF_OK;
-  const char *mode = sget(d, "heap", "mode");
+  const char *mode = sf_ini_get(bc, "heap", "mode");
   if (!iniparser_find_entry(d, "heap")) st = SF_ERROR(SF_ECONFIG, "%s: the base must be a heap configuration ([heap])", s->base);
   else if ((mode && !strcasecmp(mode, "density")) != s->density)
     st = SF_ERROR(SF_ECONFIG, "%s: [heap] mode must be %s for this sweep (%s)", s->base, s->density ? "density" : "size",
                   s->path);
   if (st == SF_OK && !s->density) {
     double ds = z->d_s, dl = z->d_l;
-    const char *bds = sget(d, "heap", "d_s"), *bdl = sget(d, "heap", "d_l");
+    const char *bds = sf_ini_get(bc, "heap", "d_s"), *bdl = sf_ini_get(bc, "heap", "d_l");
     if (!(ds > 0) && !(dl > 0)) {
-      if (!bds || !parse_len(bds, &ds))
+      if (!bds || sf_ini_parse_qty(bc, bds, SF_INI_Q_LENGTH, &ds) != 1 || !(ds > 0))
         st = SF_ERROR(SF_ECONFIG, "%s: [heap] d_s must be a length like '2 mm' for a size sweep", s->base);
     }
     (void)bdl;
@@ -361,7 +370,7 @@ static sf_status sw_prepare(const sw_study *s, sw_case *c) {
       st = sf_afile_commit(&af);
     }
   }
-  iniparser_freedict(d);
+  sf_ini_close(&bi);
   if (st != SF_OK) return st;
   /* cost: the steady state comes when the wedge between the base and a 27 deg surface and a
    * deposit 10 d_ref deep are filled, t_s ~ (W^2 (tan 27 deg - tan slope)/2 + 10 d_ref W)/q + 0.5 s

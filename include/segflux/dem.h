@@ -177,6 +177,14 @@ double sf_sim_elastic_energy(const sf_sim *sim);     /* sum 1/2 k_n delta^2 over
 size_t sf_sim_bytes(const sf_sim *sim);              /* bytes allocated for particles and lists */
 /* Find a particle index by id (linear search), -1 if absent. */
 long sf_sim_find(const sf_sim *sim, int64_t id);
+/* The ranges of a contact law, checked here and nowhere else: NULL when c is valid, else the
+ * name of the first invalid field (tc, e, mu, kt_ratio, gt_ratio) with *expected set to its
+ * range in words ("a number in (0, 1]"). */
+const char *sf_contact_invalid(const sf_contact_spec *c, const char **expected);
+/* The smallest collision time over every species pair and wall, s. */
+double sf_sim_tc_min(const sf_sim *sim);
+/* Refuse dt > tc/10 of the smallest collision time (the one place this limit lives). */
+sf_status sf_sim_check_dt(const sf_sim *sim, double dt);
 /* Resolve (tc, e, mu, ...) into kernel parameters. */
 sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out);
 

@@ -108,6 +108,8 @@ typedef struct sf_heap_config {
   double dump_interval; /* default dump interval, s ([output] dump_every/dump_interval override) */
 } sf_heap_config;
 
+/* The schema of [heap]: every key with its unit, documented default, range and reason. */
+const sf_ini_key *sf_heap_schema(void);
 /* Read [heap] from an open configuration into hc (defaults for what is absent). */
 sf_status sf_heap_config_read(const sf_ini *ini, sf_heap_config *hc);
 

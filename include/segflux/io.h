@@ -38,6 +38,9 @@ typedef struct sf_run_config {
  * (found by locating the key in its section), the section and key, and the expected value. */
 sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc);
 
+/* The schema of a [section] of `segflux run` (the heap's for [heap]), NULL for an unknown one. */
+const struct sf_ini_key *sf_config_schema(const char *sec);
+
 /* Particle files. type_map[t] gives the species of LAMMPS type t (1-based) and
  * type_fixed[t] whether it is frozen; NULL maps type t to species t-1. */
 sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map,

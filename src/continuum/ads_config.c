@@ -1,12 +1,12 @@
 /* INI configuration of `segflux continuum` (docs/continuum.md lists every key, its unit, range
  * and default), parsed with iniparser like src/io/config.c.
  *
- * Sections [heap] [species] [segregation] [diffusion] [grid]. Every key is checked against a
- * schema; unknown sections and keys, missing required keys, malformed numbers, unknown units
- * and out-of-range values are refused with "FILE:LINE: [section] key: message". iniparser
- * keeps no line numbers, so the line is found by scanning the file for the section header
- * and the "key =" line inside it (the approach of src/io/config.c). iniparser lowercases
- * keys; messages use the documented spelling (rho_L, A_l, C_D).
+ * Sections [heap] [species] [segregation] [diffusion] [grid]. Read through segflux's one INI
+ * layer (src/io/ini.c: file and line in every message, units, duplicate keys and stray lines
+ * refused). Every key is checked against a schema; unknown sections and keys, missing
+ * required keys, malformed numbers, unknown units and out-of-range values are refused with
+ * "FILE:LINE: [section] key: message". iniparser lowercases keys; messages use the
+ * documented spelling (rho_L, A_l, C_D).
  *
  * Quantities may carry a unit after the number: lengths m, cm, mm, um; the feed rate and D
  * m2/s, cm2/s, mm2/s (also written m^2/s); angles deg (default) or rad; times s or ms;
@@ -26,57 +26,16 @@
 
 #include "segflux/continuum.h"
 
-typedef struct acfg {
-  const char *path;
-  dictionary *d;
-} acfg;
-
-static sf_status cerr(const acfg *c, const char *sec, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-static sf_status cerr(const acfg *c, const char *sec, const char *key, const char *fmt, ...) {
-  char msg[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  return sf_ini_error(c->path, sec, key, msg);
-}
-
-static const char *get(const acfg *c, const char *sec, const char *key) {
-  char full[256], low[128];
-  size_t n = strlen(key);
-  if (n >= sizeof low) n = sizeof low - 1;
-  for (size_t i = 0; i < n; i++) low[i] = (char)tolower((unsigned char)key[i]);
-  low[n] = 0;
-  snprintf(full, sizeof full, "%s:%s", sec, low);
-  const char *v = iniparser_getstring(c->d, full, NULL);
-  return v;
-}
+typedef sf_ini acfg;
+#define cerr sf_ini_errf
+#define get sf_ini_get
 
 /* ---- quantities with units ---- */
 
 typedef enum { Q_NONE, Q_LENGTH, Q_AREARATE, Q_ANGLE, Q_TIME, Q_DENSITY, Q_INT } qkind;
 
-typedef struct unit {
-  const char *name;
-  double factor;
-} unit;
-static const unit u_length[] = {{"m", 1.0}, {"cm", 1e-2}, {"mm", 1e-3}, {"um", 1e-6}, {NULL, 0}};
-static const unit u_arearate[] = {{"m2/s", 1.0},   {"m^2/s", 1.0},  {"cm2/s", 1e-4}, {"cm^2/s", 1e-4},
-                                  {"mm2/s", 1e-6}, {"mm^2/s", 1e-6}, {NULL, 0}};
-static const unit u_angle[] = {{"deg", 3.14159265358979323846 / 180.0}, {"rad", 1.0}, {NULL, 0}};
-static const unit u_time[] = {{"s", 1.0}, {"ms", 1e-3}, {NULL, 0}};
-static const unit u_density[] = {{"kg/m3", 1.0}, {"kg/m^3", 1.0}, {"g/cm3", 1e3}, {"g/cm^3", 1e3}, {NULL, 0}};
-
-static const unit *units_of(qkind k) {
-  switch (k) {
-    case Q_LENGTH: return u_length;
-    case Q_AREARATE: return u_arearate;
-    case Q_ANGLE: return u_angle;
-    case Q_TIME: return u_time;
-    case Q_DENSITY: return u_density;
-    default: return NULL;
-  }
+static int has_units(qkind k) {
+  return k != Q_NONE && k != Q_INT;
 }
 
 static const char *unit_list(qkind k) {
@@ -90,31 +49,38 @@ static const char *unit_list(qkind k) {
   }
 }
 
-/* Parse "number [unit]" into SI; 0 on a malformed number, -1 on an unknown unit. */
-static int parse_quantity(const char *s, qkind k, double *out) {
-  char *e;
-  errno = 0;
-  double v = strtod(s, &e);
-  if (e == s || errno == ERANGE || !isfinite(v)) return 0;
-  while (*e == ' ' || *e == '\t') e++;
-  const unit *us = units_of(k);
-  if (!*e) {
-    *out = k == Q_ANGLE ? v * u_angle[0].factor : v;
+static const char *si_unit(qkind k) {
+  switch (k) {
+    case Q_LENGTH:
+      return "m";
+    case Q_AREARATE:
+      return "m2/s";
+    case Q_ANGLE:
+      return "deg";
+    case Q_TIME:
+      return "s";
+    default:
+      return "kg/m3";
+  }
+}
+
+/* Parse "number [unit]" into SI (src/io/ini.c); 0 on a malformed number, -1 on an unknown unit. */
+static int parse_quantity(const acfg *c, const char *s, qkind k, double *out) {
+  static const sf_ini_qty map[] = {[Q_LENGTH] = SF_INI_Q_LENGTH,
+                                   [Q_AREARATE] = SF_INI_Q_RATE,
+                                   [Q_ANGLE] = SF_INI_Q_ANGLE,
+                                   [Q_TIME] = SF_INI_Q_TIME,
+                                   [Q_DENSITY] = SF_INI_Q_DENSITY};
+  if (!has_units(k)) {
+    char *e;
+    errno = 0;
+    const double v = strtod(s, &e);
+    while (*e == ' ' || *e == '\t') e++;
+    if (e == s || *e || errno == ERANGE || !isfinite(v)) return 0;
+    *out = v;
     return 1;
   }
-  if (!us) return 0;
-  char u[32];
-  size_t n = strlen(e);
-  while (n > 0 && isspace((unsigned char)e[n - 1])) n--;
-  if (n >= sizeof u) return -1;
-  memcpy(u, e, n);
-  u[n] = 0;
-  for (const unit *x = us; x->name; x++)
-    if (!strcmp(u, x->name)) {
-      *out = v * x->factor;
-      return 1;
-    }
-  return -1;
+  return sf_ini_parse_qty(c, s, map[k], out);
 }
 
 /* Range codes. */
@@ -152,9 +118,8 @@ static void range_text(qkind k, int r, char *buf, size_t n) {
     case R_KPROF: rt = " in (0, 50]"; break;
     default: break;
   }
-  if (units_of(k))
-    snprintf(buf, n, "%s%s (unit %s; a bare number is in %s)", qname(k), rt, unit_list(k),
-             k == Q_ANGLE ? "deg" : units_of(k)[0].name);
+  if (has_units(k))
+    snprintf(buf, n, "%s%s (unit %s; a bare number is in %s)", qname(k), rt, unit_list(k), si_unit(k));
   else
     snprintf(buf, n, "%s%s", qname(k), rt);
 }
@@ -167,7 +132,7 @@ static sf_status get_q(const acfg *c, const char *sec, const char *key, qkind k,
   char rt[256];
   range_text(k, r, rt, sizeof rt);
   double v;
-  const int ok = parse_quantity(s, k, &v);
+  const int ok = parse_quantity(c, s, k, &v);
   if (ok == -1) return cerr(c, sec, key, "unknown unit in '%s' (expected %s)", s, rt);
   if (ok == 0) return cerr(c, sec, key, "expected %s, got '%s'", rt, s);
   if (!in_range(v, r)) return cerr(c, sec, key, "expected %s, got '%s'", rt, s);
@@ -187,14 +152,8 @@ static sf_status need_q(const acfg *c, const char *sec, const char *key, qkind k
 }
 
 static sf_status get_int(const acfg *c, const char *sec, const char *key, long lo, long hi, int *out) {
-  const char *s = get(c, sec, key);
-  if (!s) return SF_OK;
-  char *e;
-  errno = 0;
-  const long v = strtol(s, &e, 10);
-  while (*e == ' ' || *e == '\t') e++;
-  if (e == s || *e || errno == ERANGE || v < lo || v > hi)
-    return cerr(c, sec, key, "expected an integer in [%ld, %ld], got '%s'", lo, hi, s);
+  long long v = *out;
+  SF_CHECK(sf_ini_int(c, sec, key, lo, hi, &v));
   *out = (int)v;
   return SF_OK;
 }
@@ -244,16 +203,6 @@ static sf_status check_schema(const acfg *c) {
     SF_CHECK(sf_ini_check_keys(c->d, c->path, sec, schema));
   }
   return SF_OK;
-}
-
-static char ini_err[1024];
-static int ini_errback(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  const size_t n = strlen(ini_err);
-  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
-  va_end(ap);
-  return 0;
 }
 
 /* The path of a file named in the configuration, relative to the configuration's directory. */
@@ -426,23 +375,10 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
 sf_status sf_ads_config_load(const char *path, sf_ads_params *p) {
   sf_ads_params_default(p);
   snprintf(p->source, sizeof p->source, "%s", path);
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
-  fclose(f);
-  ini_err[0] = 0;
-  iniparser_set_error_callback(ini_errback);
-  dictionary *d = iniparser_load(path);
-  iniparser_set_error_callback(NULL);
-  if (!d) {
-    size_t n = strlen(ini_err);
-    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
-    for (char *q = ini_err; *q; q++)
-      if (*q == '\n') *q = ' ';
-    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
-  }
-  const acfg c = {path, d};
+  acfg c;
+  SF_CHECK(sf_ini_open(&c, path));
   sf_status st = check_schema(&c);
   if (st == SF_OK) st = load(&c, p);
-  iniparser_freedict(d);
+  sf_ini_close(&c);
   return st;
 }

@@ -15,17 +15,32 @@
 #include "contact_kernel.h"
 #include "dem_internal.h"
 
-sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out) {
+const char *sf_contact_invalid(const sf_contact_spec *c, const char **expected) {
+  const char *bad = NULL, *exp = NULL;
   if (!(c->tc > 0.0) || !isfinite(c->tc))
-    return SF_ERROR(SF_EINVAL, "collision time tc must be > 0, got %g", c->tc);
-  if (!(c->e > 0.0 && c->e <= 1.0))
-    return SF_ERROR(SF_EINVAL, "restitution e must be in (0, 1], got %g", c->e);
-  if (!(c->mu >= 0.0) || !isfinite(c->mu))
-    return SF_ERROR(SF_EINVAL, "friction mu must be >= 0, got %g", c->mu);
-  if (!(c->kt_ratio > 0.0) || !isfinite(c->kt_ratio))
-    return SF_ERROR(SF_EINVAL, "kt_ratio must be > 0, got %g", c->kt_ratio);
-  if (!(c->gt_ratio >= 0.0) || !isfinite(c->gt_ratio))
-    return SF_ERROR(SF_EINVAL, "gt_ratio must be >= 0, got %g", c->gt_ratio);
+    bad = "tc", exp = "a number > 0";
+  else if (!(c->e > 0.0 && c->e <= 1.0))
+    bad = "e", exp = "a number in (0, 1]";
+  else if (!(c->mu >= 0.0) || !isfinite(c->mu))
+    bad = "mu", exp = "a number >= 0";
+  else if (!(c->kt_ratio > 0.0) || !isfinite(c->kt_ratio))
+    bad = "kt_ratio", exp = "a number > 0";
+  else if (!(c->gt_ratio >= 0.0) || !isfinite(c->gt_ratio))
+    bad = "gt_ratio", exp = "a number >= 0";
+  if (expected) *expected = exp;
+  return bad;
+}
+
+sf_status sf_contact_resolve(const sf_contact_spec *c, sf_pairp *out) {
+  const char *exp = NULL, *bad = sf_contact_invalid(c, &exp);
+  if (bad) {
+    const double v = !strcmp(bad, "tc")         ? c->tc
+                     : !strcmp(bad, "e")        ? c->e
+                     : !strcmp(bad, "mu")       ? c->mu
+                     : !strcmp(bad, "kt_ratio") ? c->kt_ratio
+                                                : c->gt_ratio;
+    return SF_ERROR(SF_EINVAL, "contact law: %s must be %s, got %g", bad, exp, v);
+  }
   const double le = log(c->e);
   out->kfac = (M_PI * M_PI + le * le) / (c->tc * c->tc);
   out->gfac = -2.0 * le / c->tc;
@@ -197,6 +212,24 @@ sf_status sf_sim_setup(sf_sim *sim) {
   return SF_OK;
 }
 
+double sf_sim_tc_min(const sf_sim *sim) {
+  double tcmin = INFINITY;
+  for (int a = 0; a < sim->nspecies; a++)
+    for (int b = 0; b < sim->nspecies; b++)
+      tcmin = fmin(tcmin, sim->has_pair_contact[a][b] ? sim->pair_contact[a][b].tc : sim->contact.tc);
+  for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
+  return tcmin;
+}
+
+sf_status sf_sim_check_dt(const sf_sim *sim, double dt) {
+  const double tcmin = sf_sim_tc_min(sim);
+  if (dt > tcmin / 10.0)
+    return SF_ERROR(SF_EINVAL,
+                    "time step dt = %g s exceeds tc/10 = %g s (refused: the contact would be under-resolved)", dt,
+                    tcmin / 10.0);
+  return SF_OK;
+}
+
 sf_status sf_sim_setup_params(sf_sim *sim) {
   if (sim->nspecies == 0) return SF_ERROR(SF_EINVAL, "no species defined");
   for (int d = 0; d < 3; d++)
@@ -217,9 +250,7 @@ sf_status sf_sim_setup_params(sf_sim *sim) {
   }
   if (sim->dt == 0.0) sim->dt = tcmin / 40.0;
   if (!(sim->dt > 0.0)) return SF_ERROR(SF_EINVAL, "time step dt must be > 0, got %g", sim->dt);
-  if (sim->dt > tcmin / 10.0)
-    return SF_ERROR(SF_EINVAL, "time step dt = %g s exceeds tc/10 = %g s (refused: the contact would be under-resolved)",
-                    sim->dt, tcmin / 10.0);
+  SF_CHECK(sf_sim_check_dt(sim, sim->dt));
   double rmin = INFINITY;
   for (size_t i = 0; i < sim->p.n; i++) rmin = fmin(rmin, sim->p.r[i]);
   if (!isfinite(rmin)) {

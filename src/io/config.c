@@ -33,28 +33,84 @@
 typedef sf_ini cfg;
 
 /* Schema: the keys each kind of section accepts. */
-static const char *keys_domain[] = {"lo", "hi", "periodic", NULL};
-static const char *keys_gravity[] = {"g", NULL};
-static const char *keys_contact[] = {"tc", "e", "mu", "kt_ratio", "gt_ratio", NULL};
-static const char *keys_species[] = {"diameter", "density", "spread", NULL};
-static const char *keys_wall[] = {"point", "normal", "u", "half_u", "half_v", "sticking", "tc", "e", "mu",
-                                  "kt_ratio", "gt_ratio", NULL};
-static const char *keys_particles[] = {"file", "format", "type_map", "create", "lo", "hi", "spacing",
-                                       "fraction", "velocity", "max_overlap", NULL};
-static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
-                                 "max_overlap", NULL};
-static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
-                                    "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval", "cg_every",
-                                    "cg_interval",
-                                    "thermo", "thermo_every", NULL};
+/* Schema: the keys each kind of section accepts, with unit, default and range as documented
+ * in docs/config.md (tests/unit/config_docs.c checks the two against each other). The
+ * [heap] section's schema is the heap's own (src/heap/heap_config.c). */
+#define K(key, type, unit, def, range, reason) \
+  { key, type, unit, def, range, reason, NAN }
+static const sf_ini_key keys_domain[] = {
+    K("lo", SF_INI_T_VEC, "m", "from a LAMMPS data file, else required", "x y z", "the box of the particle file"),
+    K("hi", SF_INI_T_VEC, "m", "from a LAMMPS data file, else required", "hi > lo", "the box of the particle file"),
+    K("periodic", SF_INI_T_STR, "—", "none", "axes from x, y, z", "walls or open sides by default"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_gravity[] = {
+    K("g", SF_INI_T_VEC, "m/s²", "0 0 -9.81", "any vector", "standard gravity along -z"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+#define CONTACT_KEYS(d_tc, d_e, d_mu, d_kt, d_gt)                                                               \
+  K("tc", SF_INI_T_NUM, "s", d_tc, "> 0", "the paper's soft contacts, t_c = 1 ms"),                             \
+      K("e", SF_INI_T_NUM, "—", d_e, "(0, 1]", "glass beads (the paper)"),                                      \
+      K("mu", SF_INI_T_NUM, "—", d_mu, ">= 0", "glass beads (the paper)"),                                      \
+      K("kt_ratio", SF_INI_T_NUM, "—", d_kt, "> 0", "the tangential period equals the normal one (models.md)"), \
+      K("gt_ratio", SF_INI_T_NUM, "—", d_gt, ">= 0", "no tangential damping in the paper")
+static const sf_ini_key keys_contact[] = {CONTACT_KEYS("1e-3", "0.8", "0.4", "2/7", "0"),
+                                          {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_species[] = {K("diameter", SF_INI_T_NUM, "m", "required", "> 0", "no sensible default"),
+                                          K("density", SF_INI_T_NUM, "kg/m³", "required", "> 0", "no sensible default"),
+                                          K("spread", SF_INI_T_NUM, "—", "0", "[0, 1)", "monodisperse unless asked"),
+                                          {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_wall[] = {
+    K("point", SF_INI_T_VEC, "m", "required", "x y z", "no sensible default"),
+    K("normal", SF_INI_T_VEC, "—", "required", "non-zero", "no sensible default"),
+    K("u", SF_INI_T_VEC, "—", "—", "not parallel to the normal", "an infinite plane unless bounded"),
+    K("half_u", SF_INI_T_NUM, "m", "—", "> 0", "an infinite plane unless bounded"),
+    K("half_v", SF_INI_T_NUM, "m", "—", "> 0", "an infinite plane unless bounded"),
+    K("sticking", SF_INI_T_BOOL, "bool", "false", "true or false", "an ordinary frictional wall"),
+    CONTACT_KEYS("from [contact]", "from [contact]", "from [contact]", "from [contact]", "from [contact]"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_particles[] = {
+    K("file", SF_INI_T_STR, "—", "—", "a readable file", "give file or create"),
+    K("format", SF_INI_T_WORD, "—", "by extension", "lammps or csv", ".csv is CSV, anything else LAMMPS data"),
+    K("type_map", SF_INI_T_STR, "—", "type t → species t−1", "TYPE=SPECIES[:fixed] ...", "LAMMPS type order"),
+    K("create", SF_INI_T_WORD, "—", "—", "lattice", "give file or create"),
+    K("lo", SF_INI_T_VEC, "m", "required with create", "x y z", "no sensible default"),
+    K("hi", SF_INI_T_VEC, "m", "required with create", "x y z", "no sensible default"),
+    K("spacing", SF_INI_T_NUM, "m", "required with create", ">= the largest diameter", "no sensible default"),
+    K("fraction", SF_INI_T_STR, "—", "first species only", "SPECIES=FRACTION ...", "a single species"),
+    K("velocity", SF_INI_T_NUM, "m/s", "0", ">= 0", "particles at rest"),
+    K("max_overlap", SF_INI_T_NUM, "—", "0.1", "> 0", "a larger initial overlap is an input error"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_run[] = {
+    K("steps", SF_INI_T_INT, "—", "one of steps/time required", "integer >= 0", "no sensible default"),
+    K("time", SF_INI_T_NUM, "s", "", ">= 0", "no sensible default (steps = time/dt)"),
+    K("dt", SF_INI_T_NUM, "s", "t_c/40", "> 0, <= t_c/10", "restitution error about 0.1 % with the predictor"),
+    K("skin", SF_INI_T_NUM, "m", "0.2 × smallest diameter", "> 0", "few rebuilds for few extra list entries"),
+    K("threads", SF_INI_T_INT, "—", "OMP_NUM_THREADS", "integer >= 0", "results do not depend on it"),
+    K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
+    K("health_every", SF_INI_T_INT, "steps", "1000", "integer >= 1", "cheap compared with 1000 steps"),
+    K("max_overlap", SF_INI_T_NUM, "—", "0.1", "> 0", "10 % of the smaller diameter: contacts still resolved"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+static const sf_ini_key keys_output[] = {
+    K("dir", SF_INI_T_STR, "—", "out", "a directory", "next to the working directory"),
+    K("dump", SF_INI_T_STR, "—", "dump.*.lammpstrj", "a name with '*'", "LAMMPS's own naming"),
+    K("dump_every", SF_INI_T_INT, "steps", "0 (no dumps)", "integer >= 0", "dumps are large"),
+    K("dump_interval", SF_INI_T_NUM, "s", "—", ">= 0", "instead of dump_every"),
+    K("dump_gzip", SF_INI_T_BOOL, "bool", "false", "true or false", "readable by every tool"),
+    K("thermo", SF_INI_T_STR, "—", "thermo.csv", "a file name", "CSV for any tool"),
+    K("thermo_every", SF_INI_T_INT, "steps", "1000", "integer >= 1", "a line costs little"),
+    K("dump_start", SF_INI_T_WORD, "—", "0", "0 or steady", "from the start"),
+    K("vtk_every", SF_INI_T_INT, "steps", "0 (none)", "integer >= 0", "frames are large"),
+    K("vtk_interval", SF_INI_T_NUM, "s", "—", ">= 0", "instead of vtk_every"),
+    K("cg_every", SF_INI_T_INT, "steps", "0 (none)", "integer >= 0", "coarse-graining costs a pass over particles"),
+    K("cg_interval", SF_INI_T_NUM, "s", "—", ">= 0", "instead of cg_every"),
+    K("checkpoint", SF_INI_T_STR, "—", "checkpoint.sfck", "a file name", "one checkpoint per output directory"),
+    K("checkpoint_every", SF_INI_T_NUM, "s (wall clock)", "600", "any; < 0: only on a signal",
+      "lose at most 10 minutes of a long run"),
+    {NULL, 0, NULL, NULL, NULL, NULL, 0}};
+#undef CONTACT_KEYS
+#undef K
 
-static const char *keys_heap[] = {"mode", "w", "t", "h", "slope", "q", "c_inlet", "d_s", "d_l", "rho", "d", "rho_l",
-                                  "rho_h", "spread", "feed_x", "feed_width", "drop", "band", "feed_velocity",
-                                  "t_end", "t_after_steady", "surface_interval", "surface_bin", "steady_tol_x",
-                                  "steady_tol_t", "seed", NULL};
-
-static const char **schema_for(const char *sec) {
-  if (!strcmp(sec, "heap")) return keys_heap;
+const sf_ini_key *sf_config_schema(const char *sec) {
+  if (!strcmp(sec, "heap")) return sf_heap_schema();
   if (!strcmp(sec, "domain")) return keys_domain;
   if (!strcmp(sec, "gravity")) return keys_gravity;
   if (!strcmp(sec, "contact") || !strncmp(sec, "contact.", 8)) return keys_contact;
@@ -70,23 +126,40 @@ static sf_status check_schema(const cfg *c) {
   const int nsec = iniparser_getnsec(c->d);
   for (int s = 0; s < nsec; s++) {
     const char *sec = iniparser_getsecname(c->d, s);
-    const char **schema = schema_for(sec);
+    const sf_ini_key *schema = sf_config_schema(sec);
     if (!schema)
       return sf_ini_errf(c, sec, NULL,
                          "unknown section (expected domain, gravity, contact, contact.A.B, species.NAME, "
                          "wall.NAME, particles, heap, run or output)");
-    SF_CHECK(sf_ini_check_keys(c->d, c->path, sec, schema));
+    SF_CHECK(sf_ini_check_section(c, sec, schema));
   }
   return SF_OK;
 }
 
-static sf_status read_contact(const cfg *c, const char *sec, sf_contact_spec *cs) {
-  SF_CHECK(sf_ini_num(c, sec, "tc", SF_INI_POS, &cs->tc));
-  SF_CHECK(sf_ini_num(c, sec, "e", SF_INI_UNIT_OC, &cs->e));
-  SF_CHECK(sf_ini_num(c, sec, "mu", SF_INI_NONNEG, &cs->mu));
-  SF_CHECK(sf_ini_num(c, sec, "kt_ratio", SF_INI_POS, &cs->kt_ratio));
-  SF_CHECK(sf_ini_num(c, sec, "gt_ratio", SF_INI_NONNEG, &cs->gt_ratio));
+/* One key of a contact law; its range is the DEM's (sf_contact_invalid), checked nowhere else. */
+static sf_status contact_key(const cfg *c, const char *sec, const char *key, sf_contact_spec *cs, double *field) {
+  const char *s = sf_ini_get(c, sec, key);
+  if (!s) return SF_OK;
+  const char *expected = NULL;
+  double v = 0.0;
+  if (!sf_ini_parse_nums(s, &v, 1)) {
+    sf_contact_spec probe = *cs;
+    *field = -1.0; /* out of every range: names the expectation */
+    sf_contact_invalid(cs, &expected);
+    *cs = probe;
+    return sf_ini_errf(c, sec, key, "expected %s, got '%s'", expected ? expected : "a number", s);
+  }
+  *field = v;
+  if (sf_contact_invalid(cs, &expected)) return sf_ini_errf(c, sec, key, "expected %s, got %s", expected, s);
   return SF_OK;
+}
+
+static sf_status read_contact(const cfg *c, const char *sec, sf_contact_spec *cs) {
+  SF_CHECK(contact_key(c, sec, "tc", cs, &cs->tc));
+  SF_CHECK(contact_key(c, sec, "e", cs, &cs->e));
+  SF_CHECK(contact_key(c, sec, "mu", cs, &cs->mu));
+  SF_CHECK(contact_key(c, sec, "kt_ratio", cs, &cs->kt_ratio));
+  return contact_key(c, sec, "gt_ratio", cs, &cs->gt_ratio);
 }
 
 static int species_index(const sf_sim *sim, const char *name) {
@@ -191,89 +264,307 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   return st;
 }
 
-/* iniparser silently drops keys given before any [section] and lets a repeated key
- * overwrite the first: scan the file the way iniparser splits it (comments '#'/';', "\"
- * continuation lines, sections and keys lower-cased) and refuse both, with line numbers. */
-static sf_status check_lines(const cfg *c) {
-  FILE *f = fopen(c->path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", c->path, strerror(errno));
-  typedef struct seen {
-    char key[320];
-    int line;
-  } seen;
-  seen *tab = NULL;
-  size_t n = 0, cap = 0;
-  char line[4096], sec[256] = "";
-  int ln = 0, cont = 0, insec = 0;
-  sf_status st = SF_OK;
-  while (st == SF_OK && fgets(line, sizeof line, f)) {
-    ln++;
-    size_t len = strlen(line);
-    while (len > 0 && isspace((unsigned char)line[len - 1])) line[--len] = 0;
-    const int was_cont = cont;
-    cont = len > 0 && line[len - 1] == '\\';
-    if (was_cont) continue; /* the rest of a value continued from the previous line */
-    char *s = line;
-    while (isspace((unsigned char)*s)) s++;
-    if (!*s || *s == '#' || *s == ';') continue;
-    if (*s == '[') {
-      char *e = strrchr(s, ']');
-      if (!e) continue; /* iniparser reports the syntax error */
-      *e = 0;
-      s++;
-      while (isspace((unsigned char)*s)) s++;
-      size_t k = strlen(s);
-      while (k > 0 && isspace((unsigned char)s[k - 1])) s[--k] = 0;
-      snprintf(sec, sizeof sec, "%s", s);
-      for (char *q = sec; *q; q++) *q = (char)tolower((unsigned char)*q);
-      insec = 1;
-      continue;
+/* [species.NAME] in file order, the pair overrides [contact.A.B]. */
+static sf_status load_species(const cfg *cp, sf_sim *sim, int is_heap) {
+  const int nsec = iniparser_getnsec(cp->d);
+  /* species, in file order */
+  for (int s = 0; s < nsec && !is_heap; s++) {
+    const char *sec = iniparser_getsecname(cp->d, s);
+    if (strncmp(sec, "species.", 8)) continue;
+    sf_species sp;
+    memset(&sp, 0, sizeof sp);
+    if (strlen(sec + 8) >= SF_NAME_LEN) {
+      return sf_ini_errf(cp, sec, NULL, "species name too long (at most %d characters)", SF_NAME_LEN - 1);
     }
-    char *eq = strchr(s, '=');
-    if (!eq) continue; /* iniparser reports the syntax error */
-    *eq = 0;
-    size_t k = strlen(s);
-    while (k > 0 && isspace((unsigned char)s[k - 1])) s[--k] = 0;
-    for (char *q = s; *q; q++) *q = (char)tolower((unsigned char)*q);
-    if (!insec) {
-      st = SF_ERROR(SF_ECONFIG, "%s:%d: %s: key outside any section (put it under its [section] header)", c->path, ln, s);
-      break;
+    snprintf(sp.name, sizeof sp.name, "%s", sec + 8);
+    SF_CHECK(sf_ini_need_num(cp, sec, "diameter", SF_INI_POS, &sp.diameter));
+    SF_CHECK(sf_ini_need_num(cp, sec, "density", SF_INI_POS, &sp.density));
+    SF_CHECK(sf_ini_num(cp, sec, "spread", SF_INI_FRAC, &sp.spread));
+    if (sim->nspecies >= SF_MAX_SPECIES) {
+      return sf_ini_errf(cp, sec, NULL, "too many species (at most %d)", SF_MAX_SPECIES);
     }
-    char full[320];
-    snprintf(full, sizeof full, "%.200s:%.100s", sec, s);
-    for (size_t q = 0; q < n; q++)
-      if (!strcmp(tab[q].key, full)) {
-        st = SF_ERROR(SF_ECONFIG, "%s:%d: [%s] %s: duplicate key (first given at line %d)", c->path, ln, sec, s,
-                      tab[q].line);
-        break;
-      }
-    if (st != SF_OK) break;
-    if (n == cap) {
-      cap = cap ? 2 * cap : 64;
-      seen *t = realloc(tab, cap * sizeof *tab);
-      if (!t) {
-        st = SF_ERROR(SF_ENOMEM, "out of memory");
-        break;
-      }
-      tab = t;
-    }
-    snprintf(tab[n].key, sizeof tab[n].key, "%s", full);
-    tab[n].line = ln;
-    n++;
+    SF_CHECK(sf_sim_add_species(sim, &sp, NULL));
   }
-  free(tab);
-  fclose(f);
-  return st;
+  /* pair overrides [contact.A.B] */
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(cp->d, s);
+    if (strncmp(sec, "contact.", 8)) continue;
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", sec + 8);
+    char *dot = strchr(buf, '.');
+    if (!dot) {
+      return sf_ini_errf(cp, sec, NULL, "expected [contact.SPECIES_A.SPECIES_B]");
+    }
+    *dot = 0;
+    int a = species_index(sim, buf), b = species_index(sim, dot + 1);
+    if (a < 0 || b < 0) {
+      return sf_ini_errf(cp, sec, NULL, "unknown species '%s'", a < 0 ? buf : dot + 1);
+    }
+    sf_contact_spec cs = sim->contact;
+    SF_CHECK(read_contact(cp, sec, &cs));
+    SF_CHECK(sf_sim_set_pair_contact(sim, a, b, &cs));
+  }
+
+  if (!is_heap && sim->nspecies == 0) {
+    return SF_ERROR(SF_ECONFIG, "%s: no [species.NAME] section: at least one species is required", cp->path);
+  }
+  return SF_OK;
 }
 
-static char ini_err[1024];
-static int ini_errback(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  size_t n = strlen(ini_err);
-  if (n < sizeof ini_err - 1) vsnprintf(ini_err + n, sizeof ini_err - n, fmt, ap);
-  va_end(ap);
-  return 0;
+/* [domain] (lo, hi where given; periodic axes) and [gravity]. */
+static sf_status load_domain(const cfg *cp, sf_sim *sim) {
+  /* domain */
+  SF_CHECK(sf_ini_vec(cp, "domain", "lo", 0, sim->lo));
+  SF_CHECK(sf_ini_vec(cp, "domain", "hi", 0, sim->hi));
+  {
+    const char *per = sf_ini_get(cp, "domain", "periodic");
+    if (per) {
+      for (const char *q = per; *q; q++) {
+        if (*q == ' ' || *q == ',' || *q == '\t') continue;
+        char ch = (char)tolower((unsigned char)*q);
+        if (ch < 'x' || ch > 'z') {
+          return sf_ini_errf(cp, "domain", "periodic", "expected a list of axes from x, y, z, got '%s'", per);
+        }
+        sim->periodic[ch - 'x'] = 1;
+      }
+    }
+  }
+  {
+    const char *gs = sf_ini_get(cp, "gravity", "g");
+    if (gs && !sf_ini_parse_nums(gs, sim->g, 3)) {
+      return sf_ini_errf(cp, "gravity", "g", "expected three numbers 'gx gy gz' in m/s^2, got '%s'", gs);
+    }
+  }
+  return SF_OK;
+}
+
+/* [wall.NAME]: planes, optionally bounded rectangles and sticking, with their contact law. */
+static sf_status load_walls(const cfg *cp, sf_sim *sim) {
+  const int nsec = iniparser_getnsec(cp->d);
+  /* walls */
+  for (int s = 0; s < nsec; s++) {
+    const char *sec = iniparser_getsecname(cp->d, s);
+    if (strncmp(sec, "wall.", 5)) continue;
+    sf_wall w;
+    memset(&w, 0, sizeof w);
+    snprintf(w.name, sizeof w.name, "%s", sec + 5);
+    SF_CHECK(sf_ini_vec(cp, sec, "point", 1, w.p));
+    SF_CHECK(sf_ini_vec(cp, sec, "normal", 1, w.n));
+    if (!(fabs(w.n[0]) + fabs(w.n[1]) + fabs(w.n[2]) > 0)) {
+      return sf_ini_errf(cp, sec, "normal", "must be a non-zero vector");
+    }
+    const int bu = sf_ini_get(cp, sec, "u") != NULL, bh = sf_ini_get(cp, sec, "half_u") != NULL,
+              bv = sf_ini_get(cp, sec, "half_v") != NULL;
+    if (bu || bh || bv) {
+      if (!(bu && bh && bv)) {
+        return sf_ini_errf(cp, sec,
+                           !bu   ? "u"
+                           : !bh ? "half_u"
+                                 : "half_v",
+                           "a bounded wall needs all of u, half_u and half_v");
+      }
+      w.bounded = 1;
+      SF_CHECK(sf_ini_vec(cp, sec, "u", 1, w.u));
+      SF_CHECK(sf_ini_need_num(cp, sec, "half_u", SF_INI_POS, &w.hu));
+      SF_CHECK(sf_ini_need_num(cp, sec, "half_v", SF_INI_POS, &w.hv));
+    }
+    SF_CHECK(sf_ini_bool(cp, sec, "sticking", &w.sticking));
+    w.contact = sim->contact;
+    SF_CHECK(read_contact(cp, sec, &w.contact));
+    SF_CHECK(sf_sim_add_wall(sim, &w, NULL));
+  }
+  return SF_OK;
+}
+
+/* [run]: time step (checked against t_c/10 by the DEM), skin, length, threads, seed, health. */
+static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_heap) {
+  /* run control */
+  {
+    double v;
+    v = 0.0;
+    SF_CHECK(sf_ini_num(cp, "run", "dt", SF_INI_POS, &v));
+    sim->dt = v;
+    if (sim->dt > 0.0 && sf_sim_check_dt(sim, sim->dt) != SF_OK) {
+      /* the limit sf_sim_setup applies (the one place it is checked), reported at the key */
+      sf_error_clear();
+      const double tcmin = sf_sim_tc_min(sim);
+      return sf_ini_errf(cp, "run", "dt",
+                         "expected at most tc/10 = %g s (smallest collision time %g s; the contact would be "
+                         "under-resolved), got %g",
+                         tcmin / 10.0, tcmin, sim->dt);
+    }
+    SF_CHECK(sf_ini_num(cp, "run", "skin", SF_INI_POS, &sim->skin));
+    double steps = -1, time = -1;
+    SF_CHECK(sf_ini_num(cp, "run", "steps", SF_INI_INT_NONNEG, &steps));
+    SF_CHECK(sf_ini_num(cp, "run", "time", SF_INI_NONNEG, &time));
+    if (steps >= 0 && time >= 0) {
+      return sf_ini_errf(cp, "run", "time", "give either steps or time, not both");
+    }
+    if (steps < 0 && time < 0 && !is_heap) {
+      return sf_ini_errf(cp, "run", "steps", "required key is missing (give steps or time)");
+    }
+    double thr = 0, seed = 1, he = 1000, mo = 0.1;
+    SF_CHECK(sf_ini_num(cp, "run", "threads", SF_INI_INT_NONNEG, &thr));
+    SF_CHECK(sf_ini_num(cp, "run", "seed", SF_INI_INT_NONNEG, &seed));
+    SF_CHECK(sf_ini_num(cp, "run", "health_every", SF_INI_INT_POS, &he));
+    SF_CHECK(sf_ini_num(cp, "run", "max_overlap", SF_INI_POS, &mo));
+    rc->threads = (int)thr;
+    rc->seed = (uint64_t)seed;
+    rc->health_every = (int64_t)he;
+    rc->max_overlap = mo;
+    rc->steps = steps >= 0 ? (int64_t)steps : -1;
+    if (time >= 0) {
+      /* dt may still be 0 (tc/40 default); resolve with the smallest tc now */
+      double dt = sim->dt;
+      if (dt == 0.0) {
+        double tcmin = sim->contact.tc;
+        for (int a = 0; a < sim->nspecies; a++)
+          for (int b = 0; b < sim->nspecies; b++)
+            if (sim->has_pair_contact[a][b]) tcmin = fmin(tcmin, sim->pair_contact[a][b].tc);
+        for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
+        dt = tcmin / 40.0;
+      }
+      rc->steps = (int64_t)llround(time / dt);
+    }
+  }
+  return SF_OK;
+}
+
+/* [output]: directory, dumps, thermo, CG and VTK intervals, checkpoints. */
+static sf_status load_output(const cfg *cp, const sf_sim *sim, sf_run_config *rc) {
+  /* output */
+  {
+    SF_CHECK(sf_ini_str(cp, "output", "dir", rc->outdir, sizeof rc->outdir));
+    SF_CHECK(sf_ini_str(cp, "output", "dump", rc->dump_pattern, sizeof rc->dump_pattern));
+    if (!strchr(rc->dump_pattern, '*')) {
+      return sf_ini_errf(cp, "output", "dump", "file name must contain '*' (replaced by the step number), got '%s'",
+                         rc->dump_pattern);
+    }
+    SF_CHECK(sf_ini_str(cp, "output", "thermo", rc->thermo_name, sizeof rc->thermo_name));
+    double de = -1, di = -1, te = 1000;
+    SF_CHECK(sf_ini_num(cp, "output", "dump_every", SF_INI_INT_NONNEG, &de));
+    SF_CHECK(sf_ini_num(cp, "output", "dump_interval", SF_INI_NONNEG, &di));
+    SF_CHECK(sf_ini_num(cp, "output", "thermo_every", SF_INI_INT_POS, &te));
+    if (de >= 0 && di >= 0) {
+      return sf_ini_errf(cp, "output", "dump_interval", "give either dump_every or dump_interval, not both");
+    }
+    rc->dump_every = de >= 0 ? (int64_t)de : 0;
+    if (rc->heap && de < 0 && di < 0) di = rc->heap->cfg.dump_interval;
+    if (di > 0) {
+      double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+      rc->dump_every = (int64_t)llround(di / dt);
+      if (rc->dump_every < 1) rc->dump_every = 1;
+    }
+    rc->thermo_every = (int64_t)te;
+    SF_CHECK(sf_ini_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
+    SF_CHECK(sf_ini_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
+    {
+      double ce = -1, ci = -1;
+      SF_CHECK(sf_ini_num(cp, "output", "cg_every", SF_INI_INT_NONNEG, &ce));
+      SF_CHECK(sf_ini_num(cp, "output", "cg_interval", SF_INI_NONNEG, &ci));
+      if (ce >= 0 && ci >= 0) {
+        return sf_ini_errf(cp, "output", "cg_interval", "give either cg_every or cg_interval, not both");
+      }
+      rc->cg_every = ce >= 0 ? (int64_t)ce : 0;
+      if (ci > 0) {
+        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+        rc->cg_every = (int64_t)llround(ci / dt);
+        if (rc->cg_every < 1) rc->cg_every = 1;
+      }
+    }
+    {
+      double ve = -1, vi = -1;
+      SF_CHECK(sf_ini_num(cp, "output", "vtk_every", SF_INI_INT_NONNEG, &ve));
+      SF_CHECK(sf_ini_num(cp, "output", "vtk_interval", SF_INI_NONNEG, &vi));
+      if (ve >= 0 && vi >= 0) {
+        return sf_ini_errf(cp, "output", "vtk_interval", "give either vtk_every or vtk_interval, not both");
+      }
+      rc->vtk_every = ve >= 0 ? (int64_t)ve : 0;
+      if (vi > 0) {
+        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
+        rc->vtk_every = (int64_t)llround(vi / dt);
+        if (rc->vtk_every < 1) rc->vtk_every = 1;
+      }
+    }
+    SF_CHECK(sf_ini_num(cp, "output", "checkpoint_every", SF_INI_ANY, &rc->checkpoint_every));
+    const char *ds = sf_ini_get(cp, "output", "dump_start");
+    if (ds) {
+      if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
+      else if (strcmp(ds, "0")) {
+        return sf_ini_errf(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
+      }
+    }
+  }
+  return SF_OK;
+}
+
+/* [particles]: a LAMMPS data or CSV file (relative to the configuration) or a lattice; the box
+ * from the data file where [domain] gives none. */
+static sf_status load_particles(const cfg *cp, sf_sim *sim, const sf_run_config *rc, int is_heap, int have_lo,
+                                int have_hi) {
+  const char *path = cp->path;
+  /* particles */
+  if (!is_heap) {
+    const char *file = sf_ini_get(cp, "particles", "file");
+    const char *create = sf_ini_get(cp, "particles", "create");
+    double mo = sim->max_initial_overlap;
+    SF_CHECK(sf_ini_num(cp, "particles", "max_overlap", SF_INI_POS, &mo));
+    sim->max_initial_overlap = mo;
+    if (file && create) {
+      return sf_ini_errf(cp, "particles", "create", "give either file or create, not both");
+    }
+    if (!file && !create) {
+      return sf_ini_errf(cp, "particles", "file", "required key is missing (give file or create)");
+    }
+    if (create) {
+      if (strcasecmp(create, "lattice")) {
+        return sf_ini_errf(cp, "particles", "create", "expected 'lattice', got '%s'", create);
+      }
+      SF_CHECK(create_lattice(cp, sim, rc->seed));
+    } else {
+      /* relative to the configuration's directory */
+      char fpath[SF_PATH_LEN];
+      const char *slash = strrchr(path, '/');
+      if (file[0] != '/' && slash)
+        snprintf(fpath, sizeof fpath, "%.*s/%s", (int)(slash - path), path, file);
+      else
+        snprintf(fpath, sizeof fpath, "%s", file);
+      const char *fmt = sf_ini_get(cp, "particles", "format");
+      const size_t fl = strlen(file);
+      int is_csv = fl > 4 && !strcasecmp(file + fl - 4, ".csv");
+      if (fmt) {
+        if (!strcasecmp(fmt, "csv")) is_csv = 1;
+        else if (!strcasecmp(fmt, "lammps")) is_csv = 0;
+        else {
+          return sf_ini_errf(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
+        }
+      }
+      if (is_csv) {
+        SF_CHECK(sf_read_particles_csv(fpath, sim));
+      } else {
+        int map[64], fixed[64];
+        for (int t = 0; t < 64; t++) {
+          map[t] = t - 1 < sim->nspecies ? t - 1 : -1;
+          fixed[t] = 0;
+        }
+        const char *tm = sf_ini_get(cp, "particles", "type_map");
+        if (tm) SF_CHECK(parse_type_map(cp, sim, tm, map, fixed, 64));
+        double blo[3], bhi[3];
+        int have_box = 0;
+        SF_CHECK(sf_read_lammps_data(fpath, sim, map, fixed, 64, blo, bhi, &have_box));
+        for (int k = 0; k < 3; k++) {
+          if (!have_lo && have_box) sim->lo[k] = blo[k];
+          if (!have_hi && have_box) sim->hi[k] = bhi[k];
+        }
+      }
+    }
+  }
+  if (!is_heap && (!have_lo || !have_hi)) {
+    if (!sf_ini_get(cp, "particles", "file") || strstr(sf_ini_get(cp, "particles", "file"), ".csv")) {
+      return sf_ini_errf(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
+    }
+  }
+  return SF_OK;
 }
 
 sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
@@ -289,21 +580,9 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   rc->checkpoint_every = 600.0;
   rc->thermo_every = 1000;
 
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open configuration '%s': %s", path, strerror(errno));
-  fclose(f);
-  ini_err[0] = 0;
-  iniparser_set_error_callback(ini_errback);
-  dictionary *d = iniparser_load(path);
-  iniparser_set_error_callback(NULL);
-  if (!d) {
-    size_t n = strlen(ini_err);
-    while (n > 0 && (ini_err[n - 1] == '\n' || ini_err[n - 1] == ' ')) ini_err[--n] = 0;
-    for (char *q = ini_err; *q; q++)
-      if (*q == '\n') *q = ' ';
-    return SF_ERROR(SF_ECONFIG, "%s: not a valid INI file: %s", path, ini_err[0] ? ini_err : "parse error");
-  }
-  cfg c = {path, d};
+  cfg c;
+  SF_CHECK(sf_ini_open(&c, path));
+  const dictionary *d = c.d;
   cfg *cp = &c;
   sf_status st = SF_OK;
 #define TRY(expr)                 \
@@ -312,7 +591,6 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       goto done;                  \
     }                             \
   } while (0)
-  TRY(check_lines(cp));
   TRY(check_schema(cp));
 
   /* contact defaults first: walls and pairs inherit them */
@@ -334,309 +612,16 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     TRY(sf_heap_config_read(cp, &hc));
     TRY(sf_heap_create(&rc->heap, &hc, sim));
   }
-  /* species, in file order */
-  for (int s = 0; s < nsec && !is_heap; s++) {
-    const char *sec = iniparser_getsecname(d, s);
-    if (strncmp(sec, "species.", 8)) continue;
-    sf_species sp;
-    memset(&sp, 0, sizeof sp);
-    if (strlen(sec + 8) >= SF_NAME_LEN) {
-      st = sf_ini_errf(cp, sec, NULL, "species name too long (at most %d characters)", SF_NAME_LEN - 1);
-      goto done;
-    }
-    snprintf(sp.name, sizeof sp.name, "%s", sec + 8);
-    TRY(sf_ini_need_num(cp, sec, "diameter", SF_INI_POS, &sp.diameter));
-    TRY(sf_ini_need_num(cp, sec, "density", SF_INI_POS, &sp.density));
-    TRY(sf_ini_num(cp, sec, "spread", SF_INI_FRAC, &sp.spread));
-    if (sim->nspecies >= SF_MAX_SPECIES) {
-      st = sf_ini_errf(cp, sec, NULL, "too many species (at most %d)", SF_MAX_SPECIES);
-      goto done;
-    }
-    TRY(sf_sim_add_species(sim, &sp, NULL));
-  }
-  /* pair overrides [contact.A.B] */
-  for (int s = 0; s < nsec; s++) {
-    const char *sec = iniparser_getsecname(d, s);
-    if (strncmp(sec, "contact.", 8)) continue;
-    char buf[256];
-    snprintf(buf, sizeof buf, "%s", sec + 8);
-    char *dot = strchr(buf, '.');
-    if (!dot) {
-      st = sf_ini_errf(cp, sec, NULL, "expected [contact.SPECIES_A.SPECIES_B]");
-      goto done;
-    }
-    *dot = 0;
-    int a = species_index(sim, buf), b = species_index(sim, dot + 1);
-    if (a < 0 || b < 0) {
-      st = sf_ini_errf(cp, sec, NULL, "unknown species '%s'", a < 0 ? buf : dot + 1);
-      goto done;
-    }
-    sf_contact_spec cs = sim->contact;
-    TRY(read_contact(cp, sec, &cs));
-    TRY(sf_sim_set_pair_contact(sim, a, b, &cs));
-  }
-
-  if (!is_heap && sim->nspecies == 0) {
-    st = SF_ERROR(SF_ECONFIG, "%s: no [species.NAME] section: at least one species is required", path);
-    goto done;
-  }
-  /* domain */
-  TRY(sf_ini_vec(cp, "domain", "lo", 0, sim->lo));
-  TRY(sf_ini_vec(cp, "domain", "hi", 0, sim->hi));
+  TRY(load_species(cp, sim, is_heap));
+  TRY(load_domain(cp, sim));
   const int have_lo = is_heap || sf_ini_get(cp, "domain", "lo") != NULL,
             have_hi = is_heap || sf_ini_get(cp, "domain", "hi") != NULL;
-  {
-    const char *per = sf_ini_get(cp, "domain", "periodic");
-    if (per) {
-      for (const char *q = per; *q; q++) {
-        if (*q == ' ' || *q == ',' || *q == '\t') continue;
-        char ch = (char)tolower((unsigned char)*q);
-        if (ch < 'x' || ch > 'z') {
-          st = sf_ini_errf(cp, "domain", "periodic", "expected a list of axes from x, y, z, got '%s'", per);
-          goto done;
-        }
-        sim->periodic[ch - 'x'] = 1;
-      }
-    }
-  }
-  {
-    const char *gs = sf_ini_get(cp, "gravity", "g");
-    if (gs && !sf_ini_parse_nums(gs, sim->g, 3)) {
-      st = sf_ini_errf(cp, "gravity", "g", "expected three numbers 'gx gy gz' in m/s^2, got '%s'", gs);
-      goto done;
-    }
-  }
-
-  /* walls */
-  for (int s = 0; s < nsec; s++) {
-    const char *sec = iniparser_getsecname(d, s);
-    if (strncmp(sec, "wall.", 5)) continue;
-    sf_wall w;
-    memset(&w, 0, sizeof w);
-    snprintf(w.name, sizeof w.name, "%s", sec + 5);
-    TRY(sf_ini_vec(cp, sec, "point", 1, w.p));
-    TRY(sf_ini_vec(cp, sec, "normal", 1, w.n));
-    if (!(fabs(w.n[0]) + fabs(w.n[1]) + fabs(w.n[2]) > 0)) {
-      st = sf_ini_errf(cp, sec, "normal", "must be a non-zero vector");
-      goto done;
-    }
-    const int bu = sf_ini_get(cp, sec, "u") != NULL, bh = sf_ini_get(cp, sec, "half_u") != NULL,
-              bv = sf_ini_get(cp, sec, "half_v") != NULL;
-    if (bu || bh || bv) {
-      if (!(bu && bh && bv)) {
-        st = sf_ini_errf(cp, sec,
-                         !bu   ? "u"
-                         : !bh ? "half_u"
-                               : "half_v",
-                         "a bounded wall needs all of u, half_u and half_v");
-        goto done;
-      }
-      w.bounded = 1;
-      TRY(sf_ini_vec(cp, sec, "u", 1, w.u));
-      TRY(sf_ini_need_num(cp, sec, "half_u", SF_INI_POS, &w.hu));
-      TRY(sf_ini_need_num(cp, sec, "half_v", SF_INI_POS, &w.hv));
-    }
-    TRY(sf_ini_bool(cp, sec, "sticking", &w.sticking));
-    w.contact = sim->contact;
-    TRY(read_contact(cp, sec, &w.contact));
-    TRY(sf_sim_add_wall(sim, &w, NULL));
-  }
-
-  /* run control */
-  {
-    double v;
-    v = 0.0;
-    TRY(sf_ini_num(cp, "run", "dt", SF_INI_POS, &v));
-    sim->dt = v;
-    if (sim->dt > 0.0) {
-      /* the same limit sf_sim_setup applies, reported at the key */
-      double tcmin = INFINITY;
-      for (int a = 0; a < sim->nspecies; a++)
-        for (int b = 0; b < sim->nspecies; b++)
-          tcmin = fmin(tcmin, sim->has_pair_contact[a][b] ? sim->pair_contact[a][b].tc : sim->contact.tc);
-      for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
-      if (sim->dt > tcmin / 10.0) {
-        st = sf_ini_errf(cp, "run", "dt",
-                         "expected at most tc/10 = %g s (smallest collision time %g s; the contact would be "
-                         "under-resolved), got %g",
-                         tcmin / 10.0, tcmin, sim->dt);
-        goto done;
-      }
-    }
-    TRY(sf_ini_num(cp, "run", "skin", SF_INI_POS, &sim->skin));
-    double steps = -1, time = -1;
-    TRY(sf_ini_num(cp, "run", "steps", SF_INI_INT_NONNEG, &steps));
-    TRY(sf_ini_num(cp, "run", "time", SF_INI_NONNEG, &time));
-    if (steps >= 0 && time >= 0) {
-      st = sf_ini_errf(cp, "run", "time", "give either steps or time, not both");
-      goto done;
-    }
-    if (steps < 0 && time < 0 && !is_heap) {
-      st = sf_ini_errf(cp, "run", "steps", "required key is missing (give steps or time)");
-      goto done;
-    }
-    double thr = 0, seed = 1, he = 1000, mo = 0.1;
-    TRY(sf_ini_num(cp, "run", "threads", SF_INI_INT_NONNEG, &thr));
-    TRY(sf_ini_num(cp, "run", "seed", SF_INI_INT_NONNEG, &seed));
-    TRY(sf_ini_num(cp, "run", "health_every", SF_INI_INT_POS, &he));
-    TRY(sf_ini_num(cp, "run", "max_overlap", SF_INI_POS, &mo));
-    rc->threads = (int)thr;
-    rc->seed = (uint64_t)seed;
-    rc->health_every = (int64_t)he;
-    rc->max_overlap = mo;
-    rc->steps = steps >= 0 ? (int64_t)steps : -1;
-    if (time >= 0) {
-      /* dt may still be 0 (tc/40 default); resolve with the smallest tc now */
-      double dt = sim->dt;
-      if (dt == 0.0) {
-        double tcmin = sim->contact.tc;
-        for (int a = 0; a < sim->nspecies; a++)
-          for (int b = 0; b < sim->nspecies; b++)
-            if (sim->has_pair_contact[a][b]) tcmin = fmin(tcmin, sim->pair_contact[a][b].tc);
-        for (int w = 0; w < sim->nwalls; w++) tcmin = fmin(tcmin, sim->walls[w].contact.tc);
-        dt = tcmin / 40.0;
-      }
-      rc->steps = (int64_t)llround(time / dt);
-    }
-  }
-
-  /* output */
-  {
-    TRY(sf_ini_str(cp, "output", "dir", rc->outdir, sizeof rc->outdir));
-    TRY(sf_ini_str(cp, "output", "dump", rc->dump_pattern, sizeof rc->dump_pattern));
-    if (!strchr(rc->dump_pattern, '*')) {
-      st = sf_ini_errf(cp, "output", "dump", "file name must contain '*' (replaced by the step number), got '%s'",
-                       rc->dump_pattern);
-      goto done;
-    }
-    TRY(sf_ini_str(cp, "output", "thermo", rc->thermo_name, sizeof rc->thermo_name));
-    double de = -1, di = -1, te = 1000;
-    TRY(sf_ini_num(cp, "output", "dump_every", SF_INI_INT_NONNEG, &de));
-    TRY(sf_ini_num(cp, "output", "dump_interval", SF_INI_NONNEG, &di));
-    TRY(sf_ini_num(cp, "output", "thermo_every", SF_INI_INT_POS, &te));
-    if (de >= 0 && di >= 0) {
-      st = sf_ini_errf(cp, "output", "dump_interval", "give either dump_every or dump_interval, not both");
-      goto done;
-    }
-    rc->dump_every = de >= 0 ? (int64_t)de : 0;
-    if (rc->heap && de < 0 && di < 0) di = rc->heap->cfg.dump_interval;
-    if (di > 0) {
-      double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
-      rc->dump_every = (int64_t)llround(di / dt);
-      if (rc->dump_every < 1) rc->dump_every = 1;
-    }
-    rc->thermo_every = (int64_t)te;
-    TRY(sf_ini_bool(cp, "output", "dump_gzip", &rc->dump_gzip));
-    TRY(sf_ini_str(cp, "output", "checkpoint", rc->checkpoint_name, sizeof rc->checkpoint_name));
-    {
-      double ce = -1, ci = -1;
-      TRY(sf_ini_num(cp, "output", "cg_every", SF_INI_INT_NONNEG, &ce));
-      TRY(sf_ini_num(cp, "output", "cg_interval", SF_INI_NONNEG, &ci));
-      if (ce >= 0 && ci >= 0) {
-        st = sf_ini_errf(cp, "output", "cg_interval", "give either cg_every or cg_interval, not both");
-        goto done;
-      }
-      rc->cg_every = ce >= 0 ? (int64_t)ce : 0;
-      if (ci > 0) {
-        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
-        rc->cg_every = (int64_t)llround(ci / dt);
-        if (rc->cg_every < 1) rc->cg_every = 1;
-      }
-    }
-    {
-      double ve = -1, vi = -1;
-      TRY(sf_ini_num(cp, "output", "vtk_every", SF_INI_INT_NONNEG, &ve));
-      TRY(sf_ini_num(cp, "output", "vtk_interval", SF_INI_NONNEG, &vi));
-      if (ve >= 0 && vi >= 0) {
-        st = sf_ini_errf(cp, "output", "vtk_interval", "give either vtk_every or vtk_interval, not both");
-        goto done;
-      }
-      rc->vtk_every = ve >= 0 ? (int64_t)ve : 0;
-      if (vi > 0) {
-        double dt = sim->dt > 0 ? sim->dt : sim->contact.tc / 40.0;
-        rc->vtk_every = (int64_t)llround(vi / dt);
-        if (rc->vtk_every < 1) rc->vtk_every = 1;
-      }
-    }
-    TRY(sf_ini_num(cp, "output", "checkpoint_every", SF_INI_ANY, &rc->checkpoint_every));
-    const char *ds = sf_ini_get(cp, "output", "dump_start");
-    if (ds) {
-      if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
-      else if (strcmp(ds, "0")) {
-        st = sf_ini_errf(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
-        goto done;
-      }
-    }
-  }
-
-  /* particles */
-  if (!is_heap) {
-    const char *file = sf_ini_get(cp, "particles", "file");
-    const char *create = sf_ini_get(cp, "particles", "create");
-    double mo = sim->max_initial_overlap;
-    TRY(sf_ini_num(cp, "particles", "max_overlap", SF_INI_POS, &mo));
-    sim->max_initial_overlap = mo;
-    if (file && create) {
-      st = sf_ini_errf(cp, "particles", "create", "give either file or create, not both");
-      goto done;
-    }
-    if (!file && !create) {
-      st = sf_ini_errf(cp, "particles", "file", "required key is missing (give file or create)");
-      goto done;
-    }
-    if (create) {
-      if (strcasecmp(create, "lattice")) {
-        st = sf_ini_errf(cp, "particles", "create", "expected 'lattice', got '%s'", create);
-        goto done;
-      }
-      TRY(create_lattice(cp, sim, rc->seed));
-    } else {
-      /* relative to the configuration's directory */
-      char fpath[SF_PATH_LEN];
-      const char *slash = strrchr(path, '/');
-      if (file[0] != '/' && slash)
-        snprintf(fpath, sizeof fpath, "%.*s/%s", (int)(slash - path), path, file);
-      else
-        snprintf(fpath, sizeof fpath, "%s", file);
-      const char *fmt = sf_ini_get(cp, "particles", "format");
-      const size_t fl = strlen(file);
-      int is_csv = fl > 4 && !strcasecmp(file + fl - 4, ".csv");
-      if (fmt) {
-        if (!strcasecmp(fmt, "csv")) is_csv = 1;
-        else if (!strcasecmp(fmt, "lammps")) is_csv = 0;
-        else {
-          st = sf_ini_errf(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
-          goto done;
-        }
-      }
-      if (is_csv) {
-        TRY(sf_read_particles_csv(fpath, sim));
-      } else {
-        int map[64], fixed[64];
-        for (int t = 0; t < 64; t++) {
-          map[t] = t - 1 < sim->nspecies ? t - 1 : -1;
-          fixed[t] = 0;
-        }
-        const char *tm = sf_ini_get(cp, "particles", "type_map");
-        if (tm) TRY(parse_type_map(cp, sim, tm, map, fixed, 64));
-        double blo[3], bhi[3];
-        int have_box = 0;
-        TRY(sf_read_lammps_data(fpath, sim, map, fixed, 64, blo, bhi, &have_box));
-        for (int k = 0; k < 3; k++) {
-          if (!have_lo && have_box) sim->lo[k] = blo[k];
-          if (!have_hi && have_box) sim->hi[k] = bhi[k];
-        }
-      }
-    }
-  }
-  if (!is_heap && (!have_lo || !have_hi)) {
-    if (!sf_ini_get(cp, "particles", "file") || strstr(sf_ini_get(cp, "particles", "file"), ".csv")) {
-      st = sf_ini_errf(cp, "domain", !have_lo ? "lo" : "hi", "required key is missing (three numbers x y z, m)");
-      goto done;
-    }
-  }
+  TRY(load_walls(cp, sim));
+  TRY(load_run(cp, sim, rc, is_heap));
+  TRY(load_output(cp, sim, rc));
+  TRY(load_particles(cp, sim, rc, is_heap, have_lo, have_hi));
 #undef TRY
 done:
-  iniparser_freedict(d);
+  sf_ini_close(&c);
   return st;
 }

@@ -120,6 +120,16 @@ int main(void) {
   cat3(buf, sizeof buf, HEAP, "foo = 1\n", SPECIES);
   snprintf(where, sizeof where, "%s/case.ini:5: [heap] foo", dir);
   refused("unknown key", buf, SF_ECONFIG, where, "unknown key (this section accepts: L, delta, q, alpha, k)", NULL);
+  /* issue 13 item 14: the one INI layer refuses a repeated key here as for `segflux run` */
+  cat3(buf, sizeof buf, HEAP, "q = 30 cm2/s\n", SPECIES);
+  refused("duplicate key", buf, SF_ECONFIG, "case.ini:5: [heap] q: duplicate key (first given at line 4)", NULL, NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[grid]\nnx = 40\nnx = 80\n");
+  refused("duplicate key in a later section", buf, SF_ECONFIG, "case.ini:11: [grid] nx: duplicate key", NULL, NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[grid]\nnx = 2.5\n");
+  refused("non-integer nx", buf, SF_ECONFIG, "case.ini:10: [grid] nx: expected an integer", "got '2.5'", NULL);
+  cat3(buf, sizeof buf, HEAP, SPECIES, "[grid]\nnx 40\n");
+  refused("a line without '='", buf, SF_ECONFIG,
+          "case.ini:10: not a valid INI file: expected 'key = value', got 'nx 40'", NULL, NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[output]\ndir = x\n");
   snprintf(where, sizeof where, "case.ini:9: [output]");
   refused("unknown section", buf, SF_ECONFIG, where, "unknown section (expected heap, species, segregation", NULL);

@@ -169,9 +169,9 @@ int main(void) {
   expect_error("duplicate key", EDITS({11, "mu = 0.4\nmu = 0.5"}), 0, 12,
                "[contact] mu: duplicate key (first given at line 11)", NULL);
   expect_error("broken INI syntax (line without '=')", EDITS({5, "periodic x y"}), 0, 0, "not a valid INI file",
-               "(5)");
+               ":5: not a valid INI file: expected 'key = value', got 'periodic x y'");
   expect_error("broken INI syntax (unterminated section)", EDITS({18, "[wall.floor"}), 0, 0, "not a valid INI file",
-               "(18)");
+               ":18: not a valid INI file: expected a section header '[name]', got '[wall.floor'");
   /* missing required keys (located at the section header) */
   expect_error("missing species diameter", EDITS({13, ""}), 0, 12, "[species.small] diameter: required key is missing",
                NULL);
