@@ -5,7 +5,16 @@
  *
  * Events are scheduled by step number (thermo, dumps, health, surface samples) or by wall
  * clock (checkpoints, progress). None of them changes the dynamics, so a run that is stopped
- * (SIGINT/SIGTERM write a checkpoint) and resumed is bitwise identical to one that was not. */
+ * (SIGINT/SIGTERM write a checkpoint) and resumed is bitwise identical to one that was not.
+ *
+ * Checkpoints: the thermo log is published before the checkpoint is renamed, so a kill
+ * between the two leaves the log ahead of the checkpoint (the resume cuts it back), never
+ * behind. The checkpoint holds no wall-clock value (two identical runs write identical
+ * files) and the physically meaningful configuration with its hash: a resume with another
+ * one is refused, naming the keys, unless --resume-force.
+ *
+ * Fault injection for tests: SEGFLUX_FAULT=kill-after-checkpoint:N makes the run kill itself
+ * with SIGKILL right after its N-th periodic checkpoint is renamed (docs/heap.md). */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
@@ -40,38 +49,103 @@ static void run_usage(FILE *out) {
           "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n\n"
           "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n"
           "  --resume     continue from the checkpoint in the output directory\n"
+          "  --resume-force  the same, even if the configuration's physics changed since the checkpoint\n"
           "  --threads N  OpenMP threads (default: [run] threads, else OMP_NUM_THREADS)\n"
           "  --steps N    override [run] steps/time\n"
           "  --quiet      no progress or thermo lines on the terminal\n"
           "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n");
 }
 
-/* Loop state stored in checkpoints (section "run"). */
+/* Loop state stored in checkpoints (section "run"); no wall-clock value, so that two
+ * identical runs write identical checkpoints. */
 typedef struct run_state {
   int64_t start_step;
-  double wall_used; /* wall seconds of earlier sessions */
 } run_state;
 
 static sf_status run_state_write(sf_ckw *w, const void *ctx) {
   const run_state *rs = ctx;
   sf_ckw_i64(w, rs->start_step);
-  sf_ckw_f64(w, rs->wall_used);
   return SF_OK;
 }
 
 static sf_status run_state_read(sf_ckr *r, void *ctx) {
   run_state *rs = ctx;
   rs->start_step = sf_ckr_i64(r);
-  rs->wall_used = sf_ckr_f64(r);
   return SF_OK;
 }
 
-/* The checkpoint's sections after the DEM state: the scenario's, then the loop's. */
-static int ck_sections(sf_ck_section sec[2], sf_heap *heap, run_state *rs) {
+/* The physics of the configuration (section "config"): this run's text and, after a read,
+ * the checkpoint's. */
+typedef struct run_physics {
+  char *now;   /* sf_config_physics of this run's configuration */
+  char *saved; /* read from the checkpoint (allocated) */
+  uint64_t saved_hash;
+  const char *ckpath;
+  int force; /* --resume-force */
+} run_physics;
+
+static sf_status physics_check(const run_physics *ph);
+
+static sf_status physics_write(sf_ckw *w, const void *ctx) {
+  const run_physics *ph = ctx;
+  sf_ckw_u64(w, sf_config_hash(ph->now));
+  const size_t n = strlen(ph->now);
+  sf_ckw_u64(w, n);
+  sf_ckw_bytes(w, ph->now, n);
+  return SF_OK;
+}
+
+static sf_status physics_read(sf_ckr *r, void *ctx) {
+  run_physics *ph = ctx;
+  ph->saved_hash = sf_ckr_u64(r);
+  const uint64_t n = sf_ckr_u64(r);
+  if (sf_ckr_bad(r) || n > (1u << 24)) {
+    sf_ckr_fail(r);
+    return SF_OK;
+  }
+  free(ph->saved);
+  ph->saved = calloc((size_t)n + 1, 1);
+  if (!ph->saved) return SF_ERROR(SF_ENOMEM, "out of memory");
+  sf_ckr_bytes(r, ph->saved, (size_t)n);
+  return sf_ckr_bad(r) ? SF_OK : physics_check(ph);
+}
+
+/* On resume, before anything is restored: refuse a configuration whose physics differs from
+ * the checkpoint's (a changed box or feed would continue from a state that does not fit). */
+static sf_status physics_check(const run_physics *ph) {
+  const char *ckpath = ph->ckpath;
+  const int force = ph->force;
+  if (ph->saved_hash == sf_config_hash(ph->now) && !strcmp(ph->saved, ph->now)) return SF_OK;
+  char diff[2048];
+  const int n = sf_config_physics_diff(ph->saved, ph->now, diff, sizeof diff);
+  if (force) {
+    sf_log(SF_LOG_WARN, "resuming from '%s' with a changed configuration (--resume-force): %s", ckpath,
+           n ? diff : "(the text differs)");
+    return SF_OK;
+  }
+  return SF_ERROR(SF_EINVAL,
+                  "checkpoint '%s' was written with another configuration: %s differ%s: refused (--resume-force "
+                  "resumes anyway)",
+                  ckpath, n ? diff : "the physics keys", n == 1 ? "s" : "");
+}
+
+/* The checkpoint's sections after the DEM state: the configuration's physics, the
+ * scenario's, then the loop's. */
+static int ck_sections(sf_ck_section sec[3], run_physics *ph, sf_heap *heap, run_state *rs) {
   int n = 0;
-  if (heap) sec[n++] = (sf_ck_section){"heap", sf_heap_checkpoint_write, sf_heap_checkpoint_read, heap};
-  sec[n++] = (sf_ck_section){"run", run_state_write, run_state_read, rs};
+  sec[n++] = (sf_ck_section){"config", physics_write, physics_read, ph, 1};
+  if (heap) sec[n++] = (sf_ck_section){"heap", sf_heap_checkpoint_write, sf_heap_checkpoint_read, heap, 0};
+  sec[n++] = (sf_ck_section){"run", run_state_write, run_state_read, rs, 0};
   return n;
+}
+
+/* SEGFLUX_FAULT=kill-after-checkpoint:N: SIGKILL right after the N-th periodic checkpoint. */
+static void fault_after_checkpoint(void) {
+  static long count = 0;
+  const char *f = getenv("SEGFLUX_FAULT");
+  const char *tag = "kill-after-checkpoint:";
+  if (!f || strncmp(f, tag, strlen(tag)) != 0) return;
+  if (++count == atol(f + strlen(tag))) raise(SIGKILL);
 }
 
 static sf_status write_dump(const sf_sim *sim, const sf_run_config *rc) {
@@ -173,9 +247,48 @@ static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf
   return sf_afile_commit(&af);
 }
 
+/* One thermo row (and, echo set, its terminal line under a header printed once). */
+static void thermo_row(FILE *th, const sf_sim *sim, const sf_heap *heap, double ptps, int echo, int *printed_header) {
+  double ket, ker;
+  sf_sim_energy(sim, &ket, &ker);
+  double fed = 0.0, req = 0.0, fed0 = 0.0;
+  if (heap) sf_heap_volumes(heap, sim->time, &fed, &fed0, &req);
+  fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
+          sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
+          (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
+  fflush(th); /* the in-progress log (thermo.csv.tmp.PID) can be followed with tail -f */
+  if (!echo) return;
+  if (!*printed_header) {
+    printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
+    *printed_header = 1;
+  }
+  printf("%10lld %12.6g %9zu %13.6g %9lld %11.4g\n", (long long)sim->step, sim->time, sim->p.n, ket + ker,
+         (long long)sim->contacts, ptps);
+  fflush(stdout);
+}
+
+/* The closing lines of a run: steps, time and PTPS, list statistics, the heap's feed and surface. */
+static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_config *rc, int64_t steps, double wall,
+                          double ptps, double particle_steps) {
+  printf(
+      "segflux run: %lld steps in %.3f s, %.4g PTPS over %.4g particle-steps (force %.2f s, integrate %.2f s, "
+      "rebuild %.2f s, %lld rebuilds)\n",
+      (long long)steps, wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
+      (long long)sim->nrebuild);
+  printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
+         sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
+         sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
+         sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
+  if (heap) sf_heap_print_summary(heap, sim, stdout);
+  printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc->outdir);
+}
+
+/* One function for the whole run: the event loop shares its state (end step, timers, the
+ * thermo log, CG, VTK, checkpoint sections) with the set-up before it and the summary after it;
+ * the heap's run logic, the thermo row, the summary and the checkpoint sections are cut out. */
 int sf_cmd_run(int argc, char **argv) {
   const char *config = NULL;
-  int threads = -1, quiet = 0, resume = 0;
+  int threads = -1, quiet = 0, resume = 0, force = 0;
   long long steps_override = -1;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -189,6 +302,8 @@ int sf_cmd_run(int argc, char **argv) {
       quiet = 1;
     } else if (!strcmp(argv[i], "--resume")) {
       resume = 1;
+    } else if (!strcmp(argv[i], "--resume-force")) {
+      resume = force = 1;
     } else if (argv[i][0] == '-') {
       fprintf(stderr, "segflux run: error: unknown option '%s'\n", argv[i]);
       run_usage(stderr);
@@ -206,13 +321,14 @@ int sf_cmd_run(int argc, char **argv) {
   }
   sf_sim *sim = NULL;
   sf_heap *heap = NULL;
-  sf_ck_section cks[2];
+  sf_ck_section cks[3];
   int ncks = 0;
+  run_physics phys = {NULL, NULL, 0, NULL, 0};
   sf_pvd *pvd = NULL;
   sf_cg *cg = NULL;
   int64_t cg_frames = 0;
   sf_run_config rc;
-  run_state rs = {0, 0.0};
+  run_state rs = {0};
   FILE *th = NULL;
   sf_afile thf = {0};
   int rcode = 1;
@@ -226,7 +342,10 @@ int sf_cmd_run(int argc, char **argv) {
   snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
   snprintf(cgstate, sizeof cgstate, "%s/%s.cg", rc.outdir, rc.checkpoint_name);
   heap = rc.heap;
-  ncks = ck_sections(cks, heap, &rs);
+  if (sf_config_physics(config, &phys.now) != SF_OK) goto fail;
+  phys.ckpath = ckpath;
+  phys.force = force;
+  ncks = ck_sections(cks, &phys, heap, &rs);
   if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
   if (rc.cg_every > 0) {
     sf_cg_params par;
@@ -355,24 +474,8 @@ int sf_cmd_run(int argc, char **argv) {
     }
     const double now = sf_time_now();
     if (sim->step % rc.thermo_every == 0 || sim->step == end) {
-      double ket, ker;
-      sf_sim_energy(sim, &ket, &ker);
       const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
-      double fed = 0.0, req = 0.0, fed0 = 0.0;
-      if (heap) sf_heap_volumes(heap, sim->time, &fed, &fed0, &req);
-      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
-              sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
-              (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
-      fflush(th); /* the in-progress log (thermo.csv.tmp.PID) can be followed with tail -f */
-      if (!quiet && !tty) {
-        if (!printed_header) {
-          printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
-          printed_header = 1;
-        }
-        printf("%10lld %12.6g %9zu %13.6g %9lld %11.4g\n", (long long)sim->step, sim->time, sim->p.n, ket + ker,
-               (long long)sim->contacts, ptps);
-        fflush(stdout);
-      }
+      thermo_row(th, sim, heap, ptps, !quiet && !tty, &printed_header);
       t_last = now;
       s_last = sim->step;
     }
@@ -401,10 +504,11 @@ int sf_cmd_run(int argc, char **argv) {
       t_prog = now;
     }
     if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
-      rs.wall_used += now - t_ck;
-      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
-      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
+      /* the log first: a kill before the checkpoint's rename leaves it ahead, never behind */
       if (publish_file(th, thpath) != SF_OK) goto fail;
+      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
+      fault_after_checkpoint();
+      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
       if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
       t_ck = now;
     }
@@ -414,6 +518,7 @@ int sf_cmd_run(int argc, char **argv) {
     const double wall = sf_time_now() - t_start;
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
+      if (publish_file(th, thpath) != SF_OK) goto fail;
       if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
       if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
     }
@@ -424,18 +529,7 @@ int sf_cmd_run(int argc, char **argv) {
     if (stop_requested)
       fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
               (long long)sim->step, sim->time, ckpath);
-    if (!quiet) {
-      printf("segflux run: %lld steps in %.3f s, %.4g PTPS over %.4g particle-steps (force %.2f s, integrate %.2f s, "
-             "rebuild %.2f s, %lld rebuilds)\n",
-             (long long)(sim->step - s_session), wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate,
-             sim->timers.rebuild, (long long)sim->nrebuild);
-      printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
-             sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
-             sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
-             sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
-      if (heap) sf_heap_print_summary(heap, sim, stdout);
-      printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc.outdir);
-    }
+    if (!quiet) print_summary(sim, heap, &rc, sim->step - s_session, wall, ptps, particle_steps);
   }
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
@@ -449,6 +543,8 @@ int sf_cmd_run(int argc, char **argv) {
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
   sf_sim_destroy(&sim);
+  free(phys.now);
+  free(phys.saved);
   return rcode;
 fail:
   rcode = sf_app_fail();
@@ -459,5 +555,7 @@ fail:
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
   sf_sim_destroy(&sim);
+  free(phys.now);
+  free(phys.saved);
   return rcode;
 }

@@ -24,18 +24,22 @@ void sf_ckw_blk(sf_ckw *w, const void *p, size_t n);
 uint64_t sf_ckr_u64(sf_ckr *r);
 int64_t sf_ckr_i64(sf_ckr *r);
 double sf_ckr_f64(sf_ckr *r);
-/* A block of exactly n bytes. */
+/* A block of exactly n bytes; n raw bytes (no length prefix). */
 void sf_ckr_blk(sf_ckr *r, void *p, size_t n);
+void sf_ckr_bytes(sf_ckr *r, void *p, size_t n);
 /* Mark the reader bad (a value out of its range); whether it is. */
 void sf_ckr_fail(sf_ckr *r);
 int sf_ckr_bad(const sf_ckr *r);
 
-/* A named section after the DEM state: tag (checked on reading), and its writer and reader. */
+/* A named section: tag (checked on reading), and its writer and reader. An early section is
+ * written before the DEM state and read first, so that its reader can refuse a checkpoint
+ * (returning an error) before anything is restored; the others follow the DEM state. */
 typedef struct sf_ck_section {
   const char *tag;
   sf_status (*write)(sf_ckw *w, const void *ctx);
   sf_status (*read)(sf_ckr *r, void *ctx);
   void *ctx;
+  int early;
 } sf_ck_section;
 
 /* Write atomically (temporary file + rename) with a CRC-32: the DEM state, then nsec sections. */

@@ -120,6 +120,8 @@ typedef struct sf_heap {
   sf_feed *feed;
   sf_surface *surf;
   int64_t surf_every; /* steps between surface samples (set by sf_heap_setup) */
+  int64_t end_steady; /* the step t_after_steady after the steady state (INT64_MAX until then);
+                         checkpointed, so that a run resumed after its steady state ends there */
 } sf_heap;
 
 /* Build the heap into a created simulation: its two species, box, five walls and feed. The
@@ -128,7 +130,9 @@ sf_status sf_heap_create(sf_heap **out, const sf_heap_config *hc, sf_sim *sim);
 /* After the simulation's set-up (dt known): the surface sampling interval. */
 sf_status sf_heap_setup(sf_heap *h, const sf_sim *sim);
 void sf_heap_destroy(sf_heap **h);
-/* The run's last step: the t_end step when no step count is given (steps < 0), else end. */
+/* The run's last step: the t_end step when no step count is given (steps < 0), else end;
+ * no later than t_after_steady after the steady state once it was reached (also when that
+ * happened before a resume). */
 int64_t sf_heap_end_step(const sf_heap *h, const sf_sim *sim, int64_t steps, int64_t end);
 /* At a multiple of surf_every: sample the surface, hand its height under the feed zone to the
  * feed, and on the transition to steady state set *became_steady and lower *end to

@@ -41,6 +41,14 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc);
 /* The schema of a [section] of `segflux run` (the heap's for [heap]), NULL for an unknown one. */
 const struct sf_ini_key *sf_config_schema(const char *sec);
 
+/* The physically meaningful part of CONFIG (src/io/config_hash.c: every key but those of run
+ * length and output) as "section:key = value" lines, in a new allocation the caller frees;
+ * its 64-bit FNV-1a hash; and the keys that differ between two such texts, in words
+ * ("[heap] w (was '20 dl', now '25 dl'), ..."), with their count returned. */
+sf_status sf_config_physics(const char *path, char **text);
+uint64_t sf_config_hash(const char *text);
+int sf_config_physics_diff(const char *saved, const char *now, char *msg, size_t n);
+
 /* Particle files. type_map[t] gives the species of LAMMPS type t (1-based) and
  * type_fixed[t] whether it is frozen; NULL maps type t to species t-1. */
 sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map,

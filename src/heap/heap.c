@@ -88,6 +88,7 @@ sf_status sf_heap_create(sf_heap **out, const sf_heap_config *hc, sf_sim *sim) {
   sf_heap *h = calloc(1, sizeof *h);
   if (!h) return SF_ERROR(SF_ENOMEM, "out of memory");
   h->cfg = *hc;
+  h->end_steady = INT64_MAX;
   sf_status st = sf_feed_create(&h->feed, hc->seed);
   if (st != SF_OK) {
     heap_free(h);
@@ -132,7 +133,7 @@ sf_status sf_heap_setup(sf_heap *h, const sf_sim *sim) {
 
 int64_t sf_heap_end_step(const sf_heap *h, const sf_sim *sim, int64_t steps, int64_t end) {
   if (steps < 0 && h->cfg.t_end > 0) end = (int64_t)llround(h->cfg.t_end / sim->dt);
-  return end;
+  return h->end_steady < end ? h->end_steady : end;
 }
 
 int sf_heap_is_steady(const sf_heap *h) {
@@ -164,11 +165,9 @@ sf_status sf_heap_sample(sf_heap *h, const sf_sim *sim, int64_t *end, int *becam
   feed_floor_update(h);
   if (h->surf->steady && !was_steady) {
     *became_steady = 1;
-    if (h->cfg.t_after_steady >= 0) {
-      const int64_t e2 = sim->step + (int64_t)llround(h->cfg.t_after_steady / sim->dt);
-      if (e2 < *end) *end = e2;
-    }
+    if (h->cfg.t_after_steady >= 0) h->end_steady = sim->step + (int64_t)llround(h->cfg.t_after_steady / sim->dt);
   }
+  if (h->end_steady < *end) *end = h->end_steady;
   return SF_OK;
 }
 

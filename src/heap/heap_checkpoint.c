@@ -4,15 +4,16 @@
  * tolerances) come from the configuration, which a resumed run reads again; the bin count is
  * stored and checked.
  *
- * Layout (version 1): u64 version; feed: f64 vol_fed, vol_sp[0], vol_sp[1], next_d, z_surface,
- * i64 n_fed, n_sp[0], n_sp[1], blocked, next_sp, block rng state, i64 zs_n, f64 zs_x0, zs_dx,
- * zs[zs_n]; surface: i64 nbins, nsamp, head, steady, nsteady_ok, f64 t_steady, vr_mean,
- * vr_cv, vr_prev_mean, alpha, t[window], vr_means[window], vr[nbins], h[window][nbins]. */
+ * Layout (version 2): u64 version; i64 end_steady (the end step set at the steady state, so a
+ * run resumed after it ends where the uninterrupted one does); feed: f64 vol_fed, vol_sp[0], vol_sp[1], next_d,
+ * z_surface, i64 n_fed, n_sp[0], n_sp[1], blocked, next_sp, block rng state, i64 zs_n, f64 zs_x0, zs_dx, zs[zs_n];
+ * surface: i64 nbins, nsamp, head, steady, nsteady_ok, f64 t_steady, vr_mean, vr_cv, vr_prev_mean, alpha, t[window],
+ * vr_means[window], vr[nbins], h[window][nbins]. */
 #include <gsl/gsl_rng.h>
 
 #include "heap_internal.h"
 
-#define HEAP_CK_VERSION 1u
+#define HEAP_CK_VERSION 2u
 
 static void write_feed(sf_ckw *w, const sf_feed *f) {
   const double fd[5] = {f->vol_fed, f->vol_sp[0], f->vol_sp[1], f->next_d, f->z_surface};
@@ -89,6 +90,7 @@ static void read_surface(sf_ckr *r, sf_surface *s) {
 sf_status sf_heap_checkpoint_write(sf_ckw *w, const void *heap) {
   const sf_heap *h = heap;
   sf_ckw_u64(w, HEAP_CK_VERSION);
+  sf_ckw_i64(w, h->end_steady);
   write_feed(w, h->feed);
   write_surface(w, h->surf);
   return SF_OK;
@@ -101,6 +103,8 @@ sf_status sf_heap_checkpoint_read(sf_ckr *r, void *heap) {
   if (ver != HEAP_CK_VERSION)
     return SF_ERROR(SF_EFORMAT, "checkpoint: heap section version %llu, this segflux reads %u: refused",
                     (unsigned long long)ver, HEAP_CK_VERSION);
+  h->end_steady = sf_ckr_i64(r);
+  if (h->end_steady < 0) sf_ckr_fail(r);
   read_feed(r, h->feed);
   read_surface(r, h->surf);
   return SF_OK;

@@ -122,6 +122,9 @@ double sf_ckr_f64(sf_ckr *r) {
 void sf_ckr_blk(sf_ckr *r, void *p, size_t n) {
   rd_blk(r, p, n);
 }
+void sf_ckr_bytes(sf_ckr *r, void *p, size_t n) {
+  rd(r, p, n);
+}
 void sf_ckr_fail(sf_ckr *r) {
   r->bad = 1;
 }
@@ -130,16 +133,18 @@ int sf_ckr_bad(const sf_ckr *r) {
 }
 
 /* Sections: the tag as a block, then the owner's fields. */
-static sf_status write_sections(ckw *w, const sf_ck_section *sec, int nsec) {
+static sf_status write_sections(ckw *w, const sf_ck_section *sec, int nsec, int early) {
   for (int k = 0; k < nsec; k++) {
+    if (!sec[k].early != !early) continue;
     wr_blk(w, sec[k].tag, strlen(sec[k].tag));
     SF_CHECK(sec[k].write(w, sec[k].ctx));
   }
   return SF_OK;
 }
 
-static sf_status read_sections(ckr *r, const sf_ck_section *sec, int nsec) {
+static sf_status read_sections(ckr *r, const sf_ck_section *sec, int nsec, int early) {
   for (int k = 0; k < nsec && !r->bad; k++) {
+    if (!sec[k].early != !early) continue;
     char tag[64];
     const size_t n = strlen(sec[k].tag);
     if (n >= sizeof tag) return SF_ERROR(SF_EINVAL, "checkpoint section tag too long");
@@ -175,6 +180,12 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_ck_s
   wr(&w, CK_MAGIC, strlen(CK_MAGIC));
   const uint32_t ver = CK_VERSION;
   wr(&w, &ver, sizeof ver);
+  /* early sections (a check of the configuration) */
+  const sf_status est = write_sections(&w, sec, nsec, 1);
+  if (est != SF_OK) {
+    sf_afile_abort(&af);
+    return est;
+  }
   /* scalars */
   const double sc[4] = {sim->time, sim->dt, sim->skin, 0.0};
   wr_blk(&w, sc, sizeof sc);
@@ -220,7 +231,7 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_ck_s
   }
   wr_blk(&w, nb->sidx, nb->nbuilt * sizeof(int32_t));
   /* the scenario's and the run loop's sections */
-  const sf_status sst = write_sections(&w, sec, nsec);
+  const sf_status sst = write_sections(&w, sec, nsec, 0);
   if (sst != SF_OK) {
     sf_afile_abort(&af);
     return sst;
@@ -275,6 +286,10 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section 
   if (ver != CK_VERSION) {
     free(buf);
     return SF_ERROR(SF_EFORMAT, "checkpoint '%s' has format version %u, this segflux reads %u: refused", path, ver, CK_VERSION);
+  }
+  if ((st = read_sections(&r, sec, nsec, 1)) != SF_OK || r.bad) {
+    free(buf);
+    return st != SF_OK ? st : SF_ERROR(SF_EFORMAT, "checkpoint '%s' is damaged: refused", path);
   }
   double sc[4];
   int64_t ic[6];
@@ -408,7 +423,7 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section 
     /* the per-entry owners and species pairs are derived, not stored */
     if ((st = sf_nbr_fill_owners(sim)) != SF_OK) goto out;
   }
-  if ((st = read_sections(&r, sec, nsec)) != SF_OK) goto out;
+  if ((st = read_sections(&r, sec, nsec, 0)) != SF_OK) goto out;
   if (r.bad || r.pos != r.n) goto bad;
   sim->half_pending = 0;
   sim->is_setup = 1;
