@@ -1,11 +1,20 @@
-/* `segflux run CONFIG [--resume]`: load the configuration, set up the DEM (or the bounded
- * heap), run it with thermo output, dumps, surface tracking and steady-state detection,
- * periodic health checks, checkpoints and a progress line, and print a summary with the
- * particle-timesteps per second (PTPS).
+/* `segflux run CONFIG [--resume]`: load the configuration, set up the DEM (or a scenario: the
+ * bounded heap of src/heap, whose run logic samples the surface, detects the steady state and
+ * ends the run), run it with thermo output, dumps, periodic health checks, checkpoints and a
+ * progress line, and print a summary with the particle-timesteps per second (PTPS).
  *
  * Events are scheduled by step number (thermo, dumps, health, surface samples) or by wall
  * clock (checkpoints, progress). None of them changes the dynamics, so a run that is stopped
- * (SIGINT/SIGTERM write a checkpoint) and resumed is bitwise identical to one that was not. */
+ * (SIGINT/SIGTERM write a checkpoint) and resumed is bitwise identical to one that was not.
+ *
+ * Checkpoints: the thermo log is published before the checkpoint is renamed, so a kill
+ * between the two leaves the log ahead of the checkpoint (the resume cuts it back), never
+ * behind. The checkpoint holds no wall-clock value (two identical runs write identical
+ * files) and the physically meaningful configuration with its hash: a resume with another
+ * one is refused, naming the keys, unless --resume-force.
+ *
+ * Fault injection for tests: SEGFLUX_FAULT=kill-after-checkpoint:N makes the run kill itself
+ * with SIGKILL right after its N-th periodic checkpoint is renamed (docs/heap.md). */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <math.h>
@@ -36,11 +45,97 @@ static void on_signal(int sig) {
   stop_requested = 1;
 }
 
-/* Loop state stored in checkpoints. */
+/* Loop state stored in checkpoints (section "run"); no wall-clock value, so that two
+ * identical runs write identical checkpoints. */
 typedef struct run_state {
   int64_t start_step;
-  double wall_used; /* wall seconds of earlier sessions */
 } run_state;
+
+static sf_status run_state_write(sf_ckw *w, const void *ctx) {
+  const run_state *rs = ctx;
+  sf_ckw_i64(w, rs->start_step);
+  return SF_OK;
+}
+
+static sf_status run_state_read(sf_ckr *r, void *ctx) {
+  run_state *rs = ctx;
+  rs->start_step = sf_ckr_i64(r);
+  return SF_OK;
+}
+
+/* The physics of the configuration (section "config"): this run's text and, after a read,
+ * the checkpoint's. */
+typedef struct run_physics {
+  char *now;   /* sf_config_physics of this run's configuration */
+  char *saved; /* read from the checkpoint (allocated) */
+  uint64_t saved_hash;
+  const char *ckpath;
+  int force; /* --resume-force */
+} run_physics;
+
+static sf_status physics_check(const run_physics *ph);
+
+static sf_status physics_write(sf_ckw *w, const void *ctx) {
+  const run_physics *ph = ctx;
+  sf_ckw_u64(w, sf_config_hash(ph->now));
+  const size_t n = strlen(ph->now);
+  sf_ckw_u64(w, n);
+  sf_ckw_bytes(w, ph->now, n);
+  return SF_OK;
+}
+
+static sf_status physics_read(sf_ckr *r, void *ctx) {
+  run_physics *ph = ctx;
+  ph->saved_hash = sf_ckr_u64(r);
+  const uint64_t n = sf_ckr_u64(r);
+  if (sf_ckr_bad(r) || n > (1u << 24)) {
+    sf_ckr_fail(r);
+    return SF_OK;
+  }
+  free(ph->saved);
+  ph->saved = calloc((size_t)n + 1, 1);
+  if (!ph->saved) return SF_ERROR(SF_ENOMEM, "out of memory");
+  sf_ckr_bytes(r, ph->saved, (size_t)n);
+  return sf_ckr_bad(r) ? SF_OK : physics_check(ph);
+}
+
+/* On resume, before anything is restored: refuse a configuration whose physics differs from
+ * the checkpoint's (a changed box or feed would continue from a state that does not fit). */
+static sf_status physics_check(const run_physics *ph) {
+  const char *ckpath = ph->ckpath;
+  const int force = ph->force;
+  if (ph->saved_hash == sf_config_hash(ph->now) && !strcmp(ph->saved, ph->now)) return SF_OK;
+  char diff[2048];
+  const int n = sf_config_physics_diff(ph->saved, ph->now, diff, sizeof diff);
+  if (force) {
+    sf_log(SF_LOG_WARN, "resuming from '%s' with a changed configuration (--resume-force): %s", ckpath,
+           n ? diff : "(the text differs)");
+    return SF_OK;
+  }
+  return SF_ERROR(SF_EINVAL,
+                  "checkpoint '%s' was written with another configuration: %s differ%s: refused (--resume-force "
+                  "resumes anyway)",
+                  ckpath, n ? diff : "the physics keys", n == 1 ? "s" : "");
+}
+
+/* The checkpoint's sections after the DEM state: the configuration's physics, the
+ * scenario's, then the loop's. */
+static int ck_sections(sf_ck_section sec[3], run_physics *ph, sf_heap *heap, run_state *rs) {
+  int n = 0;
+  sec[n++] = (sf_ck_section){"config", physics_write, physics_read, ph, 1};
+  if (heap) sec[n++] = (sf_ck_section){"heap", sf_heap_checkpoint_write, sf_heap_checkpoint_read, heap, 0};
+  sec[n++] = (sf_ck_section){"run", run_state_write, run_state_read, rs, 0};
+  return n;
+}
+
+/* SEGFLUX_FAULT=kill-after-checkpoint:N: SIGKILL right after the N-th periodic checkpoint. */
+static void fault_after_checkpoint(void) {
+  static long count = 0;
+  const char *f = getenv("SEGFLUX_FAULT");
+  const char *tag = "kill-after-checkpoint:";
+  if (!f || strncmp(f, tag, strlen(tag)) != 0) return;
+  if (++count == atol(f + strlen(tag))) raise(SIGKILL);
+}
 
 static sf_status write_dump(const sf_sim *sim, const sf_run_config *rc) {
   char name[SF_PATH_LEN], path[2 * SF_PATH_LEN];
@@ -119,7 +214,7 @@ static sf_status cg_write(const sf_cg *cg, const sf_run_config *rc) {
 
 /* OUTDIR/run.json: what the run did, for scripts, `segflux demo` and `segflux sweep` (a run
  * that reached its end has "completed": true; one stopped by a signal false). */
-static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const sf_run_config *rc, const char *config,
+static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf_run_config *rc, const char *config,
                                 int completed, double wall, double ptps, double particle_steps, long long cg_frames) {
   char path[2 * SF_PATH_LEN];
   snprintf(path, sizeof path, "%s/run.json", rc->outdir);
@@ -136,37 +231,43 @@ static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const
   fprintf(f, "  \"wall_s\": %.6g,\n  \"ptps\": %.6g,\n  \"particle_steps\": %.6g,\n  \"threads\": %d,\n  \"lost\": %lld,\n",
           wall, ptps, particle_steps, sf_threads_get(), (long long)sim->nlost);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
-  if (sim->feed) {
-    const sf_feed *fd = sim->feed;
-    fprintf(f, ",\n  \"feed\": {\"q\": %.10g, \"c_inlet\": %.10g, \"fed_volume\": %.10g, \"requested_volume\": %.10g, "
-               "\"c_inlet_fed\": %.10g, \"n_fed\": %lld}",
-            fd->q, fd->c_inlet, fd->vol_fed, sf_feed_target(fd, sim->time), fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0,
-            (long long)fd->n_fed);
-  }
-  if (rc->is_heap)
-    fprintf(f, ",\n  \"heap\": {\"W\": %.10g, \"T\": %.10g, \"slope_deg\": %.10g, \"d_ref\": %.10g}", rc->heap_W, rc->heap_T,
-            rc->heap_slope * 180.0 / M_PI, rc->heap_dref);
-  if (surf) {
-    fprintf(f, ",\n  \"surface\": {\"steady\": %s, \"t_steady\": ", surf->steady ? "true" : "false");
-    if (surf->steady) fprintf(f, "%.10g", surf->t_steady);
-    else fputs("null", f);
-    fprintf(f, ", \"v_r\": %.10g, \"v_r_cv\": %.10g, \"alpha_deg\": %.10g}", isfinite(surf->vr_mean) ? surf->vr_mean : 0.0,
-            isfinite(surf->vr_cv) ? surf->vr_cv : 0.0, isfinite(surf->alpha) ? surf->alpha * 180.0 / M_PI : 0.0);
-  }
+  if (heap) sf_heap_write_json(heap, sim, f);
   fputs("\n}\n", f);
   return sf_afile_commit(&af);
 }
 
-static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
+/* One thermo row (and, echo set, its terminal line under a header printed once). */
+static void thermo_row(FILE *th, const sf_sim *sim, const sf_heap *heap, double ptps, int echo, int *printed_header) {
+  double ket, ker;
+  sf_sim_energy(sim, &ket, &ker);
+  double fed = 0.0, req = 0.0, fed0 = 0.0;
+  if (heap) sf_heap_volumes(heap, sim->time, &fed, &fed0, &req);
+  fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
+          sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
+          (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
+  fflush(th); /* the in-progress log (thermo.csv.tmp.PID) can be followed with tail -f */
+  if (!echo) return;
+  if (!*printed_header) {
+    printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
+    *printed_header = 1;
+  }
+  printf("%10lld %12.6g %9zu %13.6g %9lld %11.4g\n", (long long)sim->step, sim->time, sim->p.n, ket + ker,
+         (long long)sim->contacts, ptps);
+  fflush(stdout);
+}
 
 /* `segflux run` options; steps_override < 0 and threads < 1 mean "as configured". */
 static int run_args(int argc, char **argv, const char **config, int *threads, int *quiet, int *resume,
-                    long long *steps_override) {
+                    int *force, long long *steps_override) {
   const sf_opt opts[] = {
       {.name = "--resume",
        .kind = SF_OPT_FLAG,
        .target = resume,
        .help = "continue from the checkpoint in the output directory"},
+      {.name = "--resume-force",
+       .kind = SF_OPT_FLAG,
+       .target = force,
+       .help = "the same, even if the configuration's physics changed since the checkpoint"},
       {.name = "--threads",
        .kind = SF_OPT_INT,
        .target = threads,
@@ -185,7 +286,7 @@ static int run_args(int argc, char **argv, const char **config, int *threads, in
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "run",
-      .synopsis = "usage: segflux run CONFIG [--resume] [--threads N] [--steps N] [--quiet]\n",
+      .synopsis = "usage: segflux run CONFIG [--resume | --resume-force] [--threads N] [--steps N] [--quiet]\n",
       .description = "Runs the DEM simulation described by the INI file CONFIG (see docs/config.md).\n",
       .footer = "SIGINT or SIGTERM writes a checkpoint and stops; --resume continues bitwise identically.\n",
       .width = 11,
@@ -202,22 +303,45 @@ static int run_args(int argc, char **argv, const char **config, int *threads, in
     return 2;
   }
   *config = pos[0];
+  if (*force) *resume = 1;
   return SF_OPT_CONTINUE;
 }
 
+/* The closing lines of a run: steps, time and PTPS, list statistics, the heap's feed and surface. */
+static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_config *rc, int64_t steps, double wall,
+                          double ptps, double particle_steps) {
+  printf(
+      "segflux run: %lld steps in %.3f s, %.4g PTPS over %.4g particle-steps (force %.2f s, integrate %.2f s, "
+      "rebuild %.2f s, %lld rebuilds)\n",
+      (long long)steps, wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
+      (long long)sim->nrebuild);
+  printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
+         sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
+         sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
+         sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
+  if (heap) sf_heap_print_summary(heap, sim, stdout);
+  printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc->outdir);
+}
+
+/* One function for the whole run: the event loop shares its state (end step, timers, the
+ * thermo log, CG, VTK, checkpoint sections) with the set-up before it and the summary after it;
+ * the heap's run logic, the thermo row, the summary and the checkpoint sections are cut out. */
 int sf_cmd_run(int argc, char **argv) {
   const char *config = NULL;
-  int threads = -1, quiet = 0, resume = 0;
+  int threads = -1, quiet = 0, resume = 0, force = 0;
   long long steps_override = -1;
-  const int arc = run_args(argc, argv, &config, &threads, &quiet, &resume, &steps_override);
+  const int arc = run_args(argc, argv, &config, &threads, &quiet, &resume, &force, &steps_override);
   if (arc != SF_OPT_CONTINUE) return arc;
   sf_sim *sim = NULL;
-  sf_surface *surf = NULL;
+  sf_heap *heap = NULL;
+  sf_ck_section cks[3];
+  int ncks = 0;
+  run_physics phys = {NULL, NULL, 0, NULL, 0};
   sf_pvd *pvd = NULL;
   sf_cg *cg = NULL;
   int64_t cg_frames = 0;
   sf_run_config rc;
-  run_state rs = {0, 0.0};
+  run_state rs = {0};
   FILE *th = NULL;
   sf_afile thf = {0};
   int rcode = 1;
@@ -230,15 +354,11 @@ int sf_cmd_run(int argc, char **argv) {
   snprintf(ckpath, sizeof ckpath, "%s/%s", rc.outdir, rc.checkpoint_name);
   snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
   snprintf(cgstate, sizeof cgstate, "%s/%s.cg", rc.outdir, rc.checkpoint_name);
-  if (rc.is_heap) {
-    if (sf_surface_create(&surf, 0.0, rc.heap_W, rc.surface_bin, 0.5 * rc.heap_dref, 0.0, rc.heap_T) != SF_OK) goto fail;
-    /* v_r statistics between the feed zone and the end wall */
-    surf->kmin = (int)ceil(sim->feed->x1 / rc.surface_bin) + 1;
-    surf->kmax = surf->nbins - 2;
-    surf->tol_x = rc.steady_tol_x;
-    surf->tol_t = rc.steady_tol_t;
-    surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
-  }
+  heap = rc.heap;
+  if (sf_config_physics(config, &phys.now) != SF_OK) goto fail;
+  phys.ckpath = ckpath;
+  phys.force = force;
+  ncks = ck_sections(cks, &phys, heap, &rs);
   if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
   if (rc.cg_every > 0) {
     sf_cg_params par;
@@ -247,9 +367,9 @@ int sf_cmd_run(int argc, char **argv) {
     par.d2 = sim->nspecies > 1 ? sim->species[1].diameter : sim->species[0].diameter;
     par.rho1 = sim->species[0].density;
     par.rho2 = sim->nspecies > 1 ? sim->species[1].density : sim->species[0].density;
-    if (sim->feed) {
-      par.q = sim->feed->q;
-      par.c_inlet = sim->feed->c_inlet;
+    if (heap) {
+      par.q = heap->cfg.q;
+      par.c_inlet = heap->cfg.c_inlet;
     }
     if (sf_cg_create(&cg, &par) != SF_OK) goto fail;
   }
@@ -261,7 +381,7 @@ int sf_cmd_run(int argc, char **argv) {
   }
   if (resume) {
     if (sf_sim_setup_params(sim) != SF_OK) goto fail;
-    if (sf_checkpoint_read(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+    if (sf_checkpoint_read(ckpath, sim, cks, ncks) != SF_OK) goto fail;
     if (cg) {
       if (access(cgstate, F_OK) == 0 && sf_cg_state_read(cg, cgstate, sim->step) == SF_OK) {
         sf_cg_info ci;
@@ -285,6 +405,7 @@ int sf_cmd_run(int argc, char **argv) {
     if (sf_sim_setup(sim) != SF_OK) goto fail;
     rs.start_step = sim->step;
   }
+  if (heap && sf_heap_setup(heap, sim) != SF_OK) goto fail;
   if (sf_afile_open(&thf, thpath, "w+") != SF_OK) goto fail;
   th = thf.fp;
   if (resume) {
@@ -306,7 +427,7 @@ int sf_cmd_run(int argc, char **argv) {
   /* the end: steps, or for the heap a time and/or steady state plus an averaging time */
   int64_t end = rc.steps >= 0 ? rs.start_step + rc.steps : INT64_MAX;
   if (resume && rc.steps >= 0) end = rs.start_step + rc.steps;
-  if (rc.is_heap && rc.steps < 0 && rc.t_end > 0) end = (int64_t)llround(rc.t_end / sim->dt);
+  if (heap) end = sf_heap_end_step(heap, sim, rc.steps, end);
   if (!quiet) {
     printf("segflux run: %s%zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s)",
            resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin, sf_threads_get());
@@ -319,7 +440,7 @@ int sf_cmd_run(int argc, char **argv) {
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
-  const int64_t surf_every = rc.is_heap ? (int64_t)fmax(1.0, llround(rc.surface_interval / sim->dt)) : 0;
+  const int64_t surf_every = heap ? heap->surf_every : 0;
   if (!resume && rc.dump_every > 0 && !rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
   if (!resume && pvd) {
     char wpath[2 * SF_PATH_LEN];
@@ -353,70 +474,33 @@ int sf_cmd_run(int argc, char **argv) {
       sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
       goto fail;
     }
-    if (surf && sim->step % surf_every == 0) {
-      const int was_steady = surf->steady;
-      if (sf_surface_sample(surf, sim) != SF_OK) goto fail;
-      /* the surface under the feed zone, bin by bin (the base where no heap is yet) */
-      {
-        sf_feed *f = sim->feed;
-        const int last = (surf->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW;
-        const int k0 = (int)floor(f->x0 / surf->dx), k1 = (int)ceil(f->x1 / surf->dx);
-        f->zs_n = 0;
-        f->zs_x0 = k0 * surf->dx;
-        f->zs_dx = surf->dx;
-        for (int k = k0; k < k1 && k < surf->nbins && f->zs_n < SF_FEED_MAXBINS; k++) {
-          const double xc = (k + 0.5) * surf->dx;
-          const double h = surf->h[last][k];
-          f->zs[f->zs_n++] = isfinite(h) ? fmax(h, base_height(&rc, xc)) : base_height(&rc, xc);
-        }
-        f->z_surface = base_height(&rc, f->x1);
-      }
-      if (surf->steady && !was_steady) {
+    if (heap) {
+      int became_steady = 0;
+      if (sf_heap_sample(heap, sim, &end, &became_steady) != SF_OK) goto fail;
+      if (became_steady) {
         if (!quiet) {
           if (tty) printf("\n");
-          printf("segflux run: steady state at t = %.3f s: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg\n",
-                 sim->time, surf->vr_mean, surf->vr_cv, surf->alpha * 180.0 / M_PI);
-        }
-        if (rc.t_after_steady >= 0) {
-          int64_t e2 = sim->step + (int64_t)llround(rc.t_after_steady / sim->dt);
-          if (e2 < end) end = e2;
+          sf_heap_print_steady(heap, sim, stdout);
         }
         if (rc.dump_every > 0 && rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
       }
     }
     const double now = sf_time_now();
     if (sim->step % rc.thermo_every == 0 || sim->step == end) {
-      double ket, ker;
-      sf_sim_energy(sim, &ket, &ker);
       const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
-      const double fed = sim->feed ? sim->feed->vol_fed : 0.0;
-      const double req = sim->feed ? sf_feed_target(sim->feed, sim->time) : 0.0;
-      const double fed0 = sim->feed ? sim->feed->vol_sp[0] : 0.0;
-      fprintf(th, "%lld,%.10g,%zu,%.10g,%.10g,%lld,%lld,%lld,%lld,%.10g,%.10g,%.10g,%.6g\n", (long long)sim->step,
-              sim->time, sim->p.n, ket, ker, (long long)sim->contacts, (long long)sim->wall_contacts,
-              (long long)sim->nrebuild, (long long)sim->nlost, fed, fed0, req, ptps);
-      fflush(th); /* the in-progress log (thermo.csv.tmp.PID) can be followed with tail -f */
-      if (!quiet && !tty) {
-        if (!printed_header) {
-          printf("%10s %12s %9s %13s %9s %11s\n", "step", "time(s)", "N", "KE(J)", "contacts", "PTPS");
-          printed_header = 1;
-        }
-        printf("%10lld %12.6g %9zu %13.6g %9lld %11.4g\n", (long long)sim->step, sim->time, sim->p.n, ket + ker,
-               (long long)sim->contacts, ptps);
-        fflush(stdout);
-      }
+      thermo_row(th, sim, heap, ptps, !quiet && !tty, &printed_header);
       t_last = now;
       s_last = sim->step;
     }
-    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
-        write_dump(sim, &rc) != SF_OK)
+    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 &&
+        (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) && write_dump(sim, &rc) != SF_OK)
       goto fail;
     /* in-situ coarse-graining: heaps from steady state on (the paper's averaging), else always */
-    if (cg && sim->step % rc.cg_every == 0 && (!surf || surf->steady)) {
+    if (cg && sim->step % rc.cg_every == 0 && (!heap || sf_heap_is_steady(heap))) {
       if (cg_add(cg, sim) != SF_OK) goto fail;
       cg_frames++;
     }
-    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (surf && surf->steady)) &&
+    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) &&
         write_vtk(sim, &rc, pvd) != SF_OK)
       goto fail;
     if (!quiet && tty && now - t_prog > 0.5) {
@@ -426,19 +510,18 @@ int sf_cmd_run(int argc, char **argv) {
       const double frac = end != INT64_MAX ? (double)sim->step / (double)end : NAN;
       const double eta = (end != INT64_MAX && rate > 0) ? (double)(end - sim->step) / rate : NAN;
       char extra[160] = "";
-      if (surf && sim->feed)
-        snprintf(extra, sizeof extra, " fed %.3g/%.3g m^3%s", sim->feed->vol_fed, sf_feed_target(sim->feed, sim->time),
-                 surf->steady ? " steady" : "");
+      if (heap) sf_heap_progress(heap, sim, extra, sizeof extra);
       printf("\r t = %.4f s  %5.1f%%  ETA %6.0f s  N = %zu  %.3g PTPS%s   ", sim->time, 100.0 * frac, eta, sim->p.n,
              el > 0 ? (double)sim->p.n * rate : 0.0, extra);
       fflush(stdout);
       t_prog = now;
     }
     if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
-      rs.wall_used += now - t_ck;
-      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
-      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
+      /* the log first: a kill before the checkpoint's rename leaves it ahead, never behind */
       if (publish_file(th, thpath) != SF_OK) goto fail;
+      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
+      fault_after_checkpoint();
+      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
       if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
       t_ck = now;
     }
@@ -448,7 +531,8 @@ int sf_cmd_run(int argc, char **argv) {
     const double wall = sf_time_now() - t_start;
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
     if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
-      if (sf_checkpoint_write(ckpath, sim, surf, &rs, sizeof rs) != SF_OK) goto fail;
+      if (publish_file(th, thpath) != SF_OK) goto fail;
+      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
       if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
     }
     if (cg && cg_frames > 0) {
@@ -458,43 +542,22 @@ int sf_cmd_run(int argc, char **argv) {
     if (stop_requested)
       fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
               (long long)sim->step, sim->time, ckpath);
-    if (!quiet) {
-      printf("segflux run: %lld steps in %.3f s, %.4g PTPS over %.4g particle-steps (force %.2f s, integrate %.2f s, "
-             "rebuild %.2f s, %lld rebuilds)\n",
-             (long long)(sim->step - s_session), wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate,
-             sim->timers.rebuild, (long long)sim->nrebuild);
-      printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
-             sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
-             sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
-             sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
-      if (sim->feed) {
-        const sf_feed *f = sim->feed;
-        const double req = sf_feed_target(f, sim->time);
-        printf("segflux run: fed %lld particles, %.6g m^3 of %.6g m^3 requested (%+.3g largest-particle volumes), "
-               "c_inlet fed %.4f (requested %.4f), %lld placements retried\n",
-               (long long)f->n_fed, f->vol_fed, req,
-               (f->vol_fed - req) / (M_PI / 6 * pow(fmax(sim->species[0].diameter, sim->species[1].diameter), 3)),
-               f->vol_fed > 0 ? f->vol_sp[0] / f->vol_fed : 0.0, f->c_inlet, (long long)f->blocked);
-      }
-      if (surf)
-        printf("segflux run: surface: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg, %s\n", surf->vr_mean, surf->vr_cv,
-               surf->alpha * 180.0 / M_PI, surf->steady ? "steady" : "not steady");
-      printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc.outdir);
-    }
+    if (!quiet) print_summary(sim, heap, &rc, sim->step - s_session, wall, ptps, particle_steps);
   }
   th = NULL;
   if (sf_afile_commit(&thf) != SF_OK) goto fail;
   {
     const double wall = sf_time_now() - t_start;
-    if (write_run_json(sim, surf, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
+    if (write_run_json(sim, heap, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
                        particle_steps, (long long)cg_frames) != SF_OK)
       goto fail;
   }
   rcode = stop_requested ? 130 : 0;
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
-  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
+  free(phys.now);
+  free(phys.saved);
   return rcode;
 fail:
   rcode = sf_app_fail();
@@ -504,7 +567,8 @@ fail:
   }
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
-  sf_surface_destroy(&surf);
   sf_sim_destroy(&sim);
+  free(phys.now);
+  free(phys.saved);
   return rcode;
 }

@@ -30,19 +30,24 @@ typedef struct sf_run_config {
   int dump_start_steady;        /* dumps (and VTK frames) begin once the heap is steady */
   int64_t cg_every;             /* steps between in-situ coarse-graining frames (cg/cg.csv), 0 = none */
   int64_t vtk_every;            /* steps between ParaView frames (vtk/particles_STEP.vtu), 0 = none */
-  /* bounded heap ([heap]) */
-  int is_heap;
-  double heap_W, heap_T, heap_slope, heap_dref;
-  double t_end;                 /* s, < 0: none */
-  double t_after_steady;        /* s after steady state, < 0: none */
-  double surface_interval;      /* s */
-  double surface_bin;           /* m */
-  double steady_tol_x, steady_tol_t;
+  /* a scenario section ([heap]): owned by the simulation (its pre-step hook), NULL if none */
+  struct sf_heap *heap;
 } sf_run_config;
 
 /* Load CONFIG into a created (not yet set up) simulation. Errors name the file, the line
  * (found by locating the key in its section), the section and key, and the expected value. */
 sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc);
+
+/* The schema of a [section] of `segflux run` (the heap's for [heap]), NULL for an unknown one. */
+const struct sf_ini_key *sf_config_schema(const char *sec);
+
+/* The physically meaningful part of CONFIG (src/io/config_hash.c: every key but those of run
+ * length and output) as "section:key = value" lines, in a new allocation the caller frees;
+ * its 64-bit FNV-1a hash; and the keys that differ between two such texts, in words
+ * ("[heap] w (was '20 dl', now '25 dl'), ..."), with their count returned. */
+sf_status sf_config_physics(const char *path, char **text);
+uint64_t sf_config_hash(const char *text);
+int sf_config_physics_diff(const char *saved, const char *now, char *msg, size_t n);
 
 /* Particle files. type_map[t] gives the species of LAMMPS type t (1-based) and
  * type_fixed[t] whether it is frozen; NULL maps type t to species t-1. */
