@@ -453,7 +453,7 @@ int sf_cmd_run(int argc, char **argv) {
              (long long)(sim->step - s_session), wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate,
              sim->timers.rebuild, (long long)sim->nrebuild);
       printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
-             sim->p.n ? (double)sim->nbr->nent / (double)sim->p.n : 0.0,
+             sim->p.n ? (double)sf_nbr_entries(sim->nbr) / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,
              sim->p.n ? (double)sf_sim_bytes(sim) / (double)sim->p.n : 0.0);
       if (sim->feed) {

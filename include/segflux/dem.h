@@ -71,6 +71,15 @@ typedef struct sf_pairp {
   double ikt;  /* 1 / (kt kfac): 1/k_t = (1/m_eff) ikt */
 } sf_pairp;
 
+/* The same per-pair parameters as flat tables (index a * SF_MAX_SPECIES + b), so the force
+ * kernels' batch loop can gather them like the particle data; packed once at setup. */
+typedef struct sf_pairtab {
+  double kfac[SF_MAX_SPECIES * SF_MAX_SPECIES], gfac[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  double kt[SF_MAX_SPECIES * SF_MAX_SPECIES], gt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  double mu[SF_MAX_SPECIES * SF_MAX_SPECIES], ikt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  int uniform; /* every pair of the species present has the parameters of entry 0 */
+} sf_pairtab;
+
 /* A plane wall. Particles on the side the normal points to are pushed out; a bounded wall
  * acts only where the contact point lies inside the rectangle |s.u| <= hu, |s.v| <= hv with
  * s the offset from point and v = n x u. A sticking wall fixes every particle that touches it. */
@@ -102,6 +111,7 @@ typedef struct sf_sim {
   int has_pair_contact[SF_MAX_SPECIES][SF_MAX_SPECIES];
   sf_contact_spec pair_contact[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* overrides, symmetric */
   sf_pairp pairp[SF_MAX_SPECIES][SF_MAX_SPECIES];              /* resolved at setup */
+  sf_pairtab pairtab;                                          /* pairp packed for the kernels */
   int nwalls;
   sf_wall walls[SF_MAX_WALLS];
   sf_pairp wallp[SF_MAX_WALLS];
@@ -154,6 +164,9 @@ sf_status sf_sim_setup(sf_sim *sim);
 sf_status sf_sim_setup_params(sf_sim *sim);
 /* Advance nsteps steps (velocities are synchronised on return). */
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps);
+/* Rebuild the neighbour lists now (wrap periodic positions, sort by cell, drop particles
+ * that left the box, list pairs and wall candidates); sf_sim_run calls it when needed. */
+sf_status sf_sim_rebuild(sf_sim *sim);
 /* Check finiteness and overlaps (beyond max_overlap x smaller diameter). */
 sf_status sf_sim_health(sf_sim *sim, double max_overlap);
 

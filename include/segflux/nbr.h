@@ -1,6 +1,14 @@
 /* segflux neighbour search: linked cells with per-species stencils, a half Verlet list with
  * a skin, contact history carried across rebuilds, and the slab decomposition that makes the
- * OpenMP force loop race-free and independent of the thread count. See src/nbr/nbr.c. */
+ * OpenMP force loop race-free and independent of the thread count. See src/nbr/nbr.c.
+ *
+ * The neighbour state (struct sf_nbr) is private to src/nbr; the force loop and diagnostics
+ * read it through the views below (sf_nbr_pairs, sf_nbr_wall_list, sf_nbr_slab_view), which
+ * point into the state and stay valid until the next build. A rebuild is two calls around
+ * the particle store's own permutation (src/dem/sim.c, sf_sim_rebuild):
+ *   sf_nbr_sort(nb, p, box, &ord);              (grids, stencils, the cell order)
+ *   sf_particles_permute(p, ord.perm, ord.n);   (dem: particles in cell order, lost dropped)
+ *   sf_nbr_build(nb, p, box, walls, nwalls);    (cell lists, slabs, pair and wall lists) */
 #ifndef SEGFLUX_NBR_H
 #define SEGFLUX_NBR_H
 
@@ -12,90 +20,93 @@
 #define SF_NBR_INDEX_MASK ((1u << SF_NBR_CODE_SHIFT) - 1u)
 #define SF_NBR_MAX_PARTICLES ((size_t)SF_NBR_INDEX_MASK)
 
-/* Cell grid of one species: cell edge at least 2 r_max + skin of that species. */
-typedef struct sf_sgrid {
-  int nc[3];
-  double h[3], invh[3];
-  int32_t *start; /* ncell + 1 offsets into idx */
-  size_t startcap;
-  int32_t *idx;   /* particle indices sorted by cell (points into sf_nbr.sidx) */
-  float *pos;     /* their x, y, z, r at the build, packed (points into sf_nbr.spos) */
-} sf_sgrid;
+/* The simulation box as the neighbour search sees it, and the number of species. */
+typedef struct sf_nbr_box {
+  double lo[3], hi[3]; /* m */
+  int periodic[3];
+  int nspecies; /* species defined (some may have no particles yet) */
+} sf_nbr_box;
 
-/* Per-chunk list buffer of the one-pass build (SF_NBR_CHUNK particles per chunk). */
-#define SF_NBR_CHUNK 2048
-typedef struct sf_nbr_chunk {
-  uint32_t *j;
-  size_t n, cap;
-} sf_nbr_chunk;
+/* The cell order of a sort: new index -> old index for the n particles kept; the particles
+ * outside a non-periodic side of the box (or not finite) are dropped and counted. */
+typedef struct sf_nbr_order {
+  const int32_t *perm; /* n entries, owned by the neighbour state */
+  size_t n;            /* particles kept */
+  size_t nlost;        /* particles dropped */
+  int64_t lost_species[SF_MAX_SPECIES];
+} sf_nbr_order;
 
-struct sf_nbr {
-  double skin;
-  double h, inv_h;     /* cell edge, m */
-  int nc[3];           /* cells per axis */
-  double glo[3];       /* grid origin (box on periodic axes, particle extent on the others) */
-  int nspec;
-  size_t nkeys, keycap; /* cells x species */
-  int32_t *cell_start; /* nkeys + 1 prefix over keys (cell-major, species-minor) */
-  uint32_t *key;       /* per-particle sort key (scratch) */
-  int32_t *perm;       /* new index -> old index after the last sort */
-  void *scratch;       /* permutation scratch, 8 bytes per particle */
-  size_t pcap;         /* capacity of key, perm, scratch */
-  double rmax[SF_MAX_SPECIES];
-  int reach[SF_MAX_SPECIES][SF_MAX_SPECIES];
-  int search[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* species a lists pairs with b from its side */
-  sf_sgrid sg[SF_MAX_SPECIES];
-  int32_t *sidx;
-  float *spos;    /* 4 floats per particle, in sidx order, during a build only */
-  int spos_owned; /* 0 when spos borrows the (dead) spring array */
-  double fmargin; /* cutoff margin covering the float rounding of spos */
-  size_t sidxcap;
-  int nst[SF_MAX_SPECIES][SF_MAX_SPECIES];
-  int16_t *st[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* stencil offsets, 3 per cell */
-  int nrow[SF_MAX_SPECIES][SF_MAX_SPECIES];
-  int16_t *row[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* the stencil as z-rows: ox, oy, oz_lo, oz_hi */
-  /* half neighbour list: entries of particle i are off[i] .. off[i+1]-1; each entry packs the
-   * neighbour index (low 27 bits) and the periodic image code (high 5 bits); hist holds the
-   * tangential spring, 3 doubles per entry. */
-  int32_t *off;
-  size_t offcap;
-  uint32_t *jl;
-  int32_t *li;    /* the particle i of each entry (the flat force scan runs across particles) */
-  uint8_t *lp;    /* the entry's species pair, SF_MAX_SPECIES * species[i] + species[j] */
+/* The half pair list: entries of particle i < n are [off[i], off[i+1]); entry k packs the
+ * neighbour index (jl[k] & SF_NBR_INDEX_MASK) and the periodic image code (jl[k] >>
+ * SF_NBR_CODE_SHIFT), d = x_i - x_j - shift[code]; li[k] is i and lp[k] the species pair
+ * SF_MAX_SPECIES * species[i] + species[j]; hist holds the tangential spring (3 per entry)
+ * and tflag whether the pair touched at the last force evaluation (0 implies a zero spring). */
+typedef struct sf_nbr_list {
+  size_t n;    /* particles covered: those present at the last build */
+  size_t nent; /* entries */
+  const int32_t *off;
+  const uint32_t *jl;
+  const int32_t *li;
+  const uint8_t *lp;
   double *hist;
-  uint8_t *tflag; /* 1 when the pair touched at the last force evaluation; 0 implies hist = 0,
-                   * so the force loop clears a spring only when a contact ends */
-  size_t nent, entcap;
-  double shift[27][3]; /* image offsets: d = x_i - x_j - shift[code] */
-  /* slabs along x: particles [slab_start[s], slab_start[s+1]) */
-  int nslab;
-  int32_t *slab_start, *wslab_start;
-  int slabcap;
-  int64_t *slab_contacts, *slab_wcontacts;
-  double *slab_wallf; /* nslab x SF_MAX_WALLS x 3 */
-  /* wall candidate list, sorted by particle */
-  int32_t *wi;
-  uint8_t *ww;
+  uint8_t *tflag;
+  const double (*shift)[3]; /* 27 image offsets, m */
+} sf_nbr_list;
+
+/* The wall candidate list, sorted by particle: particle wi[k] and wall ww[k], spring wh. */
+typedef struct sf_nbr_wlist {
+  size_t n;
+  const int32_t *wi;
+  const uint8_t *ww;
   double *wh;
-  size_t nw, wcap;
-  sf_nbr_chunk *chunks;
-  size_t nchunkcap;
-  /* statistics */
-  size_t nbuilt;    /* particles covered by off[] since the last build */
-  double max_disp2; /* largest squared displacement since the build (updated by integrate) */
-};
+} sf_nbr_wlist;
+
+/* The x-slabs of the race-free force loop: slab s holds particles [start[s], start[s+1]) and
+ * wall entries [wstart[s], wstart[s+1]); contacts, wcontacts (one per slab) and wallf
+ * (SF_MAX_WALLS x 3 per slab) are the force loop's per-slab results. */
+typedef struct sf_nbr_slabs {
+  int n;
+  const int32_t *start, *wstart;
+  int64_t *contacts, *wcontacts;
+  double *wallf;
+} sf_nbr_slabs;
 
 sf_status sf_nbr_create(sf_nbr **out, double skin);
 void sf_nbr_destroy(sf_nbr **nb);
-/* Wrap periodic positions, drop particles outside the box, sort by cell, rebuild the lists
- * and carry the contact history over. */
-sf_status sf_nbr_build(sf_sim *sim);
-/* Recompute the per-entry owners and species pairs (li, lp) from off, jl and the species,
- * after the list was restored from a checkpoint. */
-sf_status sf_nbr_fill_owners(sf_sim *sim);
+void sf_nbr_set_skin(sf_nbr *nb, double skin);
+/* Phase 1 of a rebuild: compact the contact history, choose the grids and stencils from the
+ * particles' radii and extent, and sort the particles by cell (x-major). Positions on periodic
+ * axes must already be wrapped into [lo, hi). */
+sf_status sf_nbr_sort(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, sf_nbr_order *ord);
+/* Phase 2: with the particles permuted into the order of the last sf_nbr_sort, build the
+ * per-species cell lists, the slabs, the half list and the wall list, carrying every spring
+ * over through the sort permutation, and reset the displacement tracker. */
+sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls);
+
+/* Views for the force loop and diagnostics (valid until the next build). */
+sf_nbr_list sf_nbr_pairs(sf_nbr *nb);
+sf_nbr_wlist sf_nbr_wall_list(sf_nbr *nb);
+sf_nbr_slabs sf_nbr_slab_view(sf_nbr *nb);
+size_t sf_nbr_nbuilt(const sf_nbr *nb);  /* particles covered by the lists */
+size_t sf_nbr_entries(const sf_nbr *nb); /* pair list entries */
+/* The displacement tracker: the largest squared displacement since the last build, m^2. */
+double sf_nbr_max_disp2(const sf_nbr *nb);
+void sf_nbr_note_disp2(sf_nbr *nb, double d2);
 size_t sf_nbr_bytes(const sf_nbr *nb);
+
 /* 1 when a sphere of radius r at x keeps at least `clearance` from every particle and wall
  * (current positions; uses the cell grids of the last build plus the particles added since). */
+int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
+                    const double x[3], double r, double clearance);
+/* The same for a simulation (its box, walls and particles). */
 int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance);
+
+/* Checkpoint section: the state of the last build (lists, springs, slabs, cell grids), as
+ * length-prefixed blocks through put (which receives every byte in order). read_state parses
+ * the same bytes from buf (len bytes available), validates every index against p, nspecies
+ * and nwalls, and reports in *used how many it consumed; SF_EFORMAT when damaged. */
+sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void *data, size_t n), void *ctx);
+sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, const void *buf, size_t len,
+                            size_t *used);
 
 #endif

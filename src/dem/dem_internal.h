@@ -14,8 +14,15 @@ sf_status sf_particles_reserve_exact(sf_particles *p, size_t cap);
 void sf_particles_free(sf_particles *p);
 size_t sf_particles_bytes_per(void);
 void sf_particle_set_fixed(sf_particles *p, size_t i);
+/* Wrap positions on periodic axes into [lo, hi). */
+void sf_particles_wrap(sf_particles *p, const double lo[3], const double hi[3], const int periodic[3]);
+/* Reorder the particles by perm (new -> old, nnew kept; the others are dropped); force and
+ * torque accumulators are zeroed. */
+sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew);
 
-/* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out. */
+/* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out;
+ * sf_forces_setup packs the resolved pair parameters (sim->pairp) into sim->pairtab. */
+void sf_forces_setup(sf_sim *sim);
 void sf_forces_compute(sf_sim *sim);
 /* integrate.c: velocity Verlet pieces: a half-kick (two when the previous step's closing
  * half-kick is fused in) plus the drift, and a closing half-kick. */

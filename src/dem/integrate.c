@@ -64,7 +64,7 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
     fx[i] = fy[i] = fz[i] = 0.0;
     tx[i] = ty[i] = tz[i] = 0.0;
   }
-  if (dmax > sim->nbr->max_disp2) sim->nbr->max_disp2 = dmax;
+  sf_nbr_note_disp2(sim->nbr, dmax);
 }
 
 void sf_integrate_kick(sf_sim *sim) {

@@ -139,3 +139,78 @@ sf_status sf_sim_insert_particle(sf_sim *sim, int species, const double x[3], co
   if (sim->is_setup) sim->need_rebuild = had;
   return st;
 }
+
+void sf_particles_wrap(sf_particles *p, const double lo[3], const double hi[3], const int periodic[3]) {
+  double *pos[3] = {p->x, p->y, p->z};
+  const size_t n = p->n;
+  for (int d = 0; d < 3; d++) {
+    if (!periodic[d]) continue;
+    double *q = pos[d];
+    const double l = lo[d], h = hi[d], Ld = hi[d] - lo[d];
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
+    for (size_t i = 0; i < n; i++) {
+      double v = q[i];
+      if (v < l || v >= h) {
+        v -= Ld * floor((v - l) / Ld);
+        if (v >= h) v = l;
+        q[i] = v;
+      }
+    }
+  }
+}
+
+/* Every array is gathered into the scratch, then copied back, in one parallel region (the
+ * static schedule gives every thread the same range in both loops and for every array, so only
+ * the gathers need a barrier after them). The force and torque accumulators are dead at a
+ * build (zeroed by the drift before it, and by the set-up after the first one): they are
+ * zeroed, not permuted. */
+static void permute_arrays(sf_particles *p, const int32_t *restrict perm, size_t nnew, void *scratch) {
+  double *restrict td = scratch;
+  int64_t *restrict ti = scratch;
+  uint8_t *restrict tb = scratch;
+  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,
+                    p->wz, p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI};
+  double *zero[] = {p->fx, p->fy, p->fz, p->tx, p->ty, p->tz};
+  const int na = (int)(sizeof arrs / sizeof arrs[0]);
+#pragma omp parallel if (nnew >= SF_PAR_MIN)
+  {
+    for (int k = 0; k < na; k++) {
+      double *restrict a = arrs[k];
+#pragma omp for schedule(static)
+      for (size_t i = 0; i < nnew; i++) td[i] = a[perm[i]];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = td[i];
+    }
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) ti[i] = p->id[perm[i]];
+    /* (a barrier: the bytes below overlap other threads' ranges of ti) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) p->id[i] = ti[i];
+    /* species and flags side by side in the scratch (8 bytes per particle) */
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < nnew; i++) {
+      tb[i] = p->species[perm[i]];
+      tb[nnew + i] = p->flags[perm[i]];
+    }
+#pragma omp for schedule(static) nowait
+    for (size_t i = 0; i < nnew; i++) {
+      p->species[i] = tb[i];
+      p->flags[i] = tb[nnew + i];
+    }
+    for (int k = 0; k < 6; k++) {
+      double *restrict a = zero[k];
+#pragma omp for schedule(static) nowait
+      for (size_t i = 0; i < nnew; i++) a[i] = 0.0;
+    }
+  }
+}
+
+sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew) {
+  /* the permutation scratch lives only for this (keeps the rebuild's peak memory down) */
+  void *scratch = sf_calloc(nnew > 0 ? nnew : 1, 8);
+  if (!scratch) return SF_ERROR(SF_ENOMEM, "out of memory (sort scratch)");
+  if (nnew > 0) permute_arrays(p, perm, nnew, scratch);
+  sf_free(scratch);
+  p->n = nnew;
+  return SF_OK;
+}

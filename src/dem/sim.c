@@ -130,14 +130,15 @@ long sf_sim_find(const sf_sim *sim, int64_t id) {
 
 static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
   const sf_particles *p = &sim->p;
-  const sf_nbr *nb = sim->nbr;
+  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
+  const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   /* the list covers the particles present at the last build; particles inserted since (the
    * feed places them where nothing is near) have no entries until the next one */
-  const size_t nl = nb->nbuilt < p->n ? nb->nbuilt : p->n;
-  for (size_t i = 0; i < nl; i++) {
-    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
-      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
-      const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
+  const size_t n = nl.n < p->n ? nl.n : p->n;
+  for (size_t i = 0; i < n; i++) {
+    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
+      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
+      const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
       const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
                    dz = p->z[i] - p->z[j] - sh[2];
       const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
@@ -150,14 +151,14 @@ static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
                         (long long)sim->step, limit);
     }
   }
-  for (size_t k = 0; k < nb->nw; k++) {
-    const int32_t i = nb->wi[k];
+  for (size_t k = 0; k < wl.n; k++) {
+    const int32_t i = wl.wi[k];
     int inside;
-    const double d = sf_wall_distance(&sim->walls[nb->ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+    const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
     const double delta = p->r[i] - d;
     if (inside && delta > limit * 2.0 * p->r[i])
       return SF_ERROR(SF_EPHYSICS, "%s: particle %lld overlaps wall '%s' by %.3g of its diameter at step %lld (limit %.3g)",
-                      what, (long long)p->id[i], sim->walls[nb->ww[k]].name, delta / (2.0 * p->r[i]),
+                      what, (long long)p->id[i], sim->walls[wl.ww[k]].name, delta / (2.0 * p->r[i]),
                       (long long)sim->step, limit);
   }
   return SF_OK;
@@ -175,9 +176,45 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
   return check_overlaps(sim, max_overlap, "health check");
 }
 
+/* A neighbour rebuild: the particle store wraps periodic positions, the neighbour search
+ * sorts by cell, the store follows the permutation (dropping particles that left a
+ * non-periodic side), the lists are built, and the displacement reference is reset. */
+sf_status sf_sim_rebuild(sf_sim *sim) {
+  sf_particles *p = &sim->p;
+  sf_nbr_box box = {.nspecies = sim->nspecies};
+  for (int d = 0; d < 3; d++) {
+    box.lo[d] = sim->lo[d];
+    box.hi[d] = sim->hi[d];
+    box.periodic[d] = sim->periodic[d];
+  }
+  if (p->n > SF_NBR_MAX_PARTICLES)
+    return SF_ERROR(SF_EINVAL, "too many particles (%zu, at most %zu)", p->n, SF_NBR_MAX_PARTICLES);
+  sf_particles_wrap(p, sim->lo, sim->hi, sim->periodic);
+  sf_nbr_order ord;
+  SF_CHECK(sf_nbr_sort(sim->nbr, p, &box, &ord));
+  if (ord.nlost > 0) {
+    sim->nlost += (int64_t)ord.nlost;
+    for (int a = 0; a < SF_MAX_SPECIES; a++) sim->nlost_species[a] += ord.lost_species[a];
+    sf_log(SF_LOG_WARN, "step %lld: %zu particle(s) left the box and were removed (%lld in all)",
+           (long long)sim->step, ord.nlost, (long long)sim->nlost);
+  }
+  SF_CHECK(sf_particles_permute(p, ord.perm, ord.n));
+  SF_CHECK(sf_nbr_build(sim->nbr, p, &box, sim->walls, sim->nwalls));
+  /* reference positions for the displacement criterion */
+  const size_t n = p->n;
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
+  for (size_t i = 0; i < n; i++) {
+    p->x0[i] = (float)p->x[i];
+    p->y0[i] = (float)p->y[i];
+    p->z0[i] = (float)p->z[i];
+  }
+  sim->nrebuild++;
+  return SF_OK;
+}
+
 sf_status sf_sim_setup(sf_sim *sim) {
   SF_CHECK(sf_sim_setup_params(sim));
-  SF_CHECK(sf_nbr_build(sim));
+  SF_CHECK(sf_sim_rebuild(sim));
   sim->need_rebuild = 0;
   SF_CHECK(check_overlaps(sim, sim->max_initial_overlap, "initial state"));
   for (size_t i = 0; i < sim->p.n; i++) {
@@ -222,7 +259,8 @@ sf_status sf_sim_setup_params(sf_sim *sim) {
   if (sim->skin == 0.0) sim->skin = 0.2 * 2.0 * rmin;
   if (!(sim->skin > 0.0)) return SF_ERROR(SF_EINVAL, "neighbour skin must be > 0, got %g", sim->skin);
   if (!sim->nbr) SF_CHECK(sf_nbr_create(&sim->nbr, sim->skin));
-  sim->nbr->skin = sim->skin;
+  sf_nbr_set_skin(sim->nbr, sim->skin);
+  sf_forces_setup(sim);
   return SF_OK;
 }
 
@@ -240,8 +278,8 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
-    if (sim->need_rebuild || sim->nbr->max_disp2 > trigger) {
-      SF_CHECK(sf_nbr_build(sim));
+    if (sim->need_rebuild || sf_nbr_max_disp2(sim->nbr) > trigger) {
+      SF_CHECK(sf_sim_rebuild(sim));
       sim->need_rebuild = 0;
     }
     double t2 = sf_time_now();
@@ -285,13 +323,14 @@ double sf_sim_potential_gravity(const sf_sim *sim) {
 
 double sf_sim_elastic_energy(const sf_sim *sim) {
   const sf_particles *p = &sim->p;
-  const sf_nbr *nb = sim->nbr;
+  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
+  const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   double u = 0.0;
-  const size_t nl = nb->nbuilt < p->n ? nb->nbuilt : p->n; /* see check_overlaps */
-  for (size_t i = 0; i < nl; i++) {
-    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
-      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
-      const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
+  const size_t n = nl.n < p->n ? nl.n : p->n; /* see check_overlaps */
+  for (size_t i = 0; i < n; i++) {
+    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
+      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
+      const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
       const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
                    dz = p->z[i] - p->z[j] - sh[2];
       const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
@@ -299,19 +338,19 @@ double sf_sim_elastic_energy(const sf_sim *sim) {
       if (delta <= 0.0 || im == 0.0) continue;
       const sf_pairp *pp = &sim->pairp[p->species[i]][p->species[j]];
       const double kn = pp->kfac / im;
-      const double *h = nb->hist + 3 * (size_t)k;
+      const double *h = nl.hist + 3 * (size_t)k;
       u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
     }
   }
-  for (size_t k = 0; k < nb->nw; k++) {
-    const int32_t i = nb->wi[k];
+  for (size_t k = 0; k < wl.n; k++) {
+    const int32_t i = wl.wi[k];
     int inside;
-    const double d = sf_wall_distance(&sim->walls[nb->ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+    const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
     const double delta = p->r[i] - d;
     if (!inside || delta <= 0.0 || p->invm[i] == 0.0) continue;
-    const sf_pairp *pp = &sim->wallp[nb->ww[k]];
+    const sf_pairp *pp = &sim->wallp[wl.ww[k]];
     const double kn = pp->kfac * p->m[i];
-    const double *h = nb->wh + 3 * k;
+    const double *h = wl.wh + 3 * k;
     u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
   }
   return u;

@@ -39,6 +39,7 @@ static void wr(ckw *w, const void *p, size_t n) {
   w->crc = crc32(w->crc, p, (uInt)n);
 }
 static void wr_u64(ckw *w, uint64_t v) { wr(w, &v, sizeof v); }
+static void ck_put(void *w, const void *p, size_t n) { wr(w, p, n); }
 static void wr_blk(ckw *w, const void *p, size_t n) {
   wr_u64(w, (uint64_t)n);
   wr(w, p, n);
@@ -73,24 +74,6 @@ static void rd_blk(ckr *r, void *p, size_t n) {
   }
   rd(r, p, n);
 }
-/* A block of unknown length into a new allocation (aligned, zeroed beyond). */
-static void *rd_alloc(ckr *r, size_t *len, size_t elem, size_t min_elems) {
-  const uint64_t n = rd_u64(r);
-  if (r->bad || n > r->n - r->pos || (elem && n % elem)) {
-    r->bad = 1;
-    return NULL;
-  }
-  size_t cnt = elem ? n / elem : n;
-  void *p = sf_calloc(cnt > min_elems ? cnt : min_elems, elem ? elem : 1);
-  if (!p) {
-    r->bad = 1;
-    return NULL;
-  }
-  rd(r, p, n);
-  *len = cnt;
-  return p;
-}
-
 static void particle_arrays(sf_particles *p, void **ptr[28], size_t esz[28], int *na) {
   void **a[] = {(void **)&p->x,  (void **)&p->y,  (void **)&p->z,  (void **)&p->vx, (void **)&p->vy,
                 (void **)&p->vz, (void **)&p->wx, (void **)&p->wy, (void **)&p->wz, (void **)&p->fx,
@@ -129,35 +112,8 @@ sf_status sf_checkpoint_write(const char *path, const sf_sim *sim, const sf_surf
   int na;
   particle_arrays(p, ptr, esz, &na);
   for (int k = 0; k < na; k++) wr_blk(&w, *ptr[k], p->n * esz[k]);
-  /* neighbour structures of the last build */
-  const sf_nbr *nb = sim->nbr;
-  const uint64_t nbi[5] = {nb->nbuilt, (uint64_t)nb->nslab, nb->nent, nb->nw, (uint64_t)nb->nspec};
-  wr_blk(&w, nbi, sizeof nbi);
-  wr_blk(&w, &nb->max_disp2, sizeof nb->max_disp2);
-  wr_blk(&w, nb->shift, sizeof nb->shift);
-  wr_blk(&w, nb->rmax, sizeof nb->rmax);
-  wr_blk(&w, nb->glo, sizeof nb->glo);
-  wr_blk(&w, &nb->fmargin, sizeof nb->fmargin);
-  wr_blk(&w, nb->slab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
-  wr_blk(&w, nb->wslab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
-  wr_blk(&w, nb->off, (nb->nbuilt + 1) * sizeof(int32_t));
-  wr_blk(&w, nb->jl, nb->nent * sizeof(uint32_t));
-  wr_blk(&w, nb->hist, 3 * nb->nent * sizeof(double));
-  wr_blk(&w, nb->tflag, nb->nent);
-  wr_blk(&w, nb->wi, nb->nw * sizeof(int32_t));
-  wr_blk(&w, nb->ww, nb->nw);
-  wr_blk(&w, nb->wh, 3 * nb->nw * sizeof(double));
-  for (int b = 0; b < nb->nspec; b++) {
-    const sf_sgrid *sg = &nb->sg[b];
-    const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
-    wr_blk(&w, sg->nc, sizeof sg->nc);
-    wr_blk(&w, sg->h, sizeof sg->h);
-    wr_blk(&w, sg->invh, sizeof sg->invh);
-    wr_blk(&w, sg->start, (nc + 1) * sizeof(int32_t));
-    const uint64_t base = sg->idx ? (uint64_t)(sg->idx - nb->sidx) : 0;
-    wr_u64(&w, base);
-  }
-  wr_blk(&w, nb->sidx, nb->nbuilt * sizeof(int32_t));
+  /* neighbour structures of the last build (their own section, src/nbr/nbr_checkpoint.c) */
+  sf_nbr_write_state(sim->nbr, ck_put, &w);
   /* feed */
   const sf_feed *f = sim->feed;
   wr_u64(&w, f ? 1 : 0);
@@ -269,97 +225,12 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, sf_surface *surf, vo
     if (r.bad) goto bad;
   }
   {
-    sf_nbr *nb = sim->nbr;
-    uint64_t nbi[5];
-    rd_blk(&r, nbi, sizeof nbi);
-    if (r.bad || nbi[0] > sim->p.n || nbi[4] != (uint64_t)sim->nspecies || nbi[1] < 1 || nbi[1] > (1u << 24)) goto bad;
-    nb->nbuilt = nbi[0];
-    nb->nslab = (int)nbi[1];
-    nb->nspec = (int)nbi[4];
-    rd_blk(&r, &nb->max_disp2, sizeof nb->max_disp2);
-    rd_blk(&r, nb->shift, sizeof nb->shift);
-    rd_blk(&r, nb->rmax, sizeof nb->rmax);
-    rd_blk(&r, nb->glo, sizeof nb->glo);
-    rd_blk(&r, &nb->fmargin, sizeof nb->fmargin);
-    size_t len;
-    /* replace the arrays of the build (setup_params made none yet, but be safe) */
-    sf_free(nb->slab_start);
-    sf_free(nb->wslab_start);
-    sf_free(nb->slab_contacts);
-    sf_free(nb->slab_wcontacts);
-    sf_free(nb->slab_wallf);
-    nb->slab_start = rd_alloc(&r, &len, sizeof(int32_t), 0);
-    if (r.bad || len != (size_t)nb->nslab + 1) goto bad;
-    nb->wslab_start = rd_alloc(&r, &len, sizeof(int32_t), 0);
-    if (r.bad || len != (size_t)nb->nslab + 1) goto bad;
-    nb->slabcap = nb->nslab + 1;
-    nb->slab_contacts = sf_calloc((size_t)nb->slabcap, sizeof(int64_t));
-    nb->slab_wcontacts = sf_calloc((size_t)nb->slabcap, sizeof(int64_t));
-    nb->slab_wallf = sf_calloc((size_t)nb->slabcap * SF_MAX_WALLS * 3, sizeof(double));
-    if (!nb->slab_contacts || !nb->slab_wcontacts || !nb->slab_wallf) {
-      st = SF_ERROR(SF_ENOMEM, "out of memory");
-      goto out;
-    }
-    sf_free(nb->off);
-    nb->off = rd_alloc(&r, &len, sizeof(int32_t), 0);
-    if (r.bad || len != nb->nbuilt + 1) goto bad;
-    nb->offcap = len;
-    sf_free(nb->jl);
-    sf_free(nb->hist);
-    sf_free(nb->tflag);
-    nb->jl = rd_alloc(&r, &len, sizeof(uint32_t), 1);
-    if (r.bad || len != nbi[2]) goto bad;
-    nb->hist = rd_alloc(&r, &len, sizeof(double), 3);
-    if (r.bad || len != 3 * nbi[2]) goto bad;
-    nb->tflag = rd_alloc(&r, &len, 1, 1);
-    if (r.bad || len != nbi[2]) goto bad;
-    nb->nent = nb->entcap = nbi[2];
-    sf_free(nb->wi);
-    sf_free(nb->ww);
-    sf_free(nb->wh);
-    nb->wi = rd_alloc(&r, &len, sizeof(int32_t), 1);
-    if (r.bad || len != nbi[3]) goto bad;
-    nb->ww = rd_alloc(&r, &len, 1, 1);
-    if (r.bad || len != nbi[3]) goto bad;
-    nb->wh = rd_alloc(&r, &len, sizeof(double), 3);
-    if (r.bad || len != 3 * nbi[3]) goto bad;
-    nb->nw = nb->wcap = nbi[3];
-    uint64_t bases[SF_MAX_SPECIES];
-    for (int b = 0; b < nb->nspec; b++) {
-      sf_sgrid *sg = &nb->sg[b];
-      rd_blk(&r, sg->nc, sizeof sg->nc);
-      rd_blk(&r, sg->h, sizeof sg->h);
-      rd_blk(&r, sg->invh, sizeof sg->invh);
-      sf_free(sg->start);
-      sg->start = rd_alloc(&r, &len, sizeof(int32_t), 0);
-      if (r.bad || len != (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2] + 1) goto bad;
-      sg->startcap = len;
-      bases[b] = rd_u64(&r);
-    }
-    sf_free(nb->sidx);
-    nb->sidx = rd_alloc(&r, &len, sizeof(int32_t), 1);
-    if (r.bad || len != nb->nbuilt) goto bad;
-    nb->sidxcap = len > 0 ? len : 1;
-    for (int b = 0; b < nb->nspec; b++) {
-      if (bases[b] > nb->nbuilt) goto bad;
-      nb->sg[b].idx = nb->sidx + bases[b];
-    }
-    /* validate indices so a crafted file cannot send the kernels out of bounds */
-    for (size_t i = 0; i < nb->nbuilt; i++)
-      if (nb->off[i + 1] < nb->off[i]) goto bad;
-    if ((size_t)nb->off[nb->nbuilt] != nb->nent) goto bad;
-    for (size_t k = 0; k < nb->nent; k++)
-      if ((nb->jl[k] & SF_NBR_INDEX_MASK) >= nb->nbuilt || (nb->jl[k] >> SF_NBR_CODE_SHIFT) >= 27) goto bad;
-    for (size_t k = 0; k < nb->nw; k++)
-      if ((size_t)nb->wi[k] >= nb->nbuilt || nb->ww[k] >= sim->nwalls) goto bad;
-    for (int s = 0; s <= nb->nslab; s++)
-      if ((size_t)nb->slab_start[s] > nb->nbuilt || (size_t)nb->wslab_start[s] > nb->nw) goto bad;
-    for (size_t k = 0; k < nb->nbuilt; k++)
-      if ((size_t)nb->sidx[k] >= nb->nbuilt) goto bad;
-    for (size_t i = 0; i < sim->p.n; i++)
-      if (sim->p.species[i] >= sim->nspecies) goto bad;
-    /* the per-entry owners and species pairs are derived, not stored */
-    if ((st = sf_nbr_fill_owners(sim)) != SF_OK) goto out;
+    /* the neighbour state's section validates itself against the particles, species, walls */
+    size_t used = 0;
+    st = sf_nbr_read_state(sim->nbr, &sim->p, sim->nspecies, sim->nwalls, r.buf + r.pos, r.n - r.pos, &used);
+    if (st == SF_EFORMAT) goto bad;
+    if (st != SF_OK) goto out;
+    r.pos += used;
   }
   {
     const uint64_t has_feed = rd_u64(&r);

@@ -136,12 +136,12 @@ static int cmp_u64(const void *a, const void *b) {
 
 static void touching_pairs(const sf_sim *sim, pairset *ps) {
   const sf_particles *p = &sim->p;
-  const sf_nbr *nb = sim->nbr;
+  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
   ps->n = 0;
   for (size_t i = 0; i < p->n; i++)
-    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
-      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
-      const double *sh = nb->shift[nb->jl[k] >> SF_NBR_CODE_SHIFT];
+    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
+      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
+      const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
       const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1], dz = p->z[i] - p->z[j] - sh[2];
       const double rs = p->r[i] + p->r[j];
       if (dx * dx + dy * dy + dz * dz >= rs * rs) continue;

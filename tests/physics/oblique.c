@@ -84,7 +84,7 @@ static int64_t run_stick(int mode, double out[5]) {
     if (mode == 1) sim->need_rebuild = 1;
     SF_TEST_REQUIRE(sf_sim_run(sim, 1) == SF_OK, "%s", sf_error_message());
     if (mode == 2)
-      for (size_t q = 0; q < 3 * sim->nbr->nw; q++) sim->nbr->wh[q] = 0.0;
+      for (size_t q = 0; q < 3 * sf_nbr_wall_list(sim->nbr).n; q++) sf_nbr_wall_list(sim->nbr).wh[q] = 0.0;
     if (sim->wall_contacts > 0) touched = 1;
     if (touched && sim->wall_contacts == 0) break;
   }

@@ -61,13 +61,13 @@ static sf_sim *make(int straddle) {
  * is not listed. */
 static int pair_spring(const sf_sim *sim, double h[3]) {
   const sf_particles *p = &sim->p;
-  const sf_nbr *nb = sim->nbr;
+  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
   for (size_t i = 0; i < p->n; i++)
-    for (int32_t k = nb->off[i]; k < nb->off[i + 1]; k++) {
-      const uint32_t j = nb->jl[k] & SF_NBR_INDEX_MASK;
+    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
+      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
       if (!((p->id[i] == 1 && p->id[j] == 2) || (p->id[i] == 2 && p->id[j] == 1))) continue;
       const double s = p->id[i] == 1 ? 1.0 : -1.0;
-      for (int d = 0; d < 3; d++) h[d] = s * nb->hist[3 * (size_t)k + d];
+      for (int d = 0; d < 3; d++) h[d] = s * nl.hist[3 * (size_t)k + d];
       return 1;
     }
   return 0;

@@ -103,7 +103,7 @@ static int run(int threads, uint64_t seed, state *out) {
   sf_test_note("%d thread(s): %zu particles, %d steps in %.2f s: %lld contacts, %lld wall contacts, %lld rebuilds, "
                "%d slabs",
                threads, sim->p.n, NSTEPS, t1 - t0, (long long)sim->contacts, (long long)sim->wall_contacts,
-               (long long)sim->nrebuild, sim->nbr->nslab);
+               (long long)sim->nrebuild, sf_nbr_slab_view(sim->nbr).n);
   sf_sim_destroy(&sim);
   return ok;
 }

@@ -34,14 +34,14 @@ int main(void) {
     const double v[3] = {0, 0, 0};
     SF_TEST_REQUIRE(sf_sim_insert_particle(sim, a, x, v, 1e-3) == SF_OK, "insert: %s", sf_error_message());
   }
-  sf_test(sim->p.n == 3010 && sim->nbr->nbuilt == 10, "3000 particles inserted after a build of 10", "n %zu built %zu",
-          sim->p.n, sim->nbr->nbuilt);
+  sf_test(sim->p.n == 3010 && sf_nbr_nbuilt(sim->nbr) == 10, "3000 particles inserted after a build of 10", "n %zu built %zu",
+          sim->p.n, sf_nbr_nbuilt(sim->nbr));
   sf_test(sf_sim_health(sim, 0.1) == SF_OK, "health check with inserted particles: only the listed pairs", "%s",
           sf_error_message());
   sf_test_rel(sf_sim_elastic_energy(sim), u0, 1e-12, "elastic energy with inserted particles: the listed pairs only");
-  SF_TEST_REQUIRE(sf_nbr_build(sim) == SF_OK, "build: %s", sf_error_message());
-  sf_test(sim->nbr->nbuilt == sim->p.n, "the next build lists the inserted particles", "built %zu of %zu",
-          sim->nbr->nbuilt, sim->p.n);
+  SF_TEST_REQUIRE(sf_sim_rebuild(sim) == SF_OK, "build: %s", sf_error_message());
+  sf_test(sf_nbr_nbuilt(sim->nbr) == sim->p.n, "the next build lists the inserted particles", "built %zu of %zu",
+          sf_nbr_nbuilt(sim->nbr), sim->p.n);
   sf_test(sf_sim_health(sim, 0.1) == SF_OK, "health check after the rebuild", "%s", sf_error_message());
   sf_sim_destroy(&sim);
   return sf_test_summary();

@@ -1,0 +1,35 @@
+/* Internal interfaces of the force loop (src/dem/forces*.c, not installed): the contact batch
+ * and the pair scan, whose scalar and AVX-512 versions are separate translation units chosen
+ * by CMake (forces_scan_scalar.c, forces_scan_avx512.c). */
+#ifndef SEGFLUX_FORCES_INTERNAL_H
+#define SEGFLUX_FORCES_INTERNAL_H
+
+#include "dem_internal.h"
+
+/* Touching contacts are evaluated in batches of SF_BATCH; SF_BATCH_CAP leaves room for the
+ * vector scan, which appends up to 4 entries to a batch of SF_BATCH - 1 (and stores whole
+ * 4-lane vectors). */
+#define SF_BATCH 64
+#define SF_BATCH_CAP (SF_BATCH + 8)
+
+typedef struct sf_cbatch {
+  double dx[SF_BATCH_CAP], dy[SF_BATCH_CAP], dz[SF_BATCH_CAP], r2[SF_BATCH_CAP];
+  double hx[SF_BATCH_CAP], hy[SF_BATCH_CAP], hz[SF_BATCH_CAP];
+  double fx[SF_BATCH_CAP], fy[SF_BATCH_CAP], fz[SF_BATCH_CAP];
+  double qx[SF_BATCH_CAP], qy[SF_BATCH_CAP], qz[SF_BATCH_CAP];
+  int32_t i[SF_BATCH_CAP], j[SF_BATCH_CAP], k[SF_BATCH_CAP], pp[SF_BATCH_CAP];
+  int n;
+  double *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
+} sf_cbatch;
+
+/* Evaluate the batch's contacts and scatter forces, torques and springs in batch order;
+ * empties the batch. */
+void sf_forces_flush(sf_sim *sim, sf_cbatch *b);
+
+/* Scan the list entries of particles [i0, i1) in list order: entries whose pair touches are
+ * appended to b (flushed whenever it holds SF_BATCH or more), the contact flags are updated
+ * and the springs of contacts that ended are cleared; returns the number of touching pairs.
+ * Both versions perform the same floating-point operations in the same order. */
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
+
+#endif

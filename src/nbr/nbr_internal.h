@@ -1,0 +1,159 @@
+/* Internal interfaces of src/nbr (not installed): the neighbour state itself, the geometry
+ * shared by the phases of a rebuild, the compacted contact history, and the candidate-scan
+ * kernel whose scalar and AVX-512 versions are separate translation units chosen by CMake. */
+#ifndef SEGFLUX_NBR_INTERNAL_H
+#define SEGFLUX_NBR_INTERNAL_H
+
+#include <math.h>
+#include <stdint.h>
+
+#include "segflux/nbr.h"
+
+/* Cell grid of one species: cell edge at least 2 r_max + skin of that species. */
+typedef struct sf_sgrid {
+  int nc[3];
+  double h[3], invh[3];
+  int32_t *start; /* ncell + 1 offsets into idx */
+  size_t startcap;
+  int32_t *idx; /* particle indices sorted by cell (points into sf_nbr.sidx) */
+  float *pos;   /* their x, y, z, r at the build, packed (points into sf_nbr.spos) */
+} sf_sgrid;
+
+/* Per-chunk list buffer of the one-pass build (SF_NBR_CHUNK particles per chunk). */
+#define SF_NBR_CHUNK 2048
+typedef struct sf_nbr_chunk {
+  uint32_t *j;
+  size_t n, cap;
+} sf_nbr_chunk;
+
+/* Geometry shared by the phases of one rebuild (the sort grid). */
+typedef struct sf_grid {
+  int nc[3];
+  double lo[3], h[3], invh[3], L[3];
+  int per[3];
+  int nspec;
+} sf_grid;
+
+/* Compacted contact history keyed by old particle index. */
+typedef struct sf_htab {
+  int32_t *off; /* nold + 1 */
+  int32_t *key; /* old neighbour index, or wall index */
+  double *h;    /* 3 per entry */
+} sf_htab;
+
+struct sf_nbr {
+  double skin;
+  double h, inv_h; /* cell edge, m */
+  int nc[3];       /* cells per axis */
+  double glo[3];   /* grid origin (box on periodic axes, particle extent on the others) */
+  int nspec;
+  size_t nkeys, keycap; /* cells x species */
+  int32_t *cell_start;  /* nkeys + 1 prefix over keys (cell-major, species-minor) */
+  uint32_t *key;        /* per-particle sort key (scratch) */
+  int32_t *perm;        /* new index -> old index after the last sort */
+  size_t pcap;          /* capacity of key, perm */
+  double rmax[SF_MAX_SPECIES];
+  int reach[SF_MAX_SPECIES][SF_MAX_SPECIES];
+  int search[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* species a lists pairs with b from its side */
+  sf_sgrid sg[SF_MAX_SPECIES];
+  int32_t *sidx;
+  float *spos;    /* 4 floats per particle, in sidx order, during a build only */
+  int spos_owned; /* 0 when spos borrows the (dead) spring array */
+  double fmargin; /* cutoff margin covering the float rounding of spos */
+  size_t sidxcap;
+  int nst[SF_MAX_SPECIES][SF_MAX_SPECIES];
+  int16_t *st[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* stencil offsets, 3 per cell */
+  int nrow[SF_MAX_SPECIES][SF_MAX_SPECIES];
+  int16_t *row[SF_MAX_SPECIES][SF_MAX_SPECIES]; /* the stencil as z-rows: ox, oy, oz_lo, oz_hi */
+  /* half neighbour list: entries of particle i are off[i] .. off[i+1]-1; each entry packs the
+   * neighbour index (low 27 bits) and the periodic image code (high 5 bits); hist holds the
+   * tangential spring, 3 doubles per entry. */
+  int32_t *off;
+  size_t offcap;
+  uint32_t *jl;
+  int32_t *li; /* the particle i of each entry (the flat force scan runs across particles) */
+  uint8_t *lp; /* the entry's species pair, SF_MAX_SPECIES * species[i] + species[j] */
+  double *hist;
+  uint8_t *tflag; /* 1 when the pair touched at the last force evaluation; 0 implies hist = 0,
+                   * so the force loop clears a spring only when a contact ends */
+  size_t nent, entcap;
+  double shift[27][3]; /* image offsets: d = x_i - x_j - shift[code] */
+  /* slabs along x: particles [slab_start[s], slab_start[s+1]) */
+  int nslab;
+  int32_t *slab_start, *wslab_start;
+  int slabcap;
+  int64_t *slab_contacts, *slab_wcontacts;
+  double *slab_wallf; /* nslab x SF_MAX_WALLS x 3 */
+  /* wall candidate list, sorted by particle */
+  int32_t *wi;
+  uint8_t *ww;
+  double *wh;
+  size_t nw, wcap;
+  sf_nbr_chunk *chunks;
+  size_t nchunkcap;
+  /* between sf_nbr_sort and sf_nbr_build: the sort grid, the slab width, the old springs */
+  sf_grid g;
+  int reachx;
+  int sorted;     /* sf_nbr_sort succeeded and sf_nbr_build has not consumed it yet */
+  size_t nsorted; /* particles kept by that sort */
+  int have_ht;    /* ht and wt hold the springs of the previous list */
+  sf_htab ht, wt;
+  /* statistics */
+  size_t nbuilt;    /* particles covered by off[] since the last build */
+  double max_disp2; /* largest squared displacement since the build (updated by integrate) */
+};
+
+static inline int sf_nbr_cell_of(double x, double lo, double invh, int nc) {
+  int c = (int)floor((x - lo) * invh);
+  if (c < 0) c = 0;
+  if (c >= nc) c = nc - 1;
+  return c;
+}
+
+/* nbr.c: grow an array to at least n elements (contents not kept). */
+sf_status sf_nbr_grow(void **p, size_t *cap, size_t n, size_t size);
+
+/* nbr_history.c: compact the springs of the old list (nold particles now, nb->nbuilt listed),
+ * look one up, carry them into the new list of particles [ia, ib) through nb->perm. */
+sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold);
+void sf_nbr_history_free(sf_nbr *nb);
+void sf_nbr_history_carry(sf_nbr *nb, size_t ia, size_t ib);
+static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, double *out) {
+  for (int32_t k = t->off[oi]; k < t->off[oi + 1]; k++) {
+    if (t->key[k] == key) {
+      out[0] = t->h[3 * k];
+      out[1] = t->h[3 * k + 1];
+      out[2] = t->h[3 * k + 2];
+      return 1;
+    }
+  }
+  return 0;
+}
+static inline int sf_nbr_hist_nonzero(const double *h) {
+  return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0;
+}
+
+/* nbr_cells.c: the sort grid and per-species grids, the sort permutation, the per-species
+ * cell lists with their packed positions, the x-slabs. */
+sf_status sf_nbr_grids(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, size_t spcount[SF_MAX_SPECIES]);
+sf_status sf_nbr_order_cells(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, sf_nbr_order *ord);
+sf_status sf_nbr_species_cells(sf_nbr *nb, const sf_particles *p);
+sf_status sf_nbr_slabs_build(sf_nbr *nb, size_t n);
+
+/* nbr_stencil.c: who searches whom, the stencils as z-rows, the slab width nb->reachx. */
+sf_status sf_nbr_stencils(sf_nbr *nb, const size_t spcount[SF_MAX_SPECIES]);
+
+/* nbr_list.c: the half list with its owners and species pairs, springs carried over. */
+sf_status sf_nbr_list_build(sf_nbr *nb, const sf_particles *p);
+void sf_nbr_list_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib);
+
+/* nbr_walls.c: the wall candidate list, springs carried over. */
+sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *walls, int nwalls);
+
+/* The listing of one particle i (nbr_list_one.h, instantiated with the scalar candidate scan
+ * in nbr_scan_scalar.c or the AVX-512 one in nbr_scan_avx512.c; CMake links one): its
+ * neighbours into out (at most cap written); returns the number of neighbours, so a caller
+ * whose buffer was too small can grow it and call again. Both give the same entries. */
+int32_t sf_nbr_list_one(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap);
+
+#endif
