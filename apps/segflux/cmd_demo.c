@@ -48,13 +48,19 @@ typedef struct demo_scale {
 static const demo_scale scales[] = {
     {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 17, 0},
     {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 35, 0},
+    /* the paper's heap (W = 200 d_l) as examples/paper/base-size.ini: 10 s of averaging, CG every 0.05 s.
+     * Estimate: `segflux sweep examples/paper/size.ini --dry-run` gives 6.85e10 + 1.36e11 + 2.04e11 =
+     * 4.09e11 particle-steps for R2.2_ds2q40; the demo scale measured 12.1e9 particle-steps in 1001 s on
+     * 2 cores (1.21e7 per second), so 4.09e11 / 1.21e7 = 3.4e4 s = 564 min. */
+    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 564, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
 
 static void usage(FILE *out) {
   fprintf(out,
-          "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|tiny] [--no-plot] [--quiet]\n\n"
+          "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
+          "                    [--quiet]\n\n"
           "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
           "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
           "segregation-velocity fits, the Savage-Lun model (evaluated and fitted), the continuum model with\n"
@@ -64,7 +70,8 @@ static void usage(FILE *out) {
           "  --out DIR       output directory (default out/demo)\n"
           "  --threads N     OpenMP threads for the DEM (default: all cores)\n"
           "  --scale S       demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n"
-          "                  (W = 50 d_l, about 35 min) or tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\n"
+          "                  (W = 50 d_l, about 35 min), paper (the paper's W = 200 d_l, 10 s of averaging,\n"
+          "                  about 9.4 h on 2 cores) or tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\n"
           "                  a 2-minute smoke test whose fits are not meaningful)\n"
           "  --no-plot       write the gnuplot scripts but do not run gnuplot\n"
           "  --quiet         stage lines, warnings and errors only\n");
@@ -213,7 +220,7 @@ int sf_cmd_demo(int argc, char **argv) {
       for (size_t k = 0; k < sizeof scales / sizeof scales[0]; k++)
         if (!strcmp(v, scales[k].name)) sc = &scales[k];
       if (!sc) {
-        fprintf(stderr, "segflux demo: error: --scale expects demo, reduced or tiny, got '%s'\n", v);
+        fprintf(stderr, "segflux demo: error: --scale expects demo, reduced, paper or tiny, got '%s'\n", v);
         return 2;
       }
     } else if (!strcmp(o, "--no-plot")) {
@@ -240,7 +247,10 @@ int sf_cmd_demo(int argc, char **argv) {
   double wall_heap[NCASE];
 
   printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, nth, out);
-  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores; the rest about a minute\n", sc->est_min);
+  /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
+  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"
+         "scales linearly; %.1f h); the rest about a minute\n",
+         sc->est_min, sc->est_min * 2.0 / nth, nth, sc->est_min * 2.0 / nth / 60.0);
 
   /* 1. DEM heaps */
   for (int k = 0; k < NCASE; k++) {

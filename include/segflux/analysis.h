@@ -23,6 +23,7 @@
 #define SEGFLUX_ANALYSIS_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "segflux/core.h"
 
@@ -70,6 +71,7 @@ typedef struct sf_analysis_file {
   double q;                        /* m^2/s (NaN when not given) */
   double c_inlet;                  /* inlet concentration of species 1 (NaN when not given) */
   double bin_dx, bin_dz, alpha_deg;
+  double block_frames;   /* frames per block of a block table (NaN: not given) */
   long frames;
   long rows;             /* data rows */
   long flowing;          /* rows with flowing = 1 */
@@ -78,6 +80,39 @@ typedef struct sf_analysis_file {
   long skipped_nan;      /* flowing rows with NaN in a used column (only with skip_nan) */
   long absent1, absent2; /* kept rows without species 1 (c1 = 0) or species 2 (c2 = 0) */
 } sf_analysis_file;
+
+/* ---- the CG table: one reader for the segflux-cg 1 format (src/analysis/an_table.c) ---- */
+/* Known columns; a table holds those its header names (v[k] == NULL for the others). `block`
+ * (optional) numbers the time blocks of a block table (one copy of the bins per block of
+ * frames, docs/analysis.md "Bootstrap"). */
+enum {
+  SF_CGT_X, SF_CGT_Z, SF_CGT_C1, SF_CGT_C2, SF_CGT_U1, SF_CGT_U2, SF_CGT_W1, SF_CGT_W2, SF_CGT_U, SF_CGT_W,
+  SF_CGT_PHI, SF_CGT_GD, SF_CGT_WP1, SF_CGT_WP2, SF_CGT_FLOWING, SF_CGT_SAMPLES, SF_CGT_N1, SF_CGT_N2,
+  SF_CGT_BLOCK, SF_CGT_NCOL
+};
+extern const char *const sf_analysis_table_cols[SF_CGT_NCOL];
+typedef struct sf_analysis_seen {
+  int mode, d1, d2, d_s, R, R_D, rho1, rho2;
+} sf_analysis_seen;
+typedef struct sf_analysis_table {
+  sf_analysis_file meta; /* metadata (rows = n; the counts of the fit are not filled here) */
+  sf_analysis_seen seen; /* metadata keys present */
+  size_t n, cap;         /* rows */
+  int col[SF_CGT_NCOL];  /* field index in the header, -1 when absent */
+  int nhead;             /* header fields */
+  double *v[SF_CGT_NCOL];/* per row, NULL for absent columns */
+  long *line;            /* source line of each row */
+  long head_line, last_line;
+} sf_analysis_table;
+/* Read and check a whole CG table (version line, metadata types and ranges, header, every row:
+ * numbers, flowing 0/1, concentrations in [0, 1] summing to 1, non-negative counts). Errors name
+ * the file and line. A table without rows is returned with n = 0 (see sf_analysis_table_norows). */
+sf_status sf_analysis_table_read(const char *path, sf_analysis_table **t);
+void sf_analysis_table_destroy(sf_analysis_table **t);
+/* SF_OK when t has rows, else the "no data rows" error naming the file and line. */
+sf_status sf_analysis_table_norows(const sf_analysis_table *t);
+/* strtod of a whole field: empty is NaN; returns 0 when the field is not a number. */
+int sf_analysis_parse_number(const char *s, double *v);
 
 /* Points of one analysis: one per kept flowing bin (struct of arrays). */
 typedef struct sf_analysis_data {
@@ -106,12 +141,42 @@ void sf_analysis_data_destroy(sf_analysis_data **d);
  * usable flowing bin are errors whose message names the file and line. The mode must match the
  * files already read. */
 sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_analysis_opts *o);
+/* The same from a table already read (t->meta.path names it in messages). */
+sf_status sf_analysis_add_table(sf_analysis_data *d, const sf_analysis_table *t, const sf_analysis_opts *o);
 
 /* Copy the points whose ratio lies within rel_tol of ratio into a new data set (files kept). */
 sf_status sf_analysis_data_subset(const sf_analysis_data *d, double ratio, double rel_tol, sf_analysis_data **out);
 
 /* Distinct ratios (R or R_D) of d, sorted, equal within rel_tol; returns the count (<= max). */
 int sf_analysis_data_ratios(const sf_analysis_data *d, double rel_tol, double *out, int max);
+
+/* ---- block bootstrap (src/analysis/an_bootstrap.c, docs/analysis.md "Bootstrap") ---- */
+/* Combine blocks sel[0..nsel) (repeats allowed; sel == NULL: every block once) of a block table
+ * into one time-averaged table, as the CG averages frames. */
+sf_status sf_analysis_blocks_combine(const sf_analysis_table *t, const int *sel, int nsel, sf_analysis_table **out);
+#define SF_BOOT_NQ 7 /* A_l, B_l, A_s, B_s, cs_peak, phi_max, S_prime */
+#define SF_BOOT_MAX_TABLES 64
+extern const char *const sf_analysis_boot_names[SF_BOOT_NQ];
+typedef struct sf_analysis_boot_opts {
+  int n;              /* replicates (>= 20) */
+  unsigned long seed; /* GSL mt19937 seed */
+  int block;          /* block length in units; <= 0: automatic (Politis-White, AR(1) plug-in) */
+  double level;       /* interval level, e.g. 0.9 */
+} sf_analysis_boot_opts;
+typedef struct sf_analysis_boot {
+  int n, ok, failed, ntables, block, by_block; /* by_block: 1 time blocks, 0 x columns */
+  unsigned long seed;
+  double level;
+  int units[SF_BOOT_MAX_TABLES];   /* resampling units per table */
+  double rho[SF_BOOT_MAX_TABLES];  /* lag-1 autocorrelation of each table's unit series */
+  double estimate[SF_BOOT_NQ], lo[SF_BOOT_NQ], hi[SF_BOOT_NQ], sd[SF_BOOT_NQ];
+} sf_analysis_boot;
+/* Circular block bootstrap of the fits of tabs[0..nt) (each resampled on its own). */
+sf_status sf_analysis_bootstrap(const sf_analysis_table *const *tabs, int nt, const sf_analysis_opts *o,
+                                const sf_analysis_boot_opts *bo, sf_analysis_boot *res);
+/* The result as a JSON object; appended to an existing fit.json as "bootstrap". */
+sf_status sf_analysis_boot_json(const sf_analysis_boot *b, FILE *f);
+sf_status sf_analysis_boot_append(const char *fit_json, const sf_analysis_boot *b);
 
 /* ---- averages in bins of 1 - c_i ---- */
 typedef struct sf_analysis_bins {

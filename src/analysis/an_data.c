@@ -70,9 +70,9 @@ static sf_status reserve(sf_analysis_data *d, size_t n) {
   size_t cap;
   cap = d->cap;
   SF_CHECK(sf_grow((void **)&d->c1, &cap, n, sizeof(double)));
-#define GROW(a, T)                                      \
-  do {                                                  \
-    size_t c_ = d->cap;                                 \
+#define GROW(a, T)                                          \
+  do {                                                      \
+    size_t c_ = d->cap;                                     \
     SF_CHECK(sf_grow((void **)&d->a, &c_, cap, sizeof(T))); \
   } while (0)
   GROW(file, int);
@@ -108,121 +108,9 @@ static sf_status push_point(sf_analysis_data *d, int file, int group, double rat
   return SF_OK;
 }
 
-/* ---- parsing helpers ---- */
-
-static char *trim(char *s) {
-  while (*s && isspace((unsigned char)*s)) s++;
-  char *e = s + strlen(s);
-  while (e > s && isspace((unsigned char)e[-1])) *--e = 0;
-  return s;
-}
-
-/* Number from a field: empty -> NaN; "nan", "inf" accepted; anything else malformed (0). */
-static int parse_number(const char *s, double *v) {
-  while (*s && isspace((unsigned char)*s)) s++;
-  if (!*s) {
-    *v = NAN;
-    return 1;
-  }
-  char *e;
-  errno = 0;
-  *v = strtod(s, &e);
-  while (*e && isspace((unsigned char)*e)) e++;
-  return e != s && *e == 0;
-}
-
-/* Split line at commas in place; returns the number of fields (at most max). */
-static int split(char *line, char **f, int max) {
-  int n = 0;
-  char *p = line;
-  for (;;) {
-    if (n < max) f[n] = p;
-    n++;
-    char *c = strchr(p, ',');
-    if (!c) break;
-    *c = 0;
-    p = c + 1;
-  }
-  return n;
-}
-
-enum {
-  COL_X,
-  COL_Z,
-  COL_C1,
-  COL_C2,
-  COL_WP1,
-  COL_WP2,
-  COL_GD,
-  COL_FLOWING,
-  COL_SAMPLES,
-  COL_N1,
-  COL_N2,
-  NCOL
-};
-static const char *col_names[NCOL] = {"x", "z", "c1", "c2", "wp1", "wp2", "gammadot", "flowing", "samples", "n1", "n2"};
-
-typedef struct meta_seen {
-  int version, mode, d1, d2, d_s, R, R_D, rho1, rho2;
-} meta_seen;
-
-static sf_status parse_meta(sf_analysis_file *fm, meta_seen *seen, char *text, const char *path, long line) {
-  char *s = trim(text + 1);
-  if (!strncmp(s, "segflux-cg", 10) && (s[10] == 0 || isspace((unsigned char)s[10]))) {
-    char *v = trim(s + 10);
-    if (strcmp(v, "1") != 0)
-      return SF_ERROR(SF_EFORMAT, "%s:%ld: unsupported segflux-cg format version '%s' (this reader knows 1)", path, line,
-                      v);
-    seen->version = 1;
-    return SF_OK;
-  }
-  char *eq = strchr(s, '=');
-  if (!eq) return SF_OK; /* a free comment */
-  *eq = 0;
-  char *key = trim(s), *val = trim(eq + 1);
-  double v;
-  const int isnum = parse_number(val, &v);
-#define NUMKEY(name, field, flag)                                                                              \
-  if (!strcmp(key, name)) {                                                                                    \
-    if (!isnum) return SF_ERROR(SF_EFORMAT, "%s:%ld: metadata '%s' is not a number: '%s'", path, line, key, val); \
-    fm->field = v;                                                                                             \
-    flag;                                                                                                      \
-    return SF_OK;                                                                                              \
-  }
-  if (!strcmp(key, "mode")) {
-    if (!strcmp(val, "size")) fm->mode = SF_ANALYSIS_SIZE;
-    else if (!strcmp(val, "density")) fm->mode = SF_ANALYSIS_DENSITY;
-    else return SF_ERROR(SF_EFORMAT, "%s:%ld: mode must be 'size' or 'density', got '%s'", path, line, val);
-    seen->mode = 1;
-    return SF_OK;
-  }
-  if (!strcmp(key, "species1") || !strcmp(key, "species2")) {
-    snprintf(key[7] == '1' ? fm->species1 : fm->species2, sizeof fm->species1, "%s", val);
-    return SF_OK;
-  }
-  NUMKEY("d1", d1, seen->d1 = 1)
-  NUMKEY("d2", d2, seen->d2 = 1)
-  NUMKEY("rho1", rho1, seen->rho1 = 1)
-  NUMKEY("rho2", rho2, seen->rho2 = 1)
-  NUMKEY("d_s", d_s, seen->d_s = 1)
-  NUMKEY("R", R, seen->R = 1)
-  NUMKEY("R_D", R_D, seen->R_D = 1)
-  NUMKEY("q", q, (void)0)
-  NUMKEY("c_inlet", c_inlet, (void)0)
-  NUMKEY("bin_dx", bin_dx, (void)0)
-  NUMKEY("bin_dz", bin_dz, (void)0)
-  NUMKEY("alpha_deg", alpha_deg, (void)0)
-  if (!strcmp(key, "frames")) {
-    if (!isnum) return SF_ERROR(SF_EFORMAT, "%s:%ld: metadata 'frames' is not a number: '%s'", path, line, val);
-    fm->frames = isfinite(v) ? (long)v : -1;
-    return SF_OK;
-  }
-#undef NUMKEY
-  return SF_OK; /* unknown keys (units, tool versions) are kept out of the way */
-}
-
 /* Fill derived metadata (d_s, R, R_D) and check what the analysis needs. */
-static sf_status finish_meta(sf_analysis_file *fm, const meta_seen *seen, const char *path) {
+static sf_status finish_meta(sf_analysis_file *fm, const sf_analysis_table *t, const char *path) {
+  const sf_analysis_seen *seen = &t->seen;
   if (!seen->mode) return SF_ERROR(SF_EFORMAT, "%s: metadata line '# mode = size|density' missing", path);
   if (!seen->d_s || !isfinite(fm->d_s)) {
     if (isfinite(fm->d1) && isfinite(fm->d2)) fm->d_s = fmin(fm->d1, fm->d2);
@@ -262,199 +150,108 @@ static int find_group(sf_analysis_data *d, double cin) {
   return d->ngroups++;
 }
 
-sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_analysis_opts *o) {
-  FILE *fp = fopen(path, "r");
-  if (!fp) return SF_ERROR(SF_EIO, "cannot open '%s': %s", path, strerror(errno));
-  sf_analysis_file fm;
-  memset(&fm, 0, sizeof fm);
-  snprintf(fm.path, sizeof fm.path, "%s", path);
-  fm.d1 = fm.d2 = fm.rho1 = fm.rho2 = fm.d_s = fm.R = fm.R_D = fm.q = fm.c_inlet = NAN;
-  fm.bin_dx = fm.bin_dz = fm.alpha_deg = NAN;
-  fm.frames = -1;
-  meta_seen seen;
-  memset(&seen, 0, sizeof seen);
+/* The fit's requirements on a table read by sf_analysis_table_read. */
+static sf_status check_columns(const sf_analysis_table *t, const sf_analysis_opts *o, const char *path) {
+  static const int required[] = {SF_CGT_C1, SF_CGT_C2, SF_CGT_WP1, SF_CGT_WP2, SF_CGT_GD, SF_CGT_FLOWING};
+  char missing[256] = "";
+  for (size_t r = 0; r < sizeof required / sizeof required[0]; r++)
+    if (t->col[required[r]] < 0) {
+      strncat(missing, missing[0] ? ", " : "", sizeof missing - strlen(missing) - 1);
+      strncat(missing, sf_analysis_table_cols[required[r]], sizeof missing - strlen(missing) - 1);
+    }
+  if (o->weights == SF_ANALYSIS_W_COUNT && (t->col[SF_CGT_N1] < 0 || t->col[SF_CGT_N2] < 0))
+    strncat(missing, missing[0] ? ", n1/n2 (needed by --weights count)" : "n1/n2 (needed by --weights count)",
+            sizeof missing - strlen(missing) - 1);
+  if (o->weights == SF_ANALYSIS_W_SAMPLES && t->col[SF_CGT_SAMPLES] < 0)
+    strncat(missing, missing[0] ? ", samples (needed by --weights samples)" : "samples (needed by --weights samples)",
+            sizeof missing - strlen(missing) - 1);
+  if (missing[0]) {
+    return SF_ERROR(SF_EFORMAT, "%s:%ld: header lacks column(s) %s", path, t->head_line, missing);
+  }
+  return SF_OK;
+}
 
-  sf_status st = SF_OK;
-  char *line = NULL;
-  size_t lcap = 0;
-  long lineno = 0;
-  int have_header = 0, nhead = 0, any_text = 0;
-  int col[NCOL];
-  for (int k = 0; k < NCOL; k++) col[k] = -1;
-  char **fields = NULL;
-  int fcap = 0;
-  const size_t n0 = d->n;
-  const int fidx = d->nfiles;
-  int group = -1;
-  double ratio = NAN;
+static double val(const sf_analysis_table *t, int k, size_t r) {
+  return t->v[k] ? t->v[k][r] : NAN;
+}
 
-  ssize_t len;
-  while ((len = getline(&line, &lcap, fp)) >= 0) {
-    lineno++;
-    while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r')) line[--len] = 0;
-    char *s = trim(line);
-    if (!*s) continue;
-    if (!any_text) {
-      any_text = 1;
-      if (s[0] != '#' || strncmp(trim(s + 1), "segflux-cg", 10) != 0) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%ld: not a segflux-cg table (the first line must be '# segflux-cg 1')", path,
-                      lineno);
-        break;
-      }
+/* One flowing row of the table as a point (or a counted skip). */
+static sf_status add_row(sf_analysis_data *d, sf_analysis_file *fm, const sf_analysis_table *t, size_t r,
+                         const sf_analysis_opts *o, int fidx, int group, double ratio) {
+  const char *path = fm->path;
+  const long lineno = t->line[r];
+  if (val(t, SF_CGT_FLOWING, r) == 0.0) return SF_OK;
+  fm->flowing++;
+  const double c1 = val(t, SF_CGT_C1, r), c2 = val(t, SF_CGT_C2, r), gd = val(t, SF_CGT_GD, r);
+  const char *bad = NULL;
+  if (!isfinite(c1))
+    bad = "c1";
+  else if (!isfinite(c2))
+    bad = "c2";
+  else if (!isfinite(gd))
+    bad = "gammadot";
+  else if (o->weights == SF_ANALYSIS_W_COUNT && (!isfinite(val(t, SF_CGT_N1, r)) || !isfinite(val(t, SF_CGT_N2, r))))
+    bad = "n1/n2";
+  else if (o->weights == SF_ANALYSIS_W_SAMPLES && !isfinite(val(t, SF_CGT_SAMPLES, r)))
+    bad = "samples";
+  const double cmin = fmax(o->c_min, 1e-12);
+  const int has1 = !bad && c1 > cmin, has2 = !bad && c2 > cmin;
+  if (!bad && has1 && !isfinite(val(t, SF_CGT_WP1, r))) bad = "wp1";
+  if (!bad && has2 && !isfinite(val(t, SF_CGT_WP2, r))) bad = "wp2";
+  if (bad) {
+    if (o->skip_nan) {
+      fm->skipped_nan++;
+      return SF_OK;
     }
-    if (s[0] == '#') {
-      if (!have_header) {
-        st = parse_meta(&fm, &seen, s, path, lineno);
-        if (st != SF_OK) break;
-      }
-      continue;
-    }
-    /* count fields to size the pointer array */
-    int nf = 1;
-    for (const char *c = s; *c; c++) nf += *c == ',';
-    if (nf > fcap) {
-      free(fields);
-      fcap = nf + 16;
-      fields = malloc((size_t)fcap * sizeof *fields);
-      if (!fields) {
-        st = SF_ERROR(SF_ENOMEM, "out of memory");
-        break;
-      }
-    }
-    nf = split(s, fields, fcap);
-    if (!have_header) {
-      st = finish_meta(&fm, &seen, path);
-      if (st != SF_OK) break;
-      if (d->nfiles > 0 && fm.mode != d->mode) {
-        st = SF_ERROR(SF_EINVAL, "%s: mode '%s' differs from the earlier inputs ('%s'); analyse them separately", path,
-                      fm.mode ? "density" : "size", d->mode ? "density" : "size");
-        break;
-      }
-      for (int i = 0; i < nf; i++) {
-        const char *name = trim(fields[i]);
-        for (int k = 0; k < NCOL; k++)
-          if (col[k] < 0 && !strcmp(name, col_names[k])) col[k] = i;
-      }
-      static const int required[] = {COL_C1, COL_C2, COL_WP1, COL_WP2, COL_GD, COL_FLOWING};
-      char missing[256] = "";
-      for (size_t r = 0; r < sizeof required / sizeof required[0]; r++)
-        if (col[required[r]] < 0) {
-          strncat(missing, missing[0] ? ", " : "", sizeof missing - strlen(missing) - 1);
-          strncat(missing, col_names[required[r]], sizeof missing - strlen(missing) - 1);
-        }
-      if (o->weights == SF_ANALYSIS_W_COUNT && (col[COL_N1] < 0 || col[COL_N2] < 0))
-        strncat(missing, missing[0] ? ", n1/n2 (needed by --weights count)" : "n1/n2 (needed by --weights count)",
-                sizeof missing - strlen(missing) - 1);
-      if (o->weights == SF_ANALYSIS_W_SAMPLES && col[COL_SAMPLES] < 0)
-        strncat(missing, missing[0] ? ", samples (needed by --weights samples)" : "samples (needed by --weights samples)",
-                sizeof missing - strlen(missing) - 1);
-      if (missing[0]) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%ld: header lacks column(s) %s", path, lineno, missing);
-        break;
-      }
-      have_header = 1;
-      nhead = nf;
-      ratio = fm.mode == SF_ANALYSIS_SIZE ? fm.R : fm.R_D;
-      group = find_group(d, fm.c_inlet);
-      if (group < 0) {
-        st = SF_ERROR(SF_EINVAL, "%s: more than 64 distinct c_inlet values among the inputs", path);
-        break;
-      }
-      continue;
-    }
-    /* a data row */
-    fm.rows++;
-    if (nf != nhead) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%ld: %d fields, but the header has %d", path, lineno, nf, nhead);
-      break;
-    }
-    double v[NCOL];
-    for (int k = 0; k < NCOL; k++) {
-      v[k] = NAN;
-      if (col[k] < 0) continue;
-      if (!parse_number(fields[col[k]], &v[k])) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%ld: column %s: '%s' is not a number", path, lineno, col_names[k],
-                      trim(fields[col[k]]));
-        break;
-      }
-    }
-    if (st != SF_OK) break;
-    if (isnan(v[COL_FLOWING])) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%ld: column flowing is NaN (must be 0 or 1)", path, lineno);
-      break;
-    }
-    if (v[COL_FLOWING] != 0.0 && v[COL_FLOWING] != 1.0) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%ld: column flowing is %g (must be 0 or 1)", path, lineno, v[COL_FLOWING]);
-      break;
-    }
-    if (v[COL_FLOWING] == 0.0) continue;
-    fm.flowing++;
-    /* values every flowing bin must have */
-    const char *bad = NULL;
-    if (!isfinite(v[COL_C1])) bad = "c1";
-    else if (!isfinite(v[COL_C2])) bad = "c2";
-    else if (!isfinite(v[COL_GD])) bad = "gammadot";
-    else if (o->weights == SF_ANALYSIS_W_COUNT && (!isfinite(v[COL_N1]) || !isfinite(v[COL_N2]))) bad = "n1/n2";
-    else if (o->weights == SF_ANALYSIS_W_SAMPLES && !isfinite(v[COL_SAMPLES])) bad = "samples";
-    const double c1 = v[COL_C1], c2 = v[COL_C2];
-    const double cmin = fmax(o->c_min, 1e-12);
-    const int has1 = !bad && c1 > cmin, has2 = !bad && c2 > cmin;
-    if (!bad && has1 && !isfinite(v[COL_WP1])) bad = "wp1";
-    if (!bad && has2 && !isfinite(v[COL_WP2])) bad = "wp2";
-    if (bad) {
-      if (o->skip_nan) {
-        fm.skipped_nan++;
-        continue;
-      }
-      st = SF_ERROR(SF_EFORMAT,
+    return SF_ERROR(SF_EFORMAT,
                     "%s:%ld: flowing bin with non-finite %s (use --skip-nan to drop such bins and count them)", path,
                     lineno, bad);
-      break;
-    }
-    if (c1 < -1e-6 || c1 > 1 + 1e-6 || c2 < -1e-6 || c2 > 1 + 1e-6 || fabs(c1 + c2 - 1.0) > 1e-3) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%ld: concentrations c1 = %g, c2 = %g (need 0 <= c_i <= 1 and c1 + c2 = 1)", path,
-                    lineno, c1, c2);
-      break;
-    }
-    const double gd = v[COL_GD];
-    if (!(gd > o->gammadot_min)) {
-      fm.skipped_gammadot++;
-      continue;
-    }
-    const double scale = fm.d_s * gd;
-    double w1 = 1.0, w2 = 1.0;
-    if (o->weights == SF_ANALYSIS_W_COUNT) {
-      w1 = v[COL_N1];
-      w2 = v[COL_N2];
-    } else if (o->weights == SF_ANALYSIS_W_SAMPLES) {
-      w1 = w2 = v[COL_SAMPLES];
-    }
-    if (w1 < 0 || w2 < 0) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%ld: negative weight column (n1, n2 or samples)", path, lineno);
-      break;
-    }
-    const double cc1 = fmin(fmax(c1, 0.0), 1.0);
-    const double y1 = has1 ? v[COL_WP1] / scale : NAN, y2 = has2 ? v[COL_WP2] / scale : NAN;
-    if (!has1) fm.absent1++;
-    if (!has2) fm.absent2++;
-    st = push_point(d, fidx, group, ratio, cc1, gd, y1, y2, has1 ? w1 : 0.0, has2 ? w2 : 0.0, v[COL_X], v[COL_Z]);
-    if (st != SF_OK) break;
-    fm.kept++;
   }
-  if (st == SF_OK && ferror(fp)) st = SF_ERROR(SF_EIO, "%s: read error", path);
-  free(line);
-  free(fields);
-  fclose(fp);
-  if (st == SF_OK) {
-    if (!any_text) st = SF_ERROR(SF_EFORMAT, "%s: empty file (expected a segflux-cg table)", path);
-    else if (!have_header) st = SF_ERROR(SF_EFORMAT, "%s:%ld: no header row after the metadata", path, lineno);
-    else if (fm.rows == 0) st = SF_ERROR(SF_EFORMAT, "%s:%ld: no data rows after the header", path, lineno);
-    else if (fm.kept == 0)
-      st = SF_ERROR(SF_EFORMAT,
-                    "%s: no usable flowing-layer bins (%ld rows, %ld flowing, %ld with gammadot <= %g 1/s, %ld skipped "
-                    "for NaN)",
-                    path, fm.rows, fm.flowing, fm.skipped_gammadot, o->gammadot_min, fm.skipped_nan);
+  if (!(gd > o->gammadot_min)) {
+    fm->skipped_gammadot++;
+    return SF_OK;
   }
+  const double scale = fm->d_s * gd;
+  double w1 = 1.0, w2 = 1.0;
+  if (o->weights == SF_ANALYSIS_W_COUNT) {
+    w1 = val(t, SF_CGT_N1, r);
+    w2 = val(t, SF_CGT_N2, r);
+  } else if (o->weights == SF_ANALYSIS_W_SAMPLES) {
+    w1 = w2 = val(t, SF_CGT_SAMPLES, r);
+  }
+  const double cc1 = fmin(fmax(c1, 0.0), 1.0);
+  const double y1 = has1 ? val(t, SF_CGT_WP1, r) / scale : NAN, y2 = has2 ? val(t, SF_CGT_WP2, r) / scale : NAN;
+  if (!has1) fm->absent1++;
+  if (!has2) fm->absent2++;
+  SF_CHECK(push_point(d, fidx, group, ratio, cc1, gd, y1, y2, has1 ? w1 : 0.0, has2 ? w2 : 0.0, val(t, SF_CGT_X, r),
+                      val(t, SF_CGT_Z, r)));
+  fm->kept++;
+  return SF_OK;
+}
+
+sf_status sf_analysis_add_table(sf_analysis_data *d, const sf_analysis_table *t, const sf_analysis_opts *o) {
+  sf_analysis_file fm = t->meta;
+  const char *path = t->meta.path;
+  fm.flowing = fm.kept = fm.skipped_gammadot = fm.skipped_nan = fm.absent1 = fm.absent2 = 0;
+  SF_CHECK(finish_meta(&fm, t, path));
+  if (d->nfiles > 0 && fm.mode != d->mode)
+    return SF_ERROR(SF_EINVAL, "%s: mode '%s' differs from the earlier inputs ('%s'); analyse them separately", path,
+                    fm.mode ? "density" : "size", d->mode ? "density" : "size");
+  SF_CHECK(check_columns(t, o, path));
+  SF_CHECK(sf_analysis_table_norows(t));
+  const size_t n0 = d->n;
+  const int ng0 = d->ngroups;
+  const int fidx = d->nfiles;
+  const double ratio = fm.mode == SF_ANALYSIS_SIZE ? fm.R : fm.R_D;
+  const int group = find_group(d, fm.c_inlet);
+  sf_status st = SF_OK;
+  if (group < 0) st = SF_ERROR(SF_EINVAL, "%s: more than 64 distinct c_inlet values among the inputs", path);
+  for (size_t r = 0; st == SF_OK && r < t->n; r++) st = add_row(d, &fm, t, r, o, fidx, group, ratio);
+  if (st == SF_OK && fm.kept == 0)
+    st = SF_ERROR(SF_EFORMAT,
+                  "%s: no usable flowing-layer bins (%ld rows, %ld flowing, %ld with gammadot <= %g 1/s, %ld skipped "
+                  "for NaN)",
+                  path, fm.rows, fm.flowing, fm.skipped_gammadot, o->gammadot_min, fm.skipped_nan);
   if (st == SF_OK) {
     size_t cap = (size_t)d->cap_files;
     st = sf_grow((void **)&d->files, &cap, (size_t)d->nfiles + 1, sizeof *d->files);
@@ -466,12 +263,25 @@ sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_an
   }
   if (st != SF_OK) {
     d->n = n0; /* drop this file's points */
-    if (group == d->ngroups - 1 && group >= 0) {
-      int used = 0;
-      for (size_t i = 0; i < d->n; i++) used |= d->group[i] == group;
-      if (!used) d->ngroups--;
-    }
+    d->ngroups = ng0;
   }
+  return st;
+}
+
+sf_status sf_analysis_read_cg(sf_analysis_data *d, const char *path, const sf_analysis_opts *o) {
+  sf_analysis_table *t = NULL;
+  SF_CHECK(sf_analysis_table_read(path, &t));
+  sf_status st;
+  if (t->col[SF_CGT_BLOCK] >= 0) {
+    /* a block table: the fit of all its blocks together is the fit of the whole average */
+    sf_analysis_table *all = NULL;
+    st = sf_analysis_blocks_combine(t, NULL, 0, &all);
+    if (st == SF_OK) st = sf_analysis_add_table(d, all, o);
+    sf_analysis_table_destroy(&all);
+  } else {
+    st = sf_analysis_add_table(d, t, o);
+  }
+  sf_analysis_table_destroy(&t);
   return st;
 }
 
