@@ -29,6 +29,8 @@ static void usage(FILE *out) {
           "  --model M          segregation model: none, linear, quadratic or savage-lun (overrides the config)\n"
           "  --from CG.csv      take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n"
           "                     (segflux cg), and its deposition profile as the DEM overlay\n"
+          "  --kinematics K     exponential (the profiles of Fan et al.) or measured: u and gammadot per bin\n"
+          "                     of the --from table, mass-consistent, w from continuity (overrides the config)\n"
           "  --dem FILE         DEM deposition profile (CSV with columns x and c_s or c_H, or a CG table of\n"
           "                     segflux cg) to overlay and compare; with --compare give it per inlet as\n"
           "                     --dem 0.2=FILE (repeatable)\n"
@@ -90,7 +92,7 @@ static const char *model_text(const sf_ads *a, char *buf, size_t n) {
 
 int sf_cmd_continuum(int argc, char **argv) {
   const char *config = NULL, *out = NULL;
-  int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4;
+  int compare = 0, convergence = 0, plot = 1, quiet = 0, nx = 0, nz = 0, levels = 4, kin = -1;
   const char *dem_single = NULL, *dem_by[3] = {NULL, NULL, NULL}, *from = NULL, *fit = NULL, *slfit = NULL;
   int model = -1;
   for (int i = 1; i < argc; i++) {
@@ -131,6 +133,14 @@ int sf_cmd_continuum(int argc, char **argv) {
         if (!strcmp(v, names[m])) model = m;
       if (model < 0) {
         fprintf(stderr, "segflux continuum: error: --model expects none, linear, quadratic or savage-lun, got '%s'\n", v);
+        return 2;
+      }
+    } else if (!strcmp(o, "--kinematics") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "exponential")) kin = 0;
+      else if (!strcmp(v, "measured")) kin = 1;
+      else {
+        fprintf(stderr, "segflux continuum: error: --kinematics expects exponential or measured, got '%s'\n", v);
         return 2;
       }
     } else if (!strcmp(o, "--from") && i + 1 < argc) {
@@ -191,6 +201,12 @@ int sf_cmd_continuum(int argc, char **argv) {
   int rc = 1;
   if (sf_ads_config_load(config, &par) != SF_OK) return sf_app_fail();
   int from_dep = 0;
+  if (kin >= 0) par.kin = (sf_ads_kin)kin;
+  if (par.kin == SF_ADS_KIN_MEASURED && !from) {
+    fprintf(stderr, "segflux continuum: error: measured kinematics need the run's CG table: --from CG.csv\n");
+    return 2;
+  }
+  if (from) snprintf(par.kin_cg, sizeof par.kin_cg, "%s", from);
   if (from) {
     if (sf_ads_from_cg(from, &par, (dem_single || compare) ? NULL : &one) != SF_OK) return sf_app_fail();
     from_dep = !(dem_single || compare);

@@ -30,6 +30,9 @@ typedef enum { SF_ADS_X_UPWIND = 0, SF_ADS_X_TVD = 1 } sf_ads_xscheme;
 typedef enum { SF_ADS_LIM_VANLEER = 0, SF_ADS_LIM_VANALBADA = 1 } sf_ads_limiter;
 typedef enum { SF_ADS_Z_UPWIND = 0, SF_ADS_Z_HYBRID = 1 } sf_ads_zscheme;
 typedef enum { SF_ADS_STEADY = 0, SF_ADS_TRANSIENT = 1 } sf_ads_mode;
+/* Kinematics: the exponential profiles of Fan et al., or u and gammadot measured in a CG table
+ * (kin_cg), made mass-consistent, w from continuity (src/continuum/ads_fromcg.c). */
+typedef enum { SF_ADS_KIN_EXP = 0, SF_ADS_KIN_MEASURED = 1 } sf_ads_kin;
 
 /* Model and grid parameters (docs/continuum.md lists each with its INI key and default). */
 typedef struct sf_ads_params {
@@ -39,6 +42,8 @@ typedef struct sf_ads_params {
   double q;       /* 2D volume feed rate, m^2/s */
   double alpha;   /* repose angle, rad: recorded in the outputs, not used by the equations */
   double k;       /* profile constant: u(-delta) = e^{-k} u(0); default ln 10 */
+  sf_ads_kin kin; /* SF_ADS_KIN_EXP (default) or SF_ADS_KIN_MEASURED from kin_cg */
+  char kin_cg[SF_ADS_PATH_LEN]; /* CG table of the measured kinematics (its L, delta are the layer's) */
   /* species */
   sf_ads_kind kind;
   double d_s, d_l;      /* size-bidisperse: small and large diameters, m */
@@ -69,6 +74,14 @@ typedef struct sf_ads_params {
 
 struct sf_ads_work;
 
+/* Diagnostics of measured kinematics: x0 of the layer in the CG's x, the range over the x-faces
+ * of the factor that made the measured flux q (1 - x/L), faces that fell back to the
+ * exponential profile. */
+typedef struct sf_ads_kin_info {
+  double x0, scale_min, scale_max;
+  int fallback_faces;
+} sf_ads_kin_info;
+
 /* The solver and its results. Fields below par are written by setup and solve; read them,
  * do not change them. */
 typedef struct sf_ads {
@@ -83,6 +96,7 @@ typedef struct sf_ads {
   double A, B;          /* flux shape h = A + B c (linear: 1, 0; Savage-Lun: NAN, h tabulated) */
   double C_used;        /* the C actually used by the linear model */
   double Lambda, Pe;    /* S L/delta^2 and 2 q delta/(Dbar L) (docs/continuum.md) */
+  sf_ads_kin_info kin;  /* measured kinematics only */
   /* solution: c[i*nz + j] is the cell average in column i (x), row j (j = 0 at z = -delta) */
   double *c;
   double *c_dep;        /* nx: deposited concentration, the outflow value at z = -delta */
@@ -153,6 +167,11 @@ void sf_ads_profile_free(sf_ads_profile *p);
  * sets L, delta and, where the file gives them, q, alpha and c_inlet; dep (may be NULL)
  * receives the DEM deposition profile (c1 at the bottom of the flowing layer). */
 sf_status sf_ads_from_cg(const char *path, sf_ads_params *p, sf_ads_profile *dep);
+/* Measured kinematics from p->kin_cg on p's grid: Qx ((nx+1) x nz x-face volume fluxes), wq
+ * (nx x (nz+1): w dx at the z-faces of each column), gzc (nx x (nz+1): gammadot there). */
+sf_status sf_ads_kin_measured(const sf_ads_params *p, double *Qx, double *wq, double *gzc, sf_ads_kin_info *info);
+/* Cell-centre u, w, gammadot of cell (i, j) of the kinematics the solver uses (either kind). */
+void sf_ads_cell_kin(const sf_ads *a, int i, int j, double *u, double *w, double *gd);
 /* Difference between the model's deposition (linearly interpolated at the profile's x in
  * [dx/2, L - dx/2]) and the profile: mean and max absolute difference over n_used points. */
 sf_status sf_ads_profile_diff(const sf_ads *a, const sf_ads_profile *p, double *l1, double *linf, int *n_used);

@@ -218,7 +218,7 @@ static sf_status get_word(const acfg *c, const char *sec, const char *key, const
 
 /* ---- schema ---- */
 
-static const char *keys_heap[] = {"L", "delta", "q", "alpha", "k", NULL};
+static const char *keys_heap[] = {"L", "delta", "q", "alpha", "k", "kinematics", NULL};
 static const char *keys_species[] = {"kind", "d_s", "d_l", "d", "rho_L", "rho_H", "c_inlet", NULL};
 static const char *keys_seg[] = {"model", "C", "S", "A_l", "B_l", "fit", "Ebar", "MN", "kav", "klt", "scale", "sl_fit",
                                   NULL};
@@ -314,6 +314,11 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   SF_CHECK(need_q(c, "heap", "q", Q_AREARATE, R_POS, &p->q));
   SF_CHECK(get_q(c, "heap", "alpha", Q_ANGLE, R_ANGLE, &p->alpha, NULL));
   SF_CHECK(get_q(c, "heap", "k", Q_NONE, R_KPROF, &p->k, NULL));
+  /* exponential profiles, or measured from the CG table given with --from */
+  static const char *kins[] = {"exponential", "measured", NULL};
+  int kin = (int)p->kin;
+  SF_CHECK(get_word(c, "heap", "kinematics", kins, &kin));
+  p->kin = (sf_ads_kin)kin;
 
   /* [species] */
   static const char *kinds[] = {"size", "density", NULL};

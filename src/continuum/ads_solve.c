@@ -91,8 +91,8 @@ typedef struct ads_buf {
 
 struct sf_ads_work {
   double *Qx, *Fx;     /* (nx+1)*nz: x-face volume and species fluxes, face i at x = i dx */
-  double *wq;          /* nz+1 */
-  double *gz;          /* nz+1: gammadot at z-faces for (1 - x/L) = 1 */
+  double *wq;          /* nx*(nz+1): w dx at the z-faces of each column */
+  double *gz;          /* nx*(nz+1): gammadot at the z-faces of each column */
   double *cold, *psi;  /* nx*nz */
   double *P, *S, *segc, *kap, *xal, *xbe; /* column coefficients */
   unsigned char *cen;
@@ -313,6 +313,8 @@ static sf_status validate(const sf_ads_params *p) {
     return BAD("continuum: [heap] delta must be a length > 0 m (got %g)", p->delta);
   if (!(p->q > 0.0) || !isfinite(p->q)) return BAD("continuum: [heap] q must be > 0 m^2/s (got %g)", p->q);
   if (!(p->k > 0.0) || !(p->k <= 50.0)) return BAD("continuum: [heap] k must be in (0, 50] (got %g)", p->k);
+  if (p->kin == SF_ADS_KIN_MEASURED && !p->kin_cg[0])
+    return BAD("continuum: kinematics = measured needs the CG table of the run (--from CG.csv)");
   if (!(p->alpha >= 0.0 && p->alpha < 0.5 * 3.14159265358979323846))
     return BAD("continuum: [heap] alpha must be in [0, 90) degrees (got %g rad)", p->alpha);
   if (p->kind == SF_ADS_SIZE) {
@@ -421,8 +423,9 @@ sf_status sf_ads_setup(sf_ads *a) {
   const size_t nf = (size_t)(nx + 1) * (size_t)nz, nc = (size_t)nx * (size_t)nz;
   w->Qx = sf_calloc(nf, sizeof(double));
   w->Fx = sf_calloc(nf, sizeof(double));
-  w->wq = sf_calloc((size_t)nz + 1, sizeof(double));
-  w->gz = sf_calloc((size_t)nz + 1, sizeof(double));
+  const size_t nzf = (size_t)nx * ((size_t)nz + 1);
+  w->wq = sf_calloc(nzf, sizeof(double));
+  w->gz = sf_calloc(nzf, sizeof(double));
   w->cold = sf_calloc(nc, sizeof(double));
   w->psi = sf_calloc(nc, sizeof(double));
   w->P = sf_calloc((size_t)nz, sizeof(double));
@@ -440,16 +443,23 @@ sf_status sf_ads_setup(sf_ads *a) {
   SF_CHECK(buf_alloc(&w->b, nz));
 
   /* Face integrals of the kinematics. E(z) = e^{k z/delta} at the z-faces z_f = -delta + f dz. */
-  const double om = -expm1(-p->k); /* 1 - e^{-k} */
-  double *E = w->b.ct;              /* scratch, nz+1 */
-  for (int f = 0; f <= nz; f++) E[f] = exp(-p->k * (double)(nz - f) / nz);
-  for (int i = 0; i <= nx; i++) {
-    const double fx = (double)(nx - i) / nx; /* 1 - x_i/L, exactly 0 at x = L */
-    for (int j = 0; j < nz; j++) w->Qx[(size_t)i * nz + j] = p->q * fx * (E[j + 1] - E[j]) / om;
-  }
-  for (int f = 0; f <= nz; f++) {
-    w->wq[f] = a->dx * (p->q / p->L) * (E[f] - 1.0) / om;
-    w->gz[f] = p->k * p->k * p->q / (p->delta * p->delta) * E[f] / om;
+  if (p->kin == SF_ADS_KIN_MEASURED) {
+    SF_CHECK(sf_ads_kin_measured(p, w->Qx, w->wq, w->gz, &a->kin));
+  } else {
+    const double om = -expm1(-p->k); /* 1 - e^{-k} */
+    double *E = w->b.ct;              /* scratch, nz+1 */
+    for (int f = 0; f <= nz; f++) E[f] = exp(-p->k * (double)(nz - f) / nz);
+    for (int i = 0; i <= nx; i++) {
+      const double fx = (double)(nx - i) / nx; /* 1 - x_i/L, exactly 0 at x = L */
+      for (int j = 0; j < nz; j++) w->Qx[(size_t)i * nz + j] = p->q * fx * (E[j + 1] - E[j]) / om;
+    }
+    for (int i = 0; i < nx; i++) {
+      const double fxc = (nx - i - 0.5) / nx;
+      for (int f = 0; f <= nz; f++) {
+        w->wq[(size_t)i * (nz + 1) + f] = a->dx * (p->q / p->L) * (E[f] - 1.0) / om;
+        w->gz[(size_t)i * (nz + 1) + f] = fxc * (p->k * p->k * p->q / (p->delta * p->delta) * E[f] / om);
+      }
+    }
   }
   if (p->seg == SF_ADS_SEG_SL) {
     w->tab = malloc(sizeof *w->tab);
@@ -505,6 +515,14 @@ void sf_ads_wp(const sf_ads *a, double gammadot, double c, double *wp_sink, doub
   const double h = shape_h(&sh, c, &hp);
   *wp_sink = -g * (1.0 - c) * h;
   *wp_rise = g * c * h;
+}
+
+void sf_ads_cell_kin(const sf_ads *a, int i, int j, double *u, double *w, double *gd) {
+  const int nz = a->par.nz;
+  const double *Qx = a->w->Qx, *wq = a->w->wq + (size_t)i * (nz + 1), *gz = a->w->gz + (size_t)i * (nz + 1);
+  *u = 0.5 * (Qx[(size_t)i * nz + j] + Qx[(size_t)(i + 1) * nz + j]) / a->dz;
+  *w = 0.5 * (wq[j] + wq[j + 1]) / a->dx;
+  *gd = 0.5 * (gz[j] + gz[j + 1]);
 }
 
 /* ---- one column: residual, Jacobian, Newton ---- */
@@ -727,19 +745,20 @@ static sf_status march(sf_ads *a, double inv_h, const double *cn, int guess_prev
   const sf_ads_params *p = &a->par;
   const int nx = p->nx, nz = p->nz;
   const double V = a->dx * a->dz, cin = p->c_inlet;
-  ads_col cl = {.nz = nz, .P = w->P, .S = w->S, .wq = w->wq, .segc = w->segc, .kap = w->kap, .cen = w->cen,
+  ads_col cl = {.nz = nz, .P = w->P, .S = w->S, .wq = NULL, .segc = w->segc, .kap = w->kap, .cen = w->cen,
                 .bottom_extrap = p->zscheme == SF_ADS_Z_HYBRID, .sh = {a->A, a->B, w->tab}, .p1 = w->p1, .p2 = w->p2,
                 .p3 = w->p3};
   for (int j = 0; j < nz; j++) w->Fx[j] = w->Qx[j] * cin;
   for (int i = 0; i < nx; i++) {
-    const double fxc = (nx - i - 0.5) / nx;
+    const double *wqi = w->wq + (size_t)i * (nz + 1), *gzi = w->gz + (size_t)i * (nz + 1);
+    cl.wq = wqi;
     for (int f = 1; f < nz; f++) {
-      const double g = fxc * w->gz[f];
+      const double g = gzi[f];
       w->segc[f] = p->seg == SF_ADS_SEG_NONE ? 0.0 : -a->Ssc * a->dx * g;
       const double K = p->D > 0.0 ? p->D : p->C_D * g;
       w->kap[f] = K * a->dx / a->dz;
       w->cen[f] = p->zscheme == SF_ADS_Z_HYBRID &&
-                  2.0 * w->kap[f] * w->psimin >= fabs(w->wq[f]) + fabs(w->segc[f]) * w->fpmax;
+                  2.0 * w->kap[f] * w->psimin >= fabs(wqi[f]) + fabs(w->segc[f]) * w->fpmax;
     }
     double *ci = a->c + (size_t)i * nz;
     const double *psi = w->psi + (size_t)i * nz;
@@ -784,7 +803,7 @@ static void finish_diagnostics(sf_ads *a) {
     fed += w->Fx[j];
     out += w->Fx[(size_t)nx * nz + j];
   }
-  for (int i = 0; i < nx; i++) dep += -w->wq[0] * a->c_dep[i];
+  for (int i = 0; i < nx; i++) dep += -w->wq[(size_t)i * (nz + 1)] * a->c_dep[i];
   double cmin = 1.0, cmax = 0.0;
   for (size_t n = 0; n < (size_t)nx * nz; n++) {
     inv += a->c[n];

@@ -119,7 +119,7 @@ int main(void) {
   /* ---- refused, with file, line, section, key and the expected range ---- */
   cat3(buf, sizeof buf, HEAP, "foo = 1\n", SPECIES);
   snprintf(where, sizeof where, "%s/case.ini:5: [heap] foo", dir);
-  refused("unknown key", buf, SF_ECONFIG, where, "unknown key (this section accepts: L, delta, q, alpha, k)", NULL);
+  refused("unknown key", buf, SF_ECONFIG, where, "unknown key (this section accepts: L, delta, q, alpha, k, kinematics)", NULL);
   cat3(buf, sizeof buf, HEAP, SPECIES, "[output]\ndir = x\n");
   snprintf(where, sizeof where, "case.ini:9: [output]");
   refused("unknown section", buf, SF_ECONFIG, where, "unknown section (expected heap, species, segregation", NULL);

@@ -41,6 +41,6 @@ check "--compare with a CG table as the DEM profile and Savage-Lun as the third 
   bash -c "grep -Eq '^ +0.5 +savage-lun .* [0-9.]+ +[0-9.]+$' '$tmp/logc' && [ \$(grep -c '^ *0\.[258] ' '$tmp/logc') -eq 9 ]"
 printf 'x,z\n1,2\n' > "$tmp/bad.csv"
 "$bin" continuum "$src/examples/continuum/heap_size.ini" --out "$tmp/out2" --from "$tmp/bad.csv" --no-plot > "$tmp/log2" 2>&1
-check "a file that is not a CG CSV is refused with file and line" bash -c "grep -q 'bad.csv:1: not a segflux CG file' '$tmp/log2'"
+check "a file that is not a CG CSV is refused with file and line" bash -c "grep -q 'bad.csv:1: not a segflux-cg table' '$tmp/log2'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
