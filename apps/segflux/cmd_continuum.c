@@ -343,6 +343,10 @@ int sf_cmd_continuum(int argc, char **argv) {
     printf("segflux continuum: Lambda = %.4g, Pe = %.4g; c in [%.4g, %.4g]; fed %.6g m2/s, deposited %.6g m2/s, "
            "relative balance error %.2e\n",
            a->Lambda, a->Pe, a->c_min, a->c_max, a->fed, a->deposited, a->mass_rel_err);
+    if (par.kin == SF_ADS_KIN_MEASURED)
+      printf("segflux continuum: measured kinematics from %s (w from continuity): measured flux rescaled to q (1 - x/L) "
+             "by %.4f..%.4f, %d face(s) with the exponential profile\n",
+             par.kin_cg, a->kin.scale_min, a->kin.scale_max, a->kin.fallback_faces);
     if (dem_single) {
       double l1, linf;
       int used;

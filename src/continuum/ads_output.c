@@ -64,6 +64,18 @@ static void write_meta(FILE *f, const sf_ads *a) {
           a->mass_rel_err);
 }
 
+/* u, w, gammadot of cell (i, j) at centre (x, z): the exponential profiles at the centre, or
+ * the cell values of measured kinematics. */
+static void kin_at(const sf_ads *a, int i, int j, double x, double z, double *u, double *w, double *gd) {
+  if (a->par.kin == SF_ADS_KIN_MEASURED) {
+    sf_ads_cell_kin(a, i, j, u, w, gd);
+    return;
+  }
+  *u = sf_ads_u(a, x, z);
+  *w = sf_ads_w(a, z);
+  *gd = sf_ads_gammadot(a, x, z);
+}
+
 sf_status sf_ads_write_field_csv(const sf_ads *a, const char *path) {
   const sf_ads_params *p = &a->par;
   sf_afile af;
@@ -76,11 +88,11 @@ sf_status sf_ads_write_field_csv(const sf_ads *a, const char *path) {
     const double z = -p->delta + (j + 0.5) * a->dz;
     for (int i = 0; i < p->nx; i++) {
       const double x = (i + 0.5) * a->dx, c = a->c[(size_t)i * p->nz + j];
-      const double gd = sf_ads_gammadot(a, x, z);
-      double ws, wr;
+      double u, w, gd, ws, wr;
+      kin_at(a, i, j, x, z, &u, &w, &gd);
       sf_ads_wp(a, gd, c, &ws, &wr);
-      fprintf(f, "%.8g,%.8g,%.10g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n", x, z, c, sf_ads_u(a, x, z), sf_ads_w(a, z), gd,
-              sf_ads_diffusivity(a, gd, c), ws, wr);
+      fprintf(f, "%.8g,%.8g,%.10g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n", x, z, c, u, w, gd, sf_ads_diffusivity(a, gd, c), ws,
+              wr);
     }
   }
   return sf_afile_commit(&af);
@@ -92,8 +104,9 @@ static void vtk_scalars(FILE *f, const sf_ads *a, const char *name, int what) {
   for (int j = 0; j < p->nz; j++) {
     const double z = -p->delta + (j + 0.5) * a->dz;
     for (int i = 0; i < p->nx; i++) {
-      const double x = (i + 0.5) * a->dx, c = a->c[(size_t)i * p->nz + j], gd = sf_ads_gammadot(a, x, z);
-      double v = c, ws, wr;
+      const double x = (i + 0.5) * a->dx, c = a->c[(size_t)i * p->nz + j];
+      double u, w, gd, v = c, ws, wr;
+      kin_at(a, i, j, x, z, &u, &w, &gd);
       sf_ads_wp(a, gd, c, &ws, &wr);
       switch (what) {
         case 1: v = gd; break;
@@ -132,7 +145,9 @@ sf_status sf_ads_write_vtk(const sf_ads *a, const char *path) {
     const double z = -p->delta + (j + 0.5) * a->dz;
     for (int i = 0; i < p->nx; i++) {
       const double x = (i + 0.5) * a->dx;
-      fprintf(f, "%.10g %.10g 0\n", sf_ads_u(a, x, z), sf_ads_w(a, z));
+      double u, w, gd;
+      kin_at(a, i, j, x, z, &u, &w, &gd);
+      fprintf(f, "%.10g %.10g 0\n", u, w);
     }
   }
   return sf_afile_commit(&af);
