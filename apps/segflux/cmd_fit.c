@@ -33,6 +33,10 @@ static void usage(FILE *out) {
           "  --c-min C            ignore a species in bins where its concentration is <= C (default 0: only\n"
           "                       where it is absent); its velocity there rests on a sliver of a particle\n"
           "  --tune T             bisquare tuning constant (default 4.685)\n"
+          "  --bootstrap N        N block-bootstrap replicates (>= 20): percentile intervals of A, B, c_s,peak,\n"
+          "                       Phi_max and S' into fit.json (time blocks of a block table, else x columns)\n"
+          "  --seed S             bootstrap seed (default 1); --block L block length (default: automatic);\n"
+          "                       --level P interval level (default 0.9)\n"
           "  --no-plot            write the gnuplot scripts but do not run gnuplot\n"
           "  --quiet              print errors and warnings only\n");
 }
@@ -73,6 +77,31 @@ static void print_summary(const sf_analysis_data *d, const sf_analysis_linear *l
   printf("  wrote %s/fit.json and tables; figures wp_vs_complement, wp_flux_vs_c\n", out);
 }
 
+/* `--bootstrap N`: re-read the tables and resample them (src/analysis/an_bootstrap.c). */
+static sf_status run_bootstrap(const char **in, int nin, const sf_analysis_opts *o, const sf_analysis_boot_opts *bo,
+                               const char *out, int quiet) {
+  if (nin > SF_BOOT_MAX_TABLES) return SF_ERROR(SF_EINVAL, "--bootstrap: at most %d inputs", SF_BOOT_MAX_TABLES);
+  sf_analysis_table *t[SF_BOOT_MAX_TABLES] = {0};
+  sf_status st = SF_OK;
+  for (int k = 0; k < nin && st == SF_OK; k++) st = sf_analysis_table_read(in[k], &t[k]);
+  sf_analysis_boot b;
+  if (st == SF_OK) st = sf_analysis_bootstrap((const sf_analysis_table *const *)t, nin, o, bo, &b);
+  char path[SF_ANALYSIS_PATH_LEN + 16];
+  snprintf(path, sizeof path, "%s/fit.json", out);
+  if (st == SF_OK) st = sf_analysis_boot_append(path, &b);
+  if (st == SF_OK && !quiet) {
+    printf(
+        "  bootstrap: %d of %d replicates fitted, circular blocks of %d %s (seed %lu), %.0f %% percentile intervals:\n",
+        b.ok, b.n, b.block, b.by_block ? "time blocks" : "x columns", b.seed, 100 * b.level);
+    printf("   ");
+    for (int j = 0; j < SF_BOOT_NQ; j++)
+      printf(" %s = %.4g [%.4g, %.4g]%s", sf_analysis_boot_names[j], b.estimate[j], b.lo[j], b.hi[j],
+             j == 3 ? "\n   " : (j + 1 < SF_BOOT_NQ ? "," : "\n"));
+  }
+  for (int k = 0; k < nin; k++) sf_analysis_table_destroy(&t[k]);
+  return st;
+}
+
 static int run_aggregate(const char *out, const char **dirs, int n, int plot, int quiet) {
   if (sf_analysis_aggregate(out, dirs, n, plot) != SF_OK) return sf_app_fail();
   if (!quiet) printf("segflux fit --aggregate: %d fit directories -> %s/aggregate.csv, aggregate.json, figures\n", n, out);
@@ -84,6 +113,7 @@ int sf_cmd_fit(int argc, char **argv) {
   sf_analysis_opts_default(&o);
   const char *out = NULL;
   int plot = 1, quiet = 0, aggregate = 0, nin = 0;
+  sf_analysis_boot_opts bo = {0, 1, 0, 0.9};
   const char **in = calloc((size_t)argc + 1, sizeof *in);
   if (!in) {
     fprintf(stderr, "segflux fit: error: out of memory\n");
@@ -128,6 +158,32 @@ int sf_cmd_fit(int argc, char **argv) {
       else if (!strcmp(w, "samples")) o.weights = SF_ANALYSIS_W_SAMPLES;
       else {
         fprintf(stderr, "segflux fit: error: --weights expects unit, count or samples, got '%s'\n", w);
+        rc = 2;
+      }
+    } else if (!strcmp(a, "--bootstrap") && has) {
+      double v;
+      if (!parse_double(argv[++i], &v) || v < 20 || v > 1e6 || v != floor(v)) {
+        fprintf(stderr, "segflux fit: error: --bootstrap expects an integer in [20, 1000000], got '%s'\n", argv[i]);
+        rc = 2;
+      }
+      bo.n = (int)v;
+    } else if (!strcmp(a, "--seed") && has) {
+      double v;
+      if (!parse_double(argv[++i], &v) || v < 0 || v > 4294967295.0 || v != floor(v)) {
+        fprintf(stderr, "segflux fit: error: --seed expects an integer in [0, 4294967295], got '%s'\n", argv[i]);
+        rc = 2;
+      }
+      bo.seed = (unsigned long)v;
+    } else if (!strcmp(a, "--block") && has) {
+      double v;
+      if (!parse_double(argv[++i], &v) || v < 1 || v > 1e6 || v != floor(v)) {
+        fprintf(stderr, "segflux fit: error: --block expects a positive integer, got '%s'\n", argv[i]);
+        rc = 2;
+      }
+      bo.block = (int)v;
+    } else if (!strcmp(a, "--level") && has) {
+      if (!parse_double(argv[++i], &bo.level) || !(bo.level > 0 && bo.level < 1)) {
+        fprintf(stderr, "segflux fit: error: --level expects a number in (0, 1), got '%s'\n", argv[i]);
         rc = 2;
       }
     } else if (!strcmp(a, "--linear-all")) {
@@ -187,6 +243,7 @@ int sf_cmd_fit(int argc, char **argv) {
   if (st == SF_OK) st = sf_analysis_fit_quadratic(d, &o, &b, &q);
   if (st == SF_OK) st = sf_analysis_write_fit(out, d, &o, &b, &lin, &q, plot);
   if (st == SF_OK && !quiet) print_summary(d, &lin, &q, out);
+  if (st == SF_OK && bo.n > 0) st = run_bootstrap(in, nin, &o, &bo, out, quiet);
   rc = st == SF_OK ? 0 : sf_app_fail();
   sf_analysis_bins_free(&b);
   sf_analysis_data_destroy(&d);

@@ -23,8 +23,11 @@
  * Block length. Unless given, l is the circular-bootstrap optimum of Politis & White (2004, with
  * the correction of Patton, Politis & White 2009), b = (2 G^2 / D)^(1/3) K^(1/3), D = (4/3) g^2,
  * evaluated for an AR(1) series: with rho the lag-1 autocorrelation of the unit series,
- * G / g = 2 rho / (1 - rho^2), so l = round((1.5 (2 rho / (1 - rho^2))^2)^(1/3) K^(1/3)), at least
- * 1 and at most K / 3. The unit series is the mean residual of the rising species' quadratic
+ * G / g = 2 rho / (1 - rho^2), so b = round((1.5 (2 rho / (1 - rho^2))^2)^(1/3) K^(1/3)); that
+ * length is MSE-optimal for the variance but biased low by O(1/l) (for rho = 0.3, K = 48 it keeps
+ * 79 % of the long-run variance and 90 % intervals cover about 86 %), so l is at least two
+ * integrated autocorrelation times, 2 (1 + rho)/(1 - rho) (88 % of the variance for rho = 0.3),
+ * and at most K / 3. The unit series is the mean residual of the rising species' quadratic
  * fit over the unit's points (the noise the fit sees), for each table; l is the largest over
  * the tables. Random numbers: GSL's mt19937 seeded with --seed, drawn in a fixed order, so a
  * seed gives the same intervals on every machine. */
@@ -285,7 +288,8 @@ static int block_length(double rho, size_t n) {
   rho = fmin(fmax(rho, 0.0), 0.95);
   const double ratio = 2 * rho / (1 - rho * rho);
   int l = (int)lround(cbrt(1.5 * ratio * ratio) * cbrt((double)n));
-  if (l < 1) l = 1;
+  const int l2 = (int)lround(2 * (1 + rho) / (1 - rho));
+  if (l < l2) l = l2;
   if (l > (int)(n / 3)) l = (int)(n / 3) > 0 ? (int)(n / 3) : 1;
   return l;
 }
