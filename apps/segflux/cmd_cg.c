@@ -51,6 +51,8 @@ static void usage(FILE *out) {
           "  --t-min T             leave out frames before time T, s\n"
           "  --dt DT               time step for dumps without ITEM: TIME (time = TIMESTEP x DT)\n"
           "  --every N             use every N-th frame\n"
+          "  --block-frames M      also write DIR/cg_blocks.csv, averages over blocks of M frames (for\n"
+          "                        `segflux fit --bootstrap`, docs/analysis.md)\n"
           "  --threads N           OpenMP threads\n"
           "  --quiet               print errors only\n");
 }
@@ -134,7 +136,7 @@ int sf_cmd_cg(int argc, char **argv) {
   size_t npaths = 0, pcap = 0;
   int t1[CG_MAX_TYPES], t2[CG_MAX_TYPES], n1 = 0, n2 = 0, quiet = 0, threads = 0;
   int size_opts = 0, dens_opts = 0;
-  long every = 1;
+  long every = 1, block_frames = 0;
   double rthr = NAN, dt = NAN;
   int rc = 2;
   for (int i = 1; i < argc; i++) {
@@ -217,6 +219,13 @@ int sf_cmd_cg(int argc, char **argv) {
         rc = fail_usage("--every expects a positive integer, got '%s'", argv[i]);
         goto done;
       }
+    } else if (!strcmp(o, "--block-frames") && has1) {
+      char *e;
+      block_frames = strtol(argv[++i], &e, 10);
+      if (*e || block_frames < 1) {
+        rc = fail_usage("--block-frames expects a positive integer, got '%s'", argv[i]);
+        goto done;
+      }
     } else if (!strcmp(o, "--threads") && has1) {
       char *e;
       threads = (int)strtol(argv[++i], &e, 10);
@@ -280,7 +289,8 @@ int sf_cmd_cg(int argc, char **argv) {
   long nread = 0, nempty = 0;
   char path[8192];
   const double t0 = sf_time_now();
-  if (sf_cg_create(&cg, &par) != SF_OK || sf_dumpread_open(&rd, (const char *const *)paths, npaths) != SF_OK) goto fail;
+  if (sf_cg_create(&cg, &par) != SF_OK || sf_cg_set_blocks(cg, block_frames) != SF_OK ||
+      sf_dumpread_open(&rd, (const char *const *)paths, npaths) != SF_OK) goto fail;
   for (;;) {
     int got = 0;
     if (sf_dumpread_next(rd, &df, &got) != SF_OK) goto fail;
@@ -350,6 +360,10 @@ int sf_cmd_cg(int argc, char **argv) {
   if (sf_cg_write_csv(cg, path) != SF_OK) goto fail;
   snprintf(path, sizeof path, "%s/cg.vtk", out);
   if (sf_cg_write_vtk(cg, path) != SF_OK) goto fail;
+  if (block_frames > 0) {
+    snprintf(path, sizeof path, "%s/cg_blocks.csv", out);
+    if (sf_cg_write_blocks_csv(cg, path) != SF_OK) goto fail;
+  }
   if (!quiet) {
     sf_cg_grid g;
     (void)sf_cg_grid_get(cg, &g);

@@ -89,6 +89,13 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f);
 /* Write the averaged fields as CSV (docs/cg.md: metadata lines, header, one row per bin),
  * atomically. Needs at least one frame. */
 sf_status sf_cg_write_csv(const sf_cg *cg, const char *path);
+/* Block averages for the bootstrap of `segflux fit --bootstrap` (docs/analysis.md): before the
+ * first frame, ask for averages over every block_frames consecutive frames (0: off); then
+ * sf_cg_write_blocks_csv writes the block table (the CSV schema with a leading `block` column and
+ * `# block_frames`, one copy of the bins per complete block; an incomplete last block is left
+ * out). SF_EINVAL after the first frame, or when no block is complete. */
+sf_status sf_cg_set_blocks(sf_cg *cg, long block_frames);
+sf_status sf_cg_write_blocks_csv(const sf_cg *cg, const char *path);
 /* Write the fields as a legacy VTK STRUCTURED_GRID (binary), one cell per bin, placed in the
  * lab frame at the mean surface of the frames, atomically. */
 sf_status sf_cg_write_vtk(const sf_cg *cg, const char *path);

@@ -51,6 +51,8 @@ void sf_cg_destroy(sf_cg **pcg) {
   free(cg->tsum);
   free(cg->samples);
   free(cg->facc);
+  free(cg->snap_tsum);
+  free(cg->snap_samples);
   free(cg);
   *pcg = NULL;
 }
@@ -329,5 +331,6 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
   cg->z0_sum += z0;
   if (cg->frames == 1) cg->t_first = f->time;
   cg->t_last = f->time;
+  if (cg->block_frames > 0 && cg->frames % cg->block_frames == 0) SF_CHECK(sf_cg_block_snapshot(cg));
   return SF_OK;
 }

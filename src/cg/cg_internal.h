@@ -7,6 +7,8 @@
 #ifndef SEGFLUX_CG_INTERNAL_H
 #define SEGFLUX_CG_INTERNAL_H
 
+#include <stdio.h>
+
 #include "segflux/cg.h"
 
 #define SF_CG_PI 3.14159265358979323846
@@ -43,8 +45,17 @@ struct sf_cg {
   double dsum[2], rhosum[2];
   long dcount[2], rhocount[2];
   double t_first, t_last;
+  /* block averages (sf_cg_set_blocks): cumulative tsum and samples at every block boundary */
+  long block_frames;        /* 0: off */
+  long nsnap, snap_cap;     /* snapshots taken (the first is all zeros, before any frame) */
+  double *snap_tsum;        /* nsnap x nbins x SF_CG_NTIME */
+  long *snap_samples;       /* nsnap x nbins */
 };
 
+/* Append the current time sums to the block snapshots (cg_blocks.c). */
+sf_status sf_cg_block_snapshot(sf_cg *cg);
+/* One CSV row per bin of cg's current sums (block >= 0: with a leading block column). */
+void sf_cg_write_rows(FILE *fp, const sf_cg *cg, long block);
 /* Validate parameters (SF_EINVAL naming the field). */
 sf_status sf_cg_params_check(const sf_cg_params *p);
 /* Metadata and resolved species description (mode, d, rho, d_s, R, R_D). */
