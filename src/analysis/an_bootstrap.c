@@ -261,6 +261,7 @@ static double unit_rho(const sf_analysis_table *t, const unit_index *u, double A
   double *s = malloc(u->nu * sizeof *s);
   if (!s) return 0.0;
   size_t m = 0;
+  const double ds = isfinite(t->meta.d_s) ? t->meta.d_s : fmin(t->meta.d1, t->meta.d2); /* as the fit derives it */
   for (size_t k = 0; k < u->nu; k++) {
     double sum = 0;
     long n = 0;
@@ -270,7 +271,7 @@ static double unit_rho(const sf_analysis_table *t, const unit_index *u, double A
       const double wp = t->v[SF_CGT_WP2][r];
       if (fl != 1.0 || !(gd > 0.1) || !isfinite(wp) || !(c2 > 0)) continue;
       const double x = 1 - c2;
-      sum += wp / (t->meta.d_s * gd) - (A + B * x) * x;
+      sum += wp / (ds * gd) - (A + B * x) * x;
       n++;
     }
     if (n > 0) s[m++] = sum / (double)n;
