@@ -42,6 +42,6 @@ check "second run exits 0" test $rc -eq 0
 check "second run keeps the three finished heaps" bash -c "[ \$(grep -c 'done earlier, kept' '$tmp/run2.log') -eq 3 ]"
 echo "  second run: $((t1 - t0)) s"
 "$bin" demo --scale huge > /dev/null 2> "$tmp/bad.err"
-check "bad --scale refused (exit 2)" bash -c "[ $? -eq 2 ] && grep -q 'expects demo, reduced or tiny' '$tmp/bad.err'"
+check "bad --scale refused (exit 2)" bash -c "[ $? -eq 2 ] && grep -q 'expects demo, reduced, paper or tiny' '$tmp/bad.err'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
