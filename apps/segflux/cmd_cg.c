@@ -91,6 +91,7 @@ typedef struct cg_args {
   cg_types small, large;
   int size_opts, dens_opts, quiet, threads, mode;
   long long every;
+  long long block_frames; /* --block-frames M: also cg_blocks.csv (0: none) */
   double rthr, dt, gx[2], gz[2], yr[2], xr[2];
   int has_gx, has_gz, has_yr, has_xr;
 } cg_args;
@@ -234,6 +235,13 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .hi = 1e15,
        .expects = "a positive integer",
        .help = "use every N-th frame"},
+      {.name = "--block-frames",
+       .kind = SF_OPT_LLONG,
+       .target = &ca->block_frames,
+       .arg = "M",
+       .lo = 1,
+       .hi = 1e9,
+       .help = "also write DIR/cg_blocks.csv, averages over blocks of M frames (for\n`segflux fit --bootstrap`, docs/analysis.md)"},
       {.name = "--threads",
        .kind = SF_OPT_INT,
        .target = &ca->threads,
@@ -318,7 +326,7 @@ int sf_cmd_cg(int argc, char **argv) {
   const char *out = ca.out;
   const int *t1 = ca.small.t, *t2 = ca.large.t, n1 = ca.small.n, n2 = ca.large.n, quiet = ca.quiet,
             threads = ca.threads;
-  const long long every = ca.every;
+  const long long every = ca.every, block_frames = ca.block_frames;
   const double rthr = ca.rthr, dt = ca.dt;
   if (quiet) sf_log_set_level(SF_LOG_WARN);
   if (threads) sf_threads_set(threads);
@@ -334,7 +342,8 @@ int sf_cmd_cg(int argc, char **argv) {
   long nread = 0, nempty = 0;
   char path[8192];
   const double t0 = sf_time_now();
-  if (sf_cg_create(&cg, &par) != SF_OK || sf_dumpread_open(&rd, (const char *const *)paths, npaths) != SF_OK) goto fail;
+  if (sf_cg_create(&cg, &par) != SF_OK || sf_cg_set_blocks(cg, block_frames) != SF_OK ||
+      sf_dumpread_open(&rd, (const char *const *)paths, npaths) != SF_OK) goto fail;
   for (;;) {
     int got = 0;
     if (sf_dumpread_next(rd, &df, &got) != SF_OK) goto fail;
@@ -404,6 +413,10 @@ int sf_cmd_cg(int argc, char **argv) {
   if (sf_cg_write_csv(cg, path) != SF_OK) goto fail;
   snprintf(path, sizeof path, "%s/cg.vtk", out);
   if (sf_cg_write_vtk(cg, path) != SF_OK) goto fail;
+  if (block_frames > 0) {
+    snprintf(path, sizeof path, "%s/cg_blocks.csv", out);
+    if (sf_cg_write_blocks_csv(cg, path) != SF_OK) goto fail;
+  }
   if (!quiet) {
     sf_cg_grid g;
     (void)sf_cg_grid_get(cg, &g);

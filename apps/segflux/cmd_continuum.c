@@ -76,7 +76,7 @@ static int parse_dem(const char *v, void *target) {
 
 typedef struct ct_args {
   const char *config, *out, *from, *fit, *slfit;
-  int compare, convergence, plot, quiet, nx, nz, levels, model;
+  int compare, convergence, plot, quiet, nx, nz, levels, model, kin;
   dem_args dem;
 } ct_args;
 
@@ -113,6 +113,13 @@ static int ct_parse(int argc, char **argv, ct_args *a) {
        .arg = "CG.csv",
        .help = "take L, delta, q, alpha and c_inlet from a coarse-graining CSV of a DEM run\n(segflux cg), and its "
                "deposition profile as the DEM overlay"},
+      {.name = "--kinematics",
+       .kind = SF_OPT_CHOICE,
+       .target = &a->kin,
+       .arg = "K",
+       .choices = "exponential|measured",
+       .help = "exponential (the profiles of Fan et al.) or measured: u and gammadot per bin\nof the --from table, "
+               "mass-consistent, w from continuity (overrides the config)"},
       {.name = "--dem",
        .kind = SF_OPT_FUNC,
        .target = &a->dem,
@@ -176,13 +183,13 @@ static int ct_parse(int argc, char **argv, ct_args *a) {
 }
 
 int sf_cmd_continuum(int argc, char **argv) {
-  ct_args ca = {.plot = 1, .levels = 4, .model = -1};
+  ct_args ca = {.plot = 1, .levels = 4, .model = -1, .kin = -1};
   const int arc = ct_parse(argc, argv, &ca);
   if (arc != SF_OPT_CONTINUE) return arc;
   const char *config = ca.config, *out = ca.out, *from = ca.from, *fit = ca.fit, *slfit = ca.slfit;
   const char *dem_single = ca.dem.single, *const *dem_by = ca.dem.by;
   const int compare = ca.compare, convergence = ca.convergence, plot = ca.plot, quiet = ca.quiet, nx = ca.nx,
-            nz = ca.nz, levels = ca.levels, model = ca.model;
+            nz = ca.nz, levels = ca.levels, model = ca.model, kin = ca.kin;
   if (compare && convergence) {
     return sf_app_error(2, "give --compare or --convergence, not both");
   }
@@ -204,6 +211,12 @@ int sf_cmd_continuum(int argc, char **argv) {
   int rc = 1;
   if (sf_ads_config_load(config, &par) != SF_OK) return sf_app_fail();
   int from_dep = 0;
+  if (kin >= 0) par.kin = (sf_ads_kin)kin;
+  if (par.kin == SF_ADS_KIN_MEASURED && !from) {
+    fprintf(stderr, "segflux continuum: error: measured kinematics need the run's CG table: --from CG.csv\n");
+    return 2;
+  }
+  if (from) snprintf(par.kin_cg, sizeof par.kin_cg, "%s", from);
   if (from) {
     if (sf_ads_from_cg(from, &par, (dem_single || compare) ? NULL : &one) != SF_OK) return sf_app_fail();
     from_dep = !(dem_single || compare);
@@ -337,6 +350,10 @@ int sf_cmd_continuum(int argc, char **argv) {
     printf("segflux continuum: Lambda = %.4g, Pe = %.4g; c in [%.4g, %.4g]; fed %.6g m2/s, deposited %.6g m2/s, "
            "relative balance error %.2e\n",
            a->Lambda, a->Pe, a->c_min, a->c_max, a->fed, a->deposited, a->mass_rel_err);
+    if (par.kin == SF_ADS_KIN_MEASURED)
+      printf("segflux continuum: measured kinematics from %s (w from continuity): measured flux rescaled to q (1 - x/L) "
+             "by %.4f..%.4f, %d face(s) with the exponential profile\n",
+             par.kin_cg, a->kin.scale_min, a->kin.scale_max, a->kin.fallback_faces);
     if (dem_single) {
       double l1, linf;
       int used;

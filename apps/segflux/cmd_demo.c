@@ -49,6 +49,11 @@ typedef struct demo_scale {
 static const demo_scale scales[] = {
     {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 17, 0},
     {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 35, 0},
+    /* the paper's heap (W = 200 d_l) as examples/paper/base-size.ini: 10 s of averaging, CG every 0.05 s.
+     * Estimate: `segflux sweep examples/paper/size.ini --dry-run` gives 6.85e10 + 1.36e11 + 2.04e11 =
+     * 4.09e11 particle-steps for R2.2_ds2q40; the demo scale measured 12.1e9 particle-steps in 1001 s on
+     * 2 cores (1.21e7 per second), so 4.09e11 / 1.21e7 = 3.4e4 s = 564 min. */
+    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 564, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
@@ -311,9 +316,10 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .kind = SF_OPT_CHOICE,
        .target = scale,
        .arg = "S",
-       .choices = "demo|reduced|tiny",
-       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min) or "
-               "tiny (W = 20 d_l, T = 4 d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
+       .choices = "demo|reduced|paper|tiny",
+       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min), "
+               "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 9.4 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
+               "d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
       {.name = "--no-plot",
        .kind = SF_OPT_CLEAR,
        .target = plot,
@@ -322,7 +328,8 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "demo",
-      .synopsis = "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|tiny] [--no-plot] [--quiet]\n",
+      .synopsis = "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
+                  "                    [--quiet]\n",
       .description =
           "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
           "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
@@ -358,7 +365,10 @@ int sf_cmd_demo(int argc, char **argv) {
   double wall_heap[NCASE];
 
   printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, nth, out);
-  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores; the rest about a minute\n", sc->est_min);
+  /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
+  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"
+         "scales linearly; %.1f h); the rest about a minute\n",
+         sc->est_min, sc->est_min * 2.0 / nth, nth, sc->est_min * 2.0 / nth / 60.0);
 
   /* 1. DEM heaps */
   for (int k = 0; k < NCASE; k++) {

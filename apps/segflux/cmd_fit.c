@@ -43,6 +43,31 @@ static void print_summary(const sf_analysis_data *d, const sf_analysis_linear *l
   printf("  wrote %s/fit.json and tables; figures wp_vs_complement, wp_flux_vs_c\n", out);
 }
 
+/* `--bootstrap N`: re-read the tables and resample them (src/analysis/an_bootstrap.c). */
+static sf_status run_bootstrap(const char **in, int nin, const sf_analysis_opts *o, const sf_analysis_boot_opts *bo,
+                               const char *out, int quiet) {
+  if (nin > SF_BOOT_MAX_TABLES) return SF_ERROR(SF_EINVAL, "--bootstrap: at most %d inputs", SF_BOOT_MAX_TABLES);
+  sf_analysis_table *t[SF_BOOT_MAX_TABLES] = {0};
+  sf_status st = SF_OK;
+  for (int k = 0; k < nin && st == SF_OK; k++) st = sf_analysis_table_read(in[k], &t[k]);
+  sf_analysis_boot b;
+  if (st == SF_OK) st = sf_analysis_bootstrap((const sf_analysis_table *const *)t, nin, o, bo, &b);
+  char path[SF_ANALYSIS_PATH_LEN + 16];
+  snprintf(path, sizeof path, "%s/fit.json", out);
+  if (st == SF_OK) st = sf_analysis_boot_append(path, &b);
+  if (st == SF_OK && !quiet) {
+    printf(
+        "  bootstrap: %d of %d replicates fitted, circular blocks of %d %s (seed %lu), %.0f %% percentile intervals:\n",
+        b.ok, b.n, b.block, b.by_block ? "time blocks" : "x columns", b.seed, 100 * b.level);
+    printf("   ");
+    for (int j = 0; j < SF_BOOT_NQ; j++)
+      printf(" %s = %.4g [%.4g, %.4g]%s", sf_analysis_boot_names[j], b.estimate[j], b.lo[j], b.hi[j],
+             j == 3 ? "\n   " : (j + 1 < SF_BOOT_NQ ? "," : "\n"));
+  }
+  for (int k = 0; k < nin; k++) sf_analysis_table_destroy(&t[k]);
+  return st;
+}
+
 static int run_aggregate(const char *out, const char **dirs, int n, int plot, int quiet) {
   if (sf_analysis_aggregate(out, dirs, n, plot) != SF_OK) return sf_app_fail();
   if (!quiet) printf("segflux fit --aggregate: %d fit directories -> %s/aggregate.csv, aggregate.json, figures\n", n, out);
@@ -51,9 +76,10 @@ static int run_aggregate(const char *out, const char **dirs, int n, int plot, in
 
 /* The options of `segflux fit` (shared with sf_cmd_sl for --weights); SF_OPT_CONTINUE or the
  * exit status. */
-static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **out, int *plot, int *quiet,
-                     int *aggregate, const char **in, int *nin) {
+static int fit_parse(int argc, char **argv, sf_analysis_opts *o, sf_analysis_boot_opts *bo, const char **out,
+                     int *plot, int *quiet, int *aggregate, const char **in, int *nin) {
   int weights = -1;
+  long long seed = (long long)bo->seed;
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (created)"},
       {.name = "--aggregate",
@@ -119,6 +145,36 @@ static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **ou
        .kind = SF_OPT_CLEAR,
        .target = plot,
        .help = "write the gnuplot scripts but do not run gnuplot"},
+      {.name = "--bootstrap",
+       .kind = SF_OPT_INT,
+       .target = &bo->n,
+       .arg = "N",
+       .lo = 20,
+       .hi = 1000000,
+       .help = "N block-bootstrap replicates: percentile intervals of A, B, c_s,peak and S'\nin fit.json "
+               "(docs/analysis.md)"},
+      {.name = "--seed",
+       .kind = SF_OPT_LLONG,
+       .target = &seed,
+       .arg = "S",
+       .lo = 0,
+       .hi = 4294967295.0,
+       .help = "bootstrap seed (default 1)"},
+      {.name = "--block",
+       .kind = SF_OPT_INT,
+       .target = &bo->block,
+       .arg = "L",
+       .lo = 1,
+       .hi = 1000000,
+       .help = "bootstrap block length (default: automatic, from the autocorrelation)"},
+      {.name = "--level",
+       .kind = SF_OPT_NUM,
+       .target = &bo->level,
+       .arg = "P",
+       .lo = 0,
+       .hi = 1,
+       .open = SF_OPT_OPEN_LO | SF_OPT_OPEN_HI,
+       .help = "bootstrap interval level (default 0.9)"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = quiet, .help = "print errors and warnings only"},
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
@@ -140,6 +196,7 @@ static int fit_parse(int argc, char **argv, sf_analysis_opts *o, const char **ou
   if (st != SF_OPT_CONTINUE) return st;
   static const sf_analysis_weights wmap[] = {SF_ANALYSIS_W_UNIT, SF_ANALYSIS_W_COUNT, SF_ANALYSIS_W_SAMPLES};
   if (weights >= 0) o->weights = wmap[weights];
+  bo->seed = (unsigned long)seed;
   if (!*out) return sf_app_error(2, "--out DIR is required");
   if (*nin == 0) {
     sf_app_error(2, "no %s given", *aggregate ? "fit directories" : "CG.csv inputs");
@@ -154,9 +211,10 @@ int sf_cmd_fit(int argc, char **argv) {
   sf_analysis_opts_default(&o);
   const char *out = NULL;
   int plot = 1, quiet = 0, aggregate = 0, nin = 0;
+  sf_analysis_boot_opts bo = {0, 1, 0, 0.9};
   const char **in = calloc((size_t)argc + 1, sizeof *in);
   if (!in) return sf_app_error(1, "out of memory");
-  int rc = fit_parse(argc, argv, &o, &out, &plot, &quiet, &aggregate, in, &nin);
+  int rc = fit_parse(argc, argv, &o, &bo, &out, &plot, &quiet, &aggregate, in, &nin);
   if (rc != SF_OPT_CONTINUE) {
     free(in);
     return rc;
@@ -190,6 +248,7 @@ int sf_cmd_fit(int argc, char **argv) {
   if (st == SF_OK) st = sf_analysis_fit_assess(d, &lin, &q);
   if (st == SF_OK) st = sf_analysis_write_fit(out, d, &o, &b, &lin, &q, plot);
   if (st == SF_OK && !quiet) print_summary(d, &lin, &q, out);
+  if (st == SF_OK && bo.n > 0) st = run_bootstrap(in, nin, &o, &bo, out, quiet);
   rc = st == SF_OK ? 0 : sf_app_fail();
   sf_analysis_bins_free(&b);
   sf_analysis_data_destroy(&d);

@@ -119,7 +119,7 @@ int main(void) {
   /* ---- refused, with file, line, section, key and the expected range ---- */
   cat3(buf, sizeof buf, HEAP, "foo = 1\n", SPECIES);
   snprintf(where, sizeof where, "%s/case.ini:5: [heap] foo", dir);
-  refused("unknown key", buf, SF_ECONFIG, where, "unknown key (this section accepts: L, delta, q, alpha, k)", NULL);
+  refused("unknown key", buf, SF_ECONFIG, where, "unknown key (this section accepts: L, delta, q, alpha, k, kinematics)", NULL);
   /* issue 13 item 14: the one INI layer refuses a repeated key here as for `segflux run` */
   cat3(buf, sizeof buf, HEAP, "q = 30 cm2/s\n", SPECIES);
   refused("duplicate key", buf, SF_ECONFIG, "case.ini:5: [heap] q: duplicate key (first given at line 4)", NULL, NULL);
