@@ -21,6 +21,7 @@
 #include "segflux/dem.h"
 #include "segflux/heap.h"
 #include "segflux/io.h"
+#include "segflux/json.h"
 #include "segflux/nbr.h"
 #include "segflux/version.h"
 #include "segflux/vtk.h"
@@ -127,31 +128,61 @@ static sf_status cg_write(const sf_cg *cg, const sf_run_config *rc) {
   return sf_cg_write_vtk(cg, path);
 }
 
+/* The characters of a JSON string (quotes and backslashes escaped, control characters left out). */
+static void put_json_text(FILE *f, const char *s) {
+  for (const char *c = s; *c; c++) {
+    if (*c == '"' || *c == '\\') fputc('\\', f);
+    if ((unsigned char)*c >= 0x20) fputc(*c, f);
+  }
+}
+
 /* OUTDIR/run.json: what the run did, for scripts, `segflux demo` and `segflux sweep` (a run
- * that reached its end has "completed": true; one stopped by a signal false). */
+ * that reached its end has "completed": true; one stopped by a signal false). A run that
+ * failed its final health check (health != NULL) or produced a non-finite number has
+ * "completed": false and "health": the reason; non-finite numbers are written as null. */
 static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const sf_run_config *rc, const char *config,
-                                int completed, double wall, double ptps, double particle_steps, long long cg_frames) {
+                                int completed, double wall, double ptps, double particle_steps, long long cg_frames,
+                                const char *health) {
   char path[2 * SF_PATH_LEN];
   snprintf(path, sizeof path, "%s/run.json", rc->outdir);
+  const sf_feed *fd = sim->feed;
+  const double fed_c = fd && fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0;
+  const double nums[] = {sim->time, sim->dt, wall, ptps, particle_steps, fd ? fd->vol_fed : 0.0,
+                         fd ? sf_feed_target(fd, sim->time) : 0.0, fed_c};
+  int nonfinite = 0;
+  for (size_t k = 0; k < sizeof nums / sizeof nums[0]; k++) nonfinite += !isfinite(nums[k]);
+  if (nonfinite && !health) health = "non-finite values (written as null)";
   sf_afile af;
   SF_CHECK(sf_afile_open(&af, path, "w"));
   FILE *f = af.fp;
   fprintf(f, "{\n  \"segflux_run\": 1,\n  \"version\": \"%s\",\n  \"config\": \"", SF_VERSION_STRING);
-  for (const char *c = config; *c; c++) {
-    if (*c == '"' || *c == '\\') fputc('\\', f);
-    if ((unsigned char)*c >= 0x20) fputc(*c, f);
+  put_json_text(f, config);
+  fprintf(f, "\",\n  \"completed\": %s,\n", completed && !health ? "true" : "false");
+  if (health) {
+    fputs("  \"health\": \"", f);
+    put_json_text(f, health);
+    fputs("\",\n", f);
   }
-  fprintf(f, "\",\n  \"completed\": %s,\n  \"step\": %lld,\n  \"time\": %.10g,\n  \"dt\": %.10g,\n  \"n\": %zu,\n",
-          completed ? "true" : "false", (long long)sim->step, sim->time, sim->dt, sim->p.n);
-  fprintf(f, "  \"wall_s\": %.6g,\n  \"ptps\": %.6g,\n  \"particle_steps\": %.6g,\n  \"threads\": %d,\n  \"lost\": %lld,\n",
-          wall, ptps, particle_steps, sf_threads_get(), (long long)sim->nlost);
+  fprintf(f, "  \"step\": %lld,\n  \"time\": ", (long long)sim->step);
+  sf_json_put_number(f, 10, sim->time);
+  fputs(",\n  \"dt\": ", f);
+  sf_json_put_number(f, 10, sim->dt);
+  fprintf(f, ",\n  \"n\": %zu,\n  \"wall_s\": ", sim->p.n);
+  sf_json_put_number(f, 6, wall);
+  fputs(",\n  \"ptps\": ", f);
+  sf_json_put_number(f, 6, ptps);
+  fputs(",\n  \"particle_steps\": ", f);
+  sf_json_put_number(f, 6, particle_steps);
+  fprintf(f, ",\n  \"threads\": %d,\n  \"lost\": %lld,\n", sf_threads_get(), (long long)sim->nlost);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
-  if (sim->feed) {
-    const sf_feed *fd = sim->feed;
-    fprintf(f, ",\n  \"feed\": {\"q\": %.10g, \"c_inlet\": %.10g, \"fed_volume\": %.10g, \"requested_volume\": %.10g, "
-               "\"c_inlet_fed\": %.10g, \"n_fed\": %lld}",
-            fd->q, fd->c_inlet, fd->vol_fed, sf_feed_target(fd, sim->time), fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0,
-            (long long)fd->n_fed);
+  if (fd) {
+    fprintf(f, ",\n  \"feed\": {\"q\": %.10g, \"c_inlet\": %.10g, \"fed_volume\": ", fd->q, fd->c_inlet);
+    sf_json_put_number(f, 10, fd->vol_fed);
+    fputs(", \"requested_volume\": ", f);
+    sf_json_put_number(f, 10, sf_feed_target(fd, sim->time));
+    fputs(", \"c_inlet_fed\": ", f);
+    sf_json_put_number(f, 10, fed_c);
+    fprintf(f, ", \"n_fed\": %lld}", (long long)fd->n_fed);
   }
   if (rc->is_heap)
     fprintf(f, ",\n  \"heap\": {\"W\": %.10g, \"T\": %.10g, \"slope_deg\": %.10g, \"d_ref\": %.10g}", rc->heap_W, rc->heap_T,
@@ -165,6 +196,23 @@ static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const
   }
   fputs("\n}\n", f);
   return sf_afile_commit(&af);
+}
+
+/* One run per output directory (the lock is held until the process ends), then remove the
+ * temporaries that a killed earlier run left there (docs/reliability.md). */
+static sf_status lock_outdir(const sf_run_config *rc, int *fd) {
+  SF_CHECK(sf_dir_lock(rc->outdir, fd));
+  char sub[2 * SF_PATH_LEN];
+  int n = 0, k = 0;
+  SF_CHECK(sf_afile_clean_dir(rc->outdir, &n));
+  snprintf(sub, sizeof sub, "%s/vtk", rc->outdir);
+  SF_CHECK(sf_afile_clean_dir(sub, &k));
+  n += k;
+  snprintf(sub, sizeof sub, "%s/cg", rc->outdir);
+  SF_CHECK(sf_afile_clean_dir(sub, &k));
+  n += k;
+  if (n > 0) sf_log(SF_LOG_INFO, "removed %d temporary file(s) left in %s by an earlier run that was killed", n, rc->outdir);
+  return SF_OK;
 }
 
 static double base_height(const sf_run_config *rc, double x) { return (rc->heap_W - x) * tan(rc->heap_slope); }
@@ -209,7 +257,8 @@ int sf_cmd_run(int argc, char **argv) {
   run_state rs = {0, 0.0};
   FILE *th = NULL;
   sf_afile thf = {0};
-  int rcode = 1;
+  int rcode = 1, lockfd = -1;
+  char health[1024] = "";
   char ckpath[2 * SF_PATH_LEN], thpath[2 * SF_PATH_LEN], cgstate[2 * SF_PATH_LEN];
   if (sf_sim_create(&sim) != SF_OK) return sf_app_fail();
   if (sf_config_load(config, sim, &rc) != SF_OK) goto fail;
@@ -228,7 +277,7 @@ int sf_cmd_run(int argc, char **argv) {
     surf->tol_t = rc.steady_tol_t;
     surf->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / rc.surface_interval)));
   }
-  if (sf_mkdir_p(rc.outdir) != SF_OK) goto fail;
+  if (sf_mkdir_p(rc.outdir) != SF_OK || lock_outdir(&rc, &lockfd) != SF_OK) goto fail;
   if (rc.cg_every > 0) {
     sf_cg_params par;
     sf_cg_params_default(&par);
@@ -338,7 +387,8 @@ int sf_cmd_run(int argc, char **argv) {
     if (sf_sim_run(sim, next - sim->step) != SF_OK) goto fail;
     /* particle-steps actually done (the number of particles changes with a feed) */
     particle_steps += 0.5 * (n_before + (double)sim->p.n) * (double)(sim->step - s_before);
-    if (rc.health_every > 0 && sim->step % rc.health_every == 0 && sf_sim_health(sim, rc.max_overlap) != SF_OK) {
+    if (rc.health_every > 0 && sim->step % rc.health_every == 0 &&
+        (sf_sim_health(sim, rc.max_overlap) != SF_OK || sf_sim_health_run(sim, rc.max_lost) != SF_OK)) {
       sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
       goto fail;
     }
@@ -433,6 +483,10 @@ int sf_cmd_run(int argc, char **argv) {
     }
   }
   if (!quiet && tty) printf("\n");
+  if (sf_sim_health_run(sim, rc.max_lost) != SF_OK) { /* reported after run.json is written */
+    snprintf(health, sizeof health, "%s", sf_error_message());
+    sf_error_clear();
+  }
   {
     const double wall = sf_time_now() - t_start;
     const double ptps = wall > 0 ? particle_steps / wall : 0.0;
@@ -476,10 +530,15 @@ int sf_cmd_run(int argc, char **argv) {
   {
     const double wall = sf_time_now() - t_start;
     if (write_run_json(sim, surf, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
-                       particle_steps, (long long)cg_frames) != SF_OK)
+                       particle_steps, (long long)cg_frames, health[0] ? health : NULL) != SF_OK)
       goto fail;
   }
+  if (health[0]) {
+    SF_ERROR(SF_EPHYSICS, "%s", health);
+    goto fail;
+  }
   rcode = stop_requested ? 130 : 0;
+  sf_dir_unlock(&lockfd);
   sf_cg_destroy(&cg);
   sf_pvd_destroy(&pvd);
   sf_surface_destroy(&surf);
@@ -487,6 +546,7 @@ int sf_cmd_run(int argc, char **argv) {
   return rcode;
 fail:
   rcode = sf_app_fail();
+  sf_dir_unlock(&lockfd);
   if (th) {
     publish_file(th, thpath);
     sf_afile_abort(&thf);

@@ -614,6 +614,18 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
   self[n] = 0;
   if (!realpath(s->path, abs_ini)) return SF_ERROR(SF_EIO, "cannot resolve '%s'", s->path);
   if (!getcwd(cwd, sizeof cwd)) return SF_ERROR(SF_EIO, "getcwd failed");
+  /* every path goes into the scripts as one single-quoted shell word; the #SBATCH lines are
+   * read by SLURM, not the shell, so what they hold must be free of line breaks */
+  char q_cwd[3 * SW_PATH], q_self[3 * SW_PATH], q_ini[3 * SW_PATH];
+  SF_CHECK(sf_shell_quote(cwd, q_cwd, sizeof q_cwd));
+  SF_CHECK(sf_shell_quote(self, q_self, sizeof q_self));
+  SF_CHECK(sf_shell_quote(abs_ini, q_ini, sizeof q_ini));
+  const char *sb[4] = {s->out, s->name, s->slurm_partition, s->slurm_time};
+  for (int k = 0; k < 4; k++)
+    for (const char *c = sb[k]; *c; c++)
+      if (iscntrl((unsigned char)*c))
+        return SF_ERROR(SF_EINVAL, "%s: a control character (line break?) in '%s' cannot go into an #SBATCH line", s->path,
+                        k == 0 ? "out" : k == 1 ? "name" : k == 2 ? "slurm_partition" : "slurm_time");
   double maxc = 0;
   for (int k = 0; k < s->ncase; k++) maxc = fmax(maxc, s->cases[k].est_psteps);
   char tl[64];
@@ -630,11 +642,11 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
           "#!/bin/bash\n# segflux sweep %s: one SLURM array task per case (%d cases); written by segflux sweep --slurm\n"
           "#SBATCH --job-name=sf-%s\n#SBATCH --array=0-%d%%%d\n#SBATCH --cpus-per-task=%d\n#SBATCH --ntasks=1\n"
           "#SBATCH --time=%s\n#SBATCH --output=%s/slurm/task-%%a.log\n%s%s%s"
-          "cd '%s'\nexport OMP_NUM_THREADS=%d\n"
+          "cd %s\nexport OMP_NUM_THREADS=%d\n"
           "# finished cases return at once; interrupted ones (time limit, preemption) resume from their checkpoint\n"
-          "exec '%s' sweep '%s' --case \"$SLURM_ARRAY_TASK_ID\" --threads %d\n",
+          "exec %s sweep %s --case \"$SLURM_ARRAY_TASK_ID\" --threads %d\n",
           s->name, s->ncase, s->name, s->ncase - 1, jobs, threads, tl, s->out, s->slurm_partition[0] ? "#SBATCH --partition=" : "",
-          s->slurm_partition, s->slurm_partition[0] ? "\n" : "", cwd, threads, self, abs_ini, threads);
+          s->slurm_partition, s->slurm_partition[0] ? "\n" : "", q_cwd, threads, q_self, q_ini, threads);
   SF_CHECK(sf_afile_commit(&af));
   chmod(p, 0755);
   snprintf(p, sizeof p, "%s/collect.sh", dir);
@@ -642,9 +654,9 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
   fprintf(af.fp,
           "#!/bin/bash\n# segflux sweep %s: aggregate the finished cases (after the array job)\n"
           "#SBATCH --job-name=sf-%s-collect\n#SBATCH --cpus-per-task=1\n#SBATCH --time=1:00:00\n"
-          "#SBATCH --output=%s/slurm/collect.log\n%s%s%scd '%s'\nexec '%s' sweep collect '%s' --quiet\n",
+          "#SBATCH --output=%s/slurm/collect.log\n%s%s%scd %s\nexec %s sweep collect %s --quiet\n",
           s->name, s->name, s->out, s->slurm_partition[0] ? "#SBATCH --partition=" : "", s->slurm_partition,
-          s->slurm_partition[0] ? "\n" : "", cwd, self, abs_ini);
+          s->slurm_partition[0] ? "\n" : "", q_cwd, q_self, q_ini);
   SF_CHECK(sf_afile_commit(&af));
   chmod(p, 0755);
   snprintf(p, sizeof p, "%s/submit.sh", dir);

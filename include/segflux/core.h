@@ -57,7 +57,9 @@ double sf_time_now(void);
 int sf_threads_get(void);
 void sf_threads_set(int n);
 
-/* Atomic output: write to PATH.tmp.<pid>, then rename onto PATH on commit. */
+/* Atomic output: write to PATH.tmp.<pid>.<seq>, created new (O_EXCL | O_NOFOLLOW, so a file or
+ * symbolic link planted at that name is never followed or overwritten), then renamed onto PATH
+ * on commit. */
 typedef struct sf_afile {
   FILE *fp;
   char *path;
@@ -69,5 +71,21 @@ void sf_afile_abort(sf_afile *af);        /* close and remove the temporary */
 
 /* Create a directory and its parents (like mkdir -p). */
 sf_status sf_mkdir_p(const char *path);
+
+/* File-system safety (src/core/fsafe.c). */
+/* A plain file name for the output directory: not empty, ".", ".."; no '/', no control
+ * characters. The message says what is wrong (callers add the file and line). */
+sf_status sf_path_check_name(const char *name);
+/* s as one single-quoted shell word ('\'' for a quote) into out (n bytes). */
+sf_status sf_shell_quote(const char *s, char *out, size_t n);
+/* Take the exclusive lock DIR/.segflux.lock (flock, non-blocking): refused with a message
+ * when another process holds it. *fd holds it until sf_dir_unlock or the process ends. */
+sf_status sf_dir_lock(const char *dir, int *fd);
+void sf_dir_unlock(int *fd);
+/* Remove the temporaries NAME.tmp.PID.SEQ in DIR (not below) whose PID is no live process:
+ * the leftovers of a killed run. *nremoved (may be NULL) counts them. */
+sf_status sf_afile_clean_dir(const char *dir, int *nremoved);
+/* Physical memory of the machine in bytes (0 when unknown). */
+double sf_phys_mem_bytes(void);
 
 #endif

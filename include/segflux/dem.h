@@ -157,6 +157,10 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps);
 /* Check finiteness and overlaps (beyond max_overlap x smaller diameter). */
 sf_status sf_sim_health(sf_sim *sim, double max_overlap);
 
+/* Check that the clock is finite and that at most max_lost (a fraction; < 0: no limit) of
+ * all particles ever present have left the box (SF_EPHYSICS otherwise). */
+sf_status sf_sim_health_run(const sf_sim *sim, double max_lost);
+
 /* Diagnostics. */
 void sf_sim_energy(const sf_sim *sim, double *ke_trans, double *ke_rot);
 double sf_sim_potential_gravity(const sf_sim *sim);  /* sum m (-g.x), J */

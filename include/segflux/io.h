@@ -19,6 +19,7 @@ typedef struct sf_run_config {
   uint64_t seed;
   int64_t health_every;         /* steps between health checks */
   double max_overlap;           /* health limit, fraction of the smaller diameter */
+  double max_lost;              /* health limit: fraction of all particles that may leave the box */
   char outdir[SF_PATH_LEN];
   char dump_pattern[256];       /* file name in outdir, '*' replaced by the step */
   int64_t dump_every;           /* steps, 0 = no dumps */
@@ -50,6 +51,10 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
                               const int *type_fixed, int ntypes, double box_lo[3], double box_hi[3],
                               int *have_box);
 sf_status sf_read_particles_csv(const char *path, sf_sim *sim);
+/* Refuse particles of a file (indices first..n-1, in file order) that share an id or lie
+ * outside the box on a non-periodic axis, naming path and the particle's line. is_csv selects
+ * how lines are counted. Call once the box is final. */
+sf_status sf_particles_check_input(const sf_sim *sim, size_t first, const char *path, int is_csv);
 
 /* Write one LAMMPS dump custom frame (id type x y z vx vy vz omegax omegay omegaz radius
  * mass, 17 significant digits) to path, atomically; gzip when gz != 0. */

@@ -6,6 +6,8 @@
 #ifndef SEGFLUX_JSON_H
 #define SEGFLUX_JSON_H
 
+#include <stdio.h>
+
 #include "segflux/core.h"
 
 typedef struct sf_json sf_json;
@@ -23,5 +25,9 @@ int sf_json_number(const sf_json *j, const char *path, double *v);
 int sf_json_string(const sf_json *j, const char *path, const char **s);
 /* Number of elements if path names an array, -1 otherwise. */
 long sf_json_array_size(const sf_json *j, const char *path);
+
+/* Write v with printf's "%.*g" (prec digits), or null when it is not finite (JSON has no inf
+ * or nan). Returns 1 when null was written. */
+int sf_json_put_number(FILE *f, int prec, double v);
 
 #endif

@@ -70,7 +70,13 @@ static sf_status check_frame(const sf_frame *f) {
       return SF_ERROR(SF_EINVAL, "coarse-graining: particle index %zu has a non-finite value or an invalid radius (%g)", i,
                       f->r[i]);
     }
+    if ((f->mass && !(f->mass[i] > 0)) || (f->density && !(f->density[i] > 0)))
+      return SF_ERROR(SF_EINVAL, "coarse-graining: particle index %zu has a mass or density <= 0 (%g)", i,
+                      f->mass && !(f->mass[i] > 0) ? f->mass[i] : f->density[i]);
   }
+  for (int d = 0; d < 3; d++)
+    if (isfinite(f->lo[d]) && isfinite(f->hi[d]) && !(f->hi[d] > f->lo[d]))
+      return SF_ERROR(SF_EINVAL, "coarse-graining: the box is inverted along %c (lo %g, hi %g)", "xyz"[d], f->lo[d], f->hi[d]);
   return SF_OK;
 }
 
@@ -297,7 +303,8 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
   /* chunk sums in chunk order, then the frame's contribution to the time sums */
   double *tsum = cg->tsum;
   long *samples = cg->samples;
-#pragma omp parallel for schedule(static) if (nbins * nch > 100000)
+  double vmax = 0.0; /* the fullest bin of this frame: its solid fraction must not exceed 1 */
+#pragma omp parallel for schedule(static) reduction(max : vmax) if (nbins * nch > 100000)
   for (long b = 0; b < nbins; b++) {
     double a[SF_CG_NACC];
     for (int q = 0; q < SF_CG_NACC; q++) a[q] = facc[(size_t)b * SF_CG_NACC + q];
@@ -306,6 +313,7 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
     double *t = tsum + (size_t)b * SF_CG_NTIME;
     for (int q = 0; q < SF_CG_NACC; q++) t[q] += a[q];
     const double V = a[SF_CG_A_V] + a[SF_CG_A_V + 1];
+    vmax = fmax(vmax, V);
     if (V > 0) {
       samples[b]++;
       const double w = (a[SF_CG_A_W] + a[SF_CG_A_W + 1]) / V;
@@ -313,6 +321,12 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
       t[SF_CG_T_WP + 1] += a[SF_CG_A_W + 1] - a[SF_CG_A_V + 1] * w;
     }
   }
+  const double vbin = g->dx * g->dz * (g->y1 - g->y0);
+  if (vmax > (1.0 + 1e-6) * vbin)
+    return SF_ERROR(SF_EINVAL,
+                    "coarse-graining: a bin holds a solid fraction of %.4g > 1 (radii too large for the positions, "
+                    "or overlapping particles)",
+                    vmax / vbin);
   for (int c = 0; c < nch; c++) {
     for (int s = 0; s < 2; s++) {
       cg->dsum[s] += stats[c].dsum[s];

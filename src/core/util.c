@@ -1,10 +1,13 @@
 /* Core utilities: aligned zeroed allocation, growth of arrays, logging, monotonic timer,
  * thread count, atomic file output (temporary file + fsync + rename, so a reader never
- * sees a half-written file and an interrupted run loses nothing already committed). */
+ * sees a half-written file and an interrupted run loses nothing already committed). The
+ * temporary is created with O_CREAT | O_EXCL | O_NOFOLLOW: a file or link planted at its
+ * name is never written through (src/core/fsafe.c removes leftovers of killed runs). */
 #define _POSIX_C_SOURCE 200809L
 #include "segflux/core.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -96,12 +99,25 @@ sf_status sf_afile_open(sf_afile *af, const char *path, const char *mode) {
     return SF_ERROR(SF_ENOMEM, "out of memory");
   }
   /* unique per open: two files for the same path may be in flight (a log being written and
-   * a published copy of it) */
+   * a published copy of it). Created new and not through a symbolic link, so a name planted
+   * in advance (PIDs are predictable) is skipped, never followed or overwritten. */
   static _Atomic unsigned long seq = 0;
-  snprintf(af->tmp, n, "%s.tmp.%ld.%lu", path, (long)getpid(), ++seq);
-  af->fp = fopen(af->tmp, mode);
+  const int rw = strchr(mode, '+') != NULL;
+  int fd = -1, err = 0;
+  for (int tries = 0; tries < 100 && fd < 0; tries++) {
+    snprintf(af->tmp, n, "%s.tmp.%ld.%lu", path, (long)getpid(), ++seq);
+    fd = open(af->tmp, (rw ? O_RDWR : O_WRONLY) | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    err = errno;
+    if (fd < 0 && err != EEXIST && err != ELOOP) break;
+  }
+  if (fd >= 0 && !(af->fp = fdopen(fd, mode))) {
+    err = errno;
+    close(fd);
+    unlink(af->tmp);
+  }
   if (!af->fp) {
-    int err = errno;
+    free(af->tmp);
+    af->tmp = NULL; /* nothing of ours to remove */
     sf_afile_abort(af);
     return SF_ERROR(SF_EIO, "cannot write '%s': %s", path, strerror(err));
   }

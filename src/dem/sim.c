@@ -175,6 +175,21 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
   return check_overlaps(sim, max_overlap, "health check");
 }
 
+sf_status sf_sim_health_run(const sf_sim *sim, double max_lost) {
+  if (!isfinite(sim->time) || !isfinite(sim->dt))
+    return SF_ERROR(SF_EPHYSICS, "the simulated time is not finite at step %lld (dt = %g s): the time step or the "
+                                 "collision time is absurd",
+                    (long long)sim->step, sim->dt);
+  const double total = (double)sim->p.n + (double)sim->nlost;
+  if (max_lost >= 0 && total > 0 && (double)sim->nlost > max_lost * total)
+    return SF_ERROR(SF_EPHYSICS,
+                    "%lld of %.0f particles (%.3g %%) left the box by step %lld, more than [run] max_lost = %g %%: "
+                    "the run is not physical (check e, tc, dt and the walls)",
+                    (long long)sim->nlost, total, 100.0 * (double)sim->nlost / total, (long long)sim->step,
+                    100.0 * max_lost);
+  return SF_OK;
+}
+
 sf_status sf_sim_setup(sf_sim *sim) {
   SF_CHECK(sf_sim_setup_params(sim));
   SF_CHECK(sf_nbr_build(sim));

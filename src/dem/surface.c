@@ -22,8 +22,12 @@
 
 sf_status sf_surface_create(sf_surface **out, double x0, double x1, double dx, double dz, double y0, double y1) {
   if (!(dx > 0) || !(dz > 0) || !(x1 > x0)) return SF_ERROR(SF_EINVAL, "surface tracker: invalid bins");
-  int nb = (int)ceil((x1 - x0) / dx);
-  if (nb > SF_SURF_MAXBINS) return SF_ERROR(SF_EINVAL, "surface tracker: too many bins (%d, at most %d)", nb, SF_SURF_MAXBINS);
+  /* counted in double: a huge domain must not overflow the int */
+  const double nbd = ceil((x1 - x0) / dx);
+  if (!(nbd <= SF_SURF_MAXBINS))
+    return SF_ERROR(SF_EINVAL, "surface tracker: too many bins along x (%.3g, at most %d): is the heap's W (%g m) right?",
+                    nbd, SF_SURF_MAXBINS, x1 - x0);
+  const int nb = (int)nbd;
   sf_surface *s = calloc(1, sizeof *s);
   if (!s) return SF_ERROR(SF_ENOMEM, "out of memory");
   s->nbins = nb;
@@ -53,8 +57,9 @@ void sf_surface_destroy(sf_surface **ps) {
 
 double sf_surface_height(const sf_surface *s, double x) {
   if (s->nsamp == 0) return NAN;
-  int k = (int)floor((x - s->x0) / s->dx);
-  if (k < 0 || k >= s->nbins) return NAN;
+  const double kd = floor((x - s->x0) / s->dx);
+  if (!(kd >= 0 && kd < s->nbins)) return NAN;
+  const int k = (int)kd;
   const int last = (s->head + SF_SURF_WINDOW - 1) % SF_SURF_WINDOW;
   return s->h[last][k];
 }
@@ -62,13 +67,17 @@ double sf_surface_height(const sf_surface *s, double x) {
 sf_status sf_surface_sample(sf_surface *s, const sf_sim *sim) {
   const sf_particles *p = &sim->p;
   const double zlo = sim->lo[2];
-  const int nz = (int)ceil((sim->hi[2] - sim->lo[2]) / s->dz) + 1;
+  const double nzd = ceil((sim->hi[2] - sim->lo[2]) / s->dz) + 1;
+  if (!(nzd * s->nbins <= 1e8))
+    return SF_ERROR(SF_EINVAL, "surface tracker: %.3g slices of %g m in a box %g m high: too many", nzd, s->dz,
+                    sim->hi[2] - sim->lo[2]);
+  const int nz = (int)nzd;
   double *vol = calloc((size_t)s->nbins * (size_t)nz, sizeof(double));
   if (!vol) return SF_ERROR(SF_ENOMEM, "out of memory (surface tracker)");
   for (size_t i = 0; i < p->n; i++) {
-    const int k = (int)floor((p->x[i] - s->x0) / s->dx);
-    const int iz = (int)floor((p->z[i] - zlo) / s->dz);
-    if (k < 0 || k >= s->nbins || iz < 0 || iz >= nz) continue;
+    const double kd = floor((p->x[i] - s->x0) / s->dx), izd = floor((p->z[i] - zlo) / s->dz);
+    if (!(kd >= 0 && kd < s->nbins && izd >= 0 && izd < nz)) continue;
+    const int k = (int)kd, iz = (int)izd;
     vol[(size_t)k * nz + iz] += 4.0 / 3.0 * M_PI * p->r[i] * p->r[i] * p->r[i];
   }
   const double vslice = s->dx * (s->y1 - s->y0) * s->dz;

@@ -150,7 +150,7 @@ static const char *keys_wall[] = {"point", "normal", "u", "half_u", "half_v", "s
 static const char *keys_particles[] = {"file", "format", "type_map", "create", "lo", "hi", "spacing",
                                        "fraction", "velocity", "max_overlap", NULL};
 static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
-                                 "max_overlap", NULL};
+                                 "max_overlap", "max_lost", NULL};
 static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
                                     "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval", "cg_every",
                                     "cg_interval",
@@ -232,6 +232,19 @@ static sf_status parse_type_map(const cfg *c, const sf_sim *sim, const char *s, 
   return SF_OK;
 }
 
+/* Refuse a run whose particle count would need more memory than the machine has (estimated
+ * at SF_BYTES_PER_PARTICLE, an upper bound of particle arrays, lists and history). */
+#define SF_BYTES_PER_PARTICLE 1024.0
+static sf_status check_count(const cfg *c, const char *sec, const char *key, double n, const char *what) {
+  const double mem = sf_phys_mem_bytes(), need = n * SF_BYTES_PER_PARTICLE;
+  if (!(n < 2.0e9) || (mem > 0 && need > mem))
+    return cfg_err(c, sec, key,
+                   "%s up to %.3g particles, about %.3g GiB, more than this machine's %.3g GiB of memory "
+                   "(refused: check the sizes and units)",
+                   what, n, need / 1073741824.0, mem / 1073741824.0);
+  return SF_OK;
+}
+
 /* Jittered-free simple cubic lattice of spheres, species drawn by volume fraction. */
 static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   const char *sec = "particles";
@@ -275,6 +288,17 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
   if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
   gsl_rng_set(rng, (unsigned long)seed);
+  /* the lattice must lie in the box (particles outside are not silently dropped at step 0),
+   * and its count must fit in memory */
+  if (get(c, "domain", "lo") && get(c, "domain", "hi"))
+    for (int d = 0; d < 3; d++)
+      if (lo[d] < sim->lo[d] || hi[d] > sim->hi[d])
+        return cfg_err(c, sec, lo[d] < sim->lo[d] ? "lo" : "hi",
+                       "the lattice [%g, %g] along %c crosses the box [%g, %g] ([domain] lo, hi)", lo[d], hi[d],
+                       "xyz"[d], sim->lo[d], sim->hi[d]);
+  double count = 1.0;
+  for (int d = 0; d < 3; d++) count *= fmax(0.0, floor((hi[d] - lo[d]) / spacing));
+  SF_CHECK(check_count(c, sec, "spacing", count, "the lattice holds"));
   int n[3];
   for (int d = 0; d < 3; d++) n[d] = (int)floor((hi[d] - lo[d]) / spacing);
   sf_status st = SF_OK;
@@ -483,6 +507,30 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   SF_CHECK(get_num(c, sec, "steady_tol_t", R_POS, &rc->steady_tol_t));
   if (rc->t_end < 0 && rc->t_after_steady < 0)
     return cfg_err(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
+  {
+    /* at most the box filled at random close packing with the smallest particles, and at most
+     * what the feed delivers by t_end */
+    const double dmin = fmin(s0.diameter, s1.diameter) * (1.0 - spread), vmin = M_PI / 6.0 * dmin * dmin * dmin;
+    double nmax = 0.64 * W * T * H / vmin;
+    if (rc->t_end > 0) nmax = fmin(nmax, q * T * rc->t_end / vmin);
+    SF_CHECK(check_count(c, sec, "w", nmax, "the heap would hold"));
+  }
+  return SF_OK;
+}
+
+/* [output] dir must name a directory (empty would put every file under "/"); dump, thermo and
+ * checkpoint are plain file names inside it (sf_path_check_name: no '/', "..", absolute path). */
+static sf_status check_output_names(const cfg *c, const sf_run_config *rc) {
+  if (!rc->outdir[0]) return cfg_err(c, "output", "dir", "empty directory name (give a directory, e.g. 'out')");
+  const char *keys[3] = {"dump", "thermo", "checkpoint"};
+  const char *vals[3] = {rc->dump_pattern, rc->thermo_name, rc->checkpoint_name};
+  for (int k = 0; k < 3; k++)
+    if (sf_path_check_name(vals[k]) != SF_OK) {
+      char why[512];
+      snprintf(why, sizeof why, "%s", sf_error_message());
+      sf_error_clear();
+      return cfg_err(c, "output", keys[k], "%s", why);
+    }
   return SF_OK;
 }
 
@@ -576,6 +624,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   snprintf(rc->path, sizeof rc->path, "%s", path);
   rc->health_every = 1000;
   rc->max_overlap = 0.1;
+  rc->max_lost = 0.01;
   rc->seed = 1;
   strcpy(rc->outdir, "out");
   strcpy(rc->dump_pattern, "dump.*.lammpstrj");
@@ -767,6 +816,11 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
     TRY(get_num(cp, "run", "seed", R_INT_NONNEG, &seed));
     TRY(get_num(cp, "run", "health_every", R_INT_POS, &he));
     TRY(get_num(cp, "run", "max_overlap", R_POS, &mo));
+    TRY(get_num(cp, "run", "max_lost", R_NONNEG, &rc->max_lost));
+    if (rc->max_lost > 1.0) {
+      st = cfg_err(cp, "run", "max_lost", "expected a fraction in [0, 1], got %g", rc->max_lost);
+      goto done;
+    }
     rc->threads = (int)thr;
     rc->seed = (uint64_t)seed;
     rc->health_every = (int64_t)he;
@@ -846,6 +900,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       }
     }
     TRY(get_num(cp, "output", "checkpoint_every", R_ANY, &rc->checkpoint_every));
+    TRY(check_output_names(cp, rc));
     const char *ds = get(cp, "output", "dump_start");
     if (ds) {
       if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
@@ -898,6 +953,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
       }
       if (is_csv) {
         TRY(sf_read_particles_csv(fpath, sim));
+        if (have_lo && have_hi) TRY(sf_particles_check_input(sim, 0, fpath, 1));
       } else {
         int map[64], fixed[64];
         for (int t = 0; t < 64; t++) {
@@ -913,6 +969,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
           if (!have_lo && have_box) sim->lo[k] = blo[k];
           if (!have_hi && have_box) sim->hi[k] = bhi[k];
         }
+        TRY(sf_particles_check_input(sim, 0, fpath, 0));
       }
     }
   }

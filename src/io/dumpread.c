@@ -13,7 +13,10 @@
  * most 1 MiB. Each atom line is split into whitespace tokens and only the mapped columns are
  * converted (strtod / strtoll, whole token, finite). Arrays grow geometrically with the atoms
  * actually read, never with the declared count, so a corrupt count cannot exhaust memory.
- * Every error names the file and line (SF_EFORMAT; SF_EIO for open and read errors).
+ * Every error names the file and line (SF_EFORMAT; SF_EIO for open and read errors). At the
+ * end of every file gzerror and gzeof must report a clean end: a gzip stream without its
+ * trailer is refused, even when it was cut at a frame boundary. Implausible frames are
+ * refused too: inverted box bounds, radius, mass or density <= 0.
  *
  * Scaled coordinates: x = xlo + xs lx (+ ys xy + zs xz for a triclinic box, whose bounds
  * lines hold xlo_bound, xhi_bound, tilt as LAMMPS documents for dump files: xlo = xlo_bound -
@@ -176,6 +179,18 @@ static int fill(sf_dumpread *r) {
     SF_ERROR(SF_EIO, "%s:%ld: read error (%s)", r->name, r->line + 1,
              zerr == Z_BUF_ERROR ? "gzip data truncated" : msg ? msg : "unknown");
     return -1;
+  }
+  if (k == 0) {
+    /* the end of the input: a gzip stream cut short (inside a member or before its trailer)
+     * ends with Z_BUF_ERROR instead of an error from gzread */
+    int zerr = Z_OK;
+    gzerror(r->gz, &zerr);
+    if (zerr != Z_OK || !gzeof(r->gz)) {
+      SF_ERROR(SF_EFORMAT, "%s:%ld: gzip data truncated (the file ends inside its compressed stream or lacks the "
+                           "gzip trailer: an interrupted copy or write?)",
+               r->name, r->line + 1);
+      return -1;
+    }
   }
   r->blen = (size_t)k;
   r->bpos = 0;
@@ -413,6 +428,10 @@ static sf_status read_box(sf_dumpread *r, sf_dump_frame *f, char *spec) {
       f->hi[d] = b[d][1];
     }
   }
+  for (int d = 0; d < 3; d++)
+    if (!(f->hi[d] > f->lo[d]))
+      return SF_ERROR(SF_EFORMAT, "%s:%ld: box bounds along %c are inverted or empty (lo %g, hi %g) in the frame of line %ld",
+                      r->name, r->line, "xyz"[d], f->lo[d], f->hi[d], f->line);
   f->has_box = 1;
   return SF_OK;
 }
@@ -499,6 +518,12 @@ static sf_status read_atoms(sf_dumpread *r, sf_dump_frame *f, char *header, int6
     f->radius[j] = v[R_RAD] * rad_scale;
     f->mass[j] = v[R_MASS];
     f->density[j] = v[R_DENS];
+    const int bad = !(f->radius[j] > 0) ? R_RAD : (f->has_mass && !(f->mass[j] > 0)) ? R_MASS
+                    : (f->has_density && !(f->density[j] > 0))                      ? R_DENS
+                                                                                     : -1;
+    if (bad >= 0)
+      return SF_ERROR(SF_EFORMAT, "%s:%ld: column %d (%s) must be > 0, got %g (the frame of line %ld)", r->name, r->line,
+                      col[bad] + 1, names[bad], v[bad], f->line);
     f->n = j + 1;
   }
   return SF_OK;

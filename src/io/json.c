@@ -3,7 +3,7 @@
  * sf_json_load parses a file with json_load_file (jansson reports line and column of syntax
  * errors); lookups walk a path "key.key[index].key" from the root object one segment at a
  * time with json_object_get / json_array_get. Writing JSON stays with each writer (fprintf
- * of numbers with a fixed format and null for non-finite values). */
+ * of numbers with a fixed format and null for non-finite values, sf_json_put_number). */
 #define _POSIX_C_SOURCE 200809L
 #include "segflux/json.h"
 
@@ -93,4 +93,13 @@ int sf_json_string(const sf_json *j, const char *path, const char **s) {
 long sf_json_array_size(const sf_json *j, const char *path) {
   const json_t *x = lookup(j, path);
   return x && json_is_array(x) ? (long)json_array_size(x) : -1;
+}
+
+int sf_json_put_number(FILE *f, int prec, double v) {
+  if (!isfinite(v)) {
+    fputs("null", f);
+    return 1;
+  }
+  fprintf(f, "%.*g", prec, v);
+  return 0;
 }

@@ -2,7 +2,11 @@
  * density x y z [ix iy iz]" in Atoms, "id vx vy vz wx wy wz" in Velocities, box from the
  * "lo hi" header lines) and CSV with a header row naming the columns.
  *
- * Errors give the file and line. Image flags, when present, are applied to unwrap. */
+ * Errors give the file and line. Image flags, when present, are applied to unwrap. Only
+ * regular files are read (a device such as /dev/zero or a FIFO would never end) and lines are
+ * at most 4095 bytes. sf_particles_check_input refuses duplicate ids and particles outside the
+ * box once the box is known, finding the offending particle's line by counting data lines
+ * again (an error path only). */
 #define _POSIX_C_SOURCE 200809L
 #include <ctype.h>
 #include <errno.h>
@@ -10,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "segflux/io.h"
 
@@ -34,6 +39,26 @@ static int to_d(const char *s, double *v) {
   return e != s && *e == 0 && errno != ERANGE && isfinite(*v);
 }
 
+/* fopen for reading, refused unless the path is a regular file. */
+static sf_status open_regular(const char *path, FILE **out) {
+  *out = NULL;
+  FILE *f = fopen(path, "r");
+  if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
+  struct stat sb;
+  if (fstat(fileno(f), &sb) != 0 || !S_ISREG(sb.st_mode)) {
+    fclose(f);
+    return SF_ERROR(SF_EIO, "particle file '%s' is not a regular file (a directory, device or pipe)", path);
+  }
+  *out = f;
+  return SF_OK;
+}
+
+/* A line that filled the buffer without its newline (and not at the end of the file). */
+static int too_long(const char *line, size_t cap, FILE *f) {
+  const size_t n = strlen(line);
+  return n == cap - 1 && line[n - 1] != '\n' && !feof(f);
+}
+
 typedef struct vrow {
   int64_t id;
   double v[6];
@@ -41,8 +66,8 @@ typedef struct vrow {
 
 sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map, const int *type_fixed,
                               int ntypes, double box_lo[3], double box_hi[3], int *have_box) {
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
+  FILE *f;
+  SF_CHECK(open_regular(path, &f));
   char line[4096];
   int ln = 0, section = 0; /* 0 header, 1 atoms, 2 velocities, 3 other */
   long natoms = -1, nread = 0;
@@ -60,6 +85,10 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
   ln = 1;
   while (fgets(line, sizeof line, f)) {
     ln++;
+    if (too_long(line, sizeof line, f)) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes (not a LAMMPS data file?)", path, ln, sizeof line - 1);
+      goto done;
+    }
     char *hash = strchr(line, '#');
     if (hash) *hash = 0;
     char *s = trim(line);
@@ -194,8 +223,8 @@ done:
 /* CSV: header names the columns; required species (index or name), x, y, z and radius or
  * diameter; optional id, vx, vy, vz, wx, wy, wz, fixed. */
 sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
-  FILE *f = fopen(path, "r");
-  if (!f) return SF_ERROR(SF_EIO, "cannot open particle file '%s': %s", path, strerror(errno));
+  FILE *f;
+  SF_CHECK(open_regular(path, &f));
   enum { C_ID, C_SP, C_X, C_Y, C_Z, C_VX, C_VY, C_VZ, C_WX, C_WY, C_WZ, C_R, C_D, C_FIX, C_N };
   static const char *names[C_N] = {"id", "species", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "radius", "diameter", "fixed"};
   int col[C_N];
@@ -205,6 +234,7 @@ sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
   sf_status st = SF_OK;
   while (fgets(line, sizeof line, f)) {
     ln++;
+    if (too_long(line, sizeof line, f)) break;
     char *s = trim(line);
     if (!*s || *s == '#') continue;
     char *save = NULL;
@@ -221,6 +251,10 @@ sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
   }
   while (fgets(line, sizeof line, f)) {
     ln++;
+    if (too_long(line, sizeof line, f)) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes", path, ln, sizeof line - 1);
+      break;
+    }
     char *s = trim(line);
     if (!*s || *s == '#') continue;
     char *tok[64];
@@ -272,5 +306,75 @@ sf_status sf_read_particles_csv(const char *path, sf_sim *sim) {
   }
 done:
   fclose(f);
+  return st;
+}
+
+/* The line of the k-th particle of a file read by the readers above (0 when not found):
+ * the k-th data row after the header (CSV) or the k-th line of the Atoms section. */
+static int particle_line(const char *path, int is_csv, size_t k) {
+  FILE *f = fopen(path, "r");
+  if (!f) return 0;
+  char line[4096];
+  int ln = 0, found = 0, section = is_csv ? -1 : 0; /* CSV: -1 before the header, 1 after */
+  size_t seen = 0;
+  if (!is_csv && fgets(line, sizeof line, f)) ln = 1; /* the title */
+  while (!found && fgets(line, sizeof line, f)) {
+    ln++;
+    if (!is_csv) {
+      char *hash = strchr(line, '#');
+      if (hash) *hash = 0;
+    }
+    const char *s = trim(line);
+    if (!*s || (is_csv && *s == '#')) continue;
+    if (is_csv && section < 0) {
+      section = 1;
+      continue;
+    }
+    if (!is_csv && isalpha((unsigned char)s[0])) {
+      section = !strncmp(s, "Atoms", 5) && (s[5] == 0 || isspace((unsigned char)s[5])) ? 1 : 2;
+      continue;
+    }
+    if (section == 1 && seen++ == k) found = ln;
+  }
+  fclose(f);
+  return found;
+}
+
+typedef struct id_at {
+  int64_t id;
+  size_t i;
+} id_at;
+
+static int id_cmp(const void *a, const void *b) {
+  const id_at *x = a, *y = b;
+  if (x->id != y->id) return x->id < y->id ? -1 : 1;
+  return x->i < y->i ? -1 : x->i > y->i;
+}
+
+sf_status sf_particles_check_input(const sf_sim *sim, size_t first, const char *path, int is_csv) {
+  const sf_particles *p = &sim->p;
+  if (p->n <= first) return SF_OK;
+  const double *pos[3] = {p->x, p->y, p->z};
+  for (size_t i = first; i < p->n; i++)
+    for (int d = 0; d < 3; d++) {
+      const double v = pos[d][i];
+      if (!sim->periodic[d] && !(v >= sim->lo[d] && v <= sim->hi[d]))
+        return SF_ERROR(SF_EFORMAT,
+                        "%s:%d: particle %lld lies outside the box: %c = %g is not in [%g, %g] (fix the file or "
+                        "[domain] lo, hi)",
+                        path, particle_line(path, is_csv, i - first), (long long)p->id[i], "xyz"[d], v, sim->lo[d],
+                        sim->hi[d]);
+    }
+  const size_t n = p->n - first;
+  id_at *t = malloc(n * sizeof *t);
+  if (!t) return SF_ERROR(SF_ENOMEM, "out of memory checking particle ids");
+  for (size_t k = 0; k < n; k++) t[k] = (id_at){p->id[first + k], k};
+  qsort(t, n, sizeof *t, id_cmp);
+  sf_status st = SF_OK;
+  for (size_t k = 1; k < n && st == SF_OK; k++)
+    if (t[k].id == t[k - 1].id)
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: particle id %lld is given twice (first on line %d)", path,
+                    particle_line(path, is_csv, t[k].i), (long long)t[k].id, particle_line(path, is_csv, t[k - 1].i));
+  free(t);
   return st;
 }
