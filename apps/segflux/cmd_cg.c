@@ -337,6 +337,15 @@ int sf_cmd_cg(int argc, char **argv) {
       SF_ERROR(st, "%s:%ld (frame at step %lld): %s", df.file, df.line, (long long)df.step, msg);
       goto fail;
     }
+    sf_cg_info fi;
+    sf_cg_info_get(cg, &fi);
+    if (fi.phi_frame_max > 1.0 + 1e-6) { /* beyond round-off: radii too large for the positions */
+      SF_ERROR(SF_EFORMAT,
+               "%s:%ld (frame at step %lld): a bin holds a solid fraction of %.4g > 1 (radii or positions are wrong, "
+               "or particles overlap heavily)",
+               df.file, df.line, (long long)df.step, fi.phi_frame_max);
+      goto fail;
+    }
   }
   sf_cg_info info;
   sf_cg_info_get(cg, &info);

@@ -534,7 +534,7 @@ int sf_cmd_run(int argc, char **argv) {
       goto fail;
   }
   if (health[0]) {
-    SF_ERROR(SF_EPHYSICS, "%s", health);
+    SF_ERROR(SF_EPHYSICS, "%s: %s (run.json says \"completed\": false)", config, health);
     goto fail;
   }
   rcode = stop_requested ? 130 : 0;

@@ -132,6 +132,7 @@ typedef struct sf_cg_info {
   double alpha_sd_deg;  /* its standard deviation over the frames */
   double z0_mean;       /* mean surface height above x = 0, m */
   double t_first, t_last; /* times of the first and last frame averaged (NAN: unknown) */
+  double phi_frame_max;   /* largest bin solid fraction of the last frame added (> 1: implausible data) */
 } sf_cg_info;
 
 sf_status sf_cg_grid_get(const sf_cg *cg, sf_cg_grid *g);           /* SF_EINVAL before a frame */

@@ -303,7 +303,7 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
   /* chunk sums in chunk order, then the frame's contribution to the time sums */
   double *tsum = cg->tsum;
   long *samples = cg->samples;
-  double vmax = 0.0; /* the fullest bin of this frame: its solid fraction must not exceed 1 */
+  double vmax = 0.0; /* the fullest bin of this frame (sf_cg_info; segflux cg refuses a fraction > 1) */
 #pragma omp parallel for schedule(static) reduction(max : vmax) if (nbins * nch > 100000)
   for (long b = 0; b < nbins; b++) {
     double a[SF_CG_NACC];
@@ -321,12 +321,7 @@ sf_status sf_cg_add_frame(sf_cg *cg, const sf_frame *f) {
       t[SF_CG_T_WP + 1] += a[SF_CG_A_W + 1] - a[SF_CG_A_V + 1] * w;
     }
   }
-  const double vbin = g->dx * g->dz * (g->y1 - g->y0);
-  if (vmax > (1.0 + 1e-6) * vbin)
-    return SF_ERROR(SF_EINVAL,
-                    "coarse-graining: a bin holds a solid fraction of %.4g > 1 (radii too large for the positions, "
-                    "or overlapping particles)",
-                    vmax / vbin);
+  cg->phi_frame_max = vmax / (g->dx * g->dz * (g->y1 - g->y0));
   for (int c = 0; c < nch; c++) {
     for (int s = 0; s < 2; s++) {
       cg->dsum[s] += stats[c].dsum[s];

@@ -95,6 +95,7 @@ void sf_cg_resolve_species(const sf_cg *cg, sf_cg_info *info) {
 void sf_cg_info_get(const sf_cg *cg, sf_cg_info *info) {
   sf_cg_resolve_species(cg, info);
   info->frames = cg->frames;
+  info->phi_frame_max = cg->phi_frame_max;
   info->skipped = cg->skipped;
   info->ignored = cg->ignored;
   const double n = (double)cg->frames;

@@ -34,6 +34,7 @@ struct sf_cg {
   sf_cg_grid g;
   double dl;                /* d_l that set the defaults, m */
   double surf_dx, surf_dz, surf_phi_min, flow_frac;
+  double phi_frame_max;     /* largest bin solid fraction of the last frame added */
   double *tsum;             /* nbins x SF_CG_NTIME */
   long *samples;            /* nbins */
   double *facc;             /* nchunk_cap x nbins x SF_CG_NACC, per-frame scratch */

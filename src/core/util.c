@@ -109,6 +109,11 @@ sf_status sf_afile_open(sf_afile *af, const char *path, const char *mode) {
     fd = open(af->tmp, (rw ? O_RDWR : O_WRONLY) | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     err = errno;
     if (fd < 0 && err != EEXIST && err != ELOOP) break;
+    if (fd < 0) { /* taken (planted?): jump ahead by a clock-derived amount, not to the next number */
+      struct timespec ts;
+      clock_gettime(CLOCK_REALTIME, &ts);
+      seq += 1 + (unsigned long)ts.tv_nsec % 1000003ul;
+    }
   }
   if (fd >= 0 && !(af->fp = fdopen(fd, mode))) {
     err = errno;

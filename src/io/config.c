@@ -505,6 +505,9 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   SF_CHECK(get_len(c, sec, "surface_bin", dref, 0, &rc->surface_bin));
   SF_CHECK(get_num(c, sec, "steady_tol_x", R_POS, &rc->steady_tol_x));
   SF_CHECK(get_num(c, sec, "steady_tol_t", R_POS, &rc->steady_tol_t));
+  if (!(W / rc->surface_bin <= SF_SURF_MAXBINS))
+    return cfg_err(c, sec, "w", "W = %g m is %.3g surface bins of %g m, more than the surface tracker's %d (check the value and its unit)",
+                   W, W / rc->surface_bin, rc->surface_bin, SF_SURF_MAXBINS);
   if (rc->t_end < 0 && rc->t_after_steady < 0)
     return cfg_err(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
   {
