@@ -297,7 +297,10 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
                        "the lattice [%g, %g] along %c crosses the box [%g, %g] ([domain] lo, hi)", lo[d], hi[d],
                        "xyz"[d], sim->lo[d], sim->hi[d]);
   double count = 1.0;
-  for (int d = 0; d < 3; d++) count *= fmax(0.0, floor((hi[d] - lo[d]) / spacing));
+  for (int d = 0; d < 3; d++) {
+    const double nd = fmax(0.0, floor((hi[d] - lo[d]) / spacing));
+    count *= nd < 1e9 ? nd : INFINITY; /* one axis alone must not overflow the int below */
+  }
   SF_CHECK(check_count(c, sec, "spacing", count, "the lattice holds"));
   int n[3];
   for (int d = 0; d < 3; d++) n[d] = (int)floor((hi[d] - lo[d]) / spacing);
