@@ -147,8 +147,9 @@ static sf_status write_run_json(const sf_sim *sim, const sf_surface *surf, const
   snprintf(path, sizeof path, "%s/run.json", rc->outdir);
   const sf_feed *fd = sim->feed;
   const double fed_c = fd && fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0;
-  const double nums[] = {sim->time, sim->dt, wall, ptps, particle_steps, fd ? fd->vol_fed : 0.0,
-                         fd ? sf_feed_target(fd, sim->time) : 0.0, fed_c};
+  const double nums[] = {
+      sim->time, sim->dt, wall, ptps, particle_steps, fd ? fd->vol_fed : 0.0, fd ? sf_feed_target(fd, sim->time) : 0.0,
+      fed_c};
   int nonfinite = 0;
   for (size_t k = 0; k < sizeof nums / sizeof nums[0]; k++) nonfinite += !isfinite(nums[k]);
   if (nonfinite && !health) health = "non-finite values (written as null)";
@@ -211,7 +212,8 @@ static sf_status lock_outdir(const sf_run_config *rc, int *fd) {
   snprintf(sub, sizeof sub, "%s/cg", rc->outdir);
   SF_CHECK(sf_afile_clean_dir(sub, &k));
   n += k;
-  if (n > 0) sf_log(SF_LOG_INFO, "removed %d temporary file(s) left in %s by an earlier run that was killed", n, rc->outdir);
+  if (n > 0)
+    sf_log(SF_LOG_INFO, "removed %d temporary file(s) left in %s by an earlier run that was killed", n, rc->outdir);
   return SF_OK;
 }
 

@@ -624,8 +624,12 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
   for (int k = 0; k < 4; k++)
     for (const char *c = sb[k]; *c; c++)
       if (iscntrl((unsigned char)*c))
-        return SF_ERROR(SF_EINVAL, "%s: a control character (line break?) in '%s' cannot go into an #SBATCH line", s->path,
-                        k == 0 ? "out" : k == 1 ? "name" : k == 2 ? "slurm_partition" : "slurm_time");
+        return SF_ERROR(SF_EINVAL, "%s: a control character (line break?) in '%s' cannot go into an #SBATCH line",
+                        s->path,
+                        k == 0   ? "out"
+                        : k == 1 ? "name"
+                        : k == 2 ? "slurm_partition"
+                                 : "slurm_time");
   double maxc = 0;
   for (int k = 0; k < s->ncase; k++) maxc = fmax(maxc, s->cases[k].est_psteps);
   char tl[64];
@@ -638,15 +642,17 @@ static sf_status sw_slurm(sw_study *s, int threads, int jobs) {
   sf_afile af;
   snprintf(p, sizeof p, "%s/array.sh", dir);
   SF_CHECK(sf_afile_open(&af, p, "w"));
-  fprintf(af.fp,
-          "#!/bin/bash\n# segflux sweep %s: one SLURM array task per case (%d cases); written by segflux sweep --slurm\n"
-          "#SBATCH --job-name=sf-%s\n#SBATCH --array=0-%d%%%d\n#SBATCH --cpus-per-task=%d\n#SBATCH --ntasks=1\n"
-          "#SBATCH --time=%s\n#SBATCH --output=%s/slurm/task-%%a.log\n%s%s%s"
-          "cd %s\nexport OMP_NUM_THREADS=%d\n"
-          "# finished cases return at once; interrupted ones (time limit, preemption) resume from their checkpoint\n"
-          "exec %s sweep %s --case \"$SLURM_ARRAY_TASK_ID\" --threads %d\n",
-          s->name, s->ncase, s->name, s->ncase - 1, jobs, threads, tl, s->out, s->slurm_partition[0] ? "#SBATCH --partition=" : "",
-          s->slurm_partition, s->slurm_partition[0] ? "\n" : "", q_cwd, threads, q_self, q_ini, threads);
+  fprintf(
+      af.fp,
+      "#!/bin/bash\n# segflux sweep %s: one SLURM array task per case (%d cases); written by segflux sweep --slurm\n"
+      "#SBATCH --job-name=sf-%s\n#SBATCH --array=0-%d%%%d\n#SBATCH --cpus-per-task=%d\n#SBATCH --ntasks=1\n"
+      "#SBATCH --time=%s\n#SBATCH --output=%s/slurm/task-%%a.log\n%s%s%s"
+      "cd %s\nexport OMP_NUM_THREADS=%d\n"
+      "# finished cases return at once; interrupted ones (time limit, preemption) resume from their checkpoint\n"
+      "exec %s sweep %s --case \"$SLURM_ARRAY_TASK_ID\" --threads %d\n",
+      s->name, s->ncase, s->name, s->ncase - 1, jobs, threads, tl, s->out,
+      s->slurm_partition[0] ? "#SBATCH --partition=" : "", s->slurm_partition, s->slurm_partition[0] ? "\n" : "", q_cwd,
+      threads, q_self, q_ini, threads);
   SF_CHECK(sf_afile_commit(&af));
   chmod(p, 0755);
   snprintf(p, sizeof p, "%s/collect.sh", dir);

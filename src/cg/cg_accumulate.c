@@ -76,7 +76,8 @@ static sf_status check_frame(const sf_frame *f) {
   }
   for (int d = 0; d < 3; d++)
     if (isfinite(f->lo[d]) && isfinite(f->hi[d]) && !(f->hi[d] > f->lo[d]))
-      return SF_ERROR(SF_EINVAL, "coarse-graining: the box is inverted along %c (lo %g, hi %g)", "xyz"[d], f->lo[d], f->hi[d]);
+      return SF_ERROR(SF_EINVAL, "coarse-graining: the box is inverted along %c (lo %g, hi %g)", (char)('x' + d),
+                      f->lo[d], f->hi[d]);
   return SF_OK;
 }
 

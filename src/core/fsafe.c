@@ -28,8 +28,9 @@ sf_status sf_path_check_name(const char *name) {
     return SF_ERROR(SF_EINVAL, "'%s' is a directory, not a file name", name);
   for (const char *c = name; *c; c++) {
     if (*c == '/')
-      return SF_ERROR(SF_EINVAL, "'%s': a plain file name inside the output directory is expected (no '/', no "
-                                 "absolute path, no '..')",
+      return SF_ERROR(SF_EINVAL,
+                      "'%s': a plain file name inside the output directory is expected (no '/', no "
+                      "absolute path, no '..')",
                       name);
     if (iscntrl((unsigned char)*c)) return SF_ERROR(SF_EINVAL, "the file name holds a control character");
   }
@@ -44,8 +45,10 @@ sf_status sf_shell_quote(const char *s, char *out, size_t n) {
     const char *piece = *c == '\'' ? "'\\''" : NULL;
     const size_t len = piece ? 4 : 1;
     if (k + len + 2 > n) return SF_ERROR(SF_EINVAL, "path too long to quote for the shell: %.80s...", s);
-    if (piece) memcpy(out + k, piece, len);
-    else out[k] = *c;
+    if (piece)
+      memcpy(out + k, piece, len);
+    else
+      out[k] = *c;
     k += len;
   }
   out[k++] = '\'';

@@ -177,8 +177,9 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
 
 sf_status sf_sim_health_run(const sf_sim *sim, double max_lost) {
   if (!isfinite(sim->time) || !isfinite(sim->dt))
-    return SF_ERROR(SF_EPHYSICS, "the simulated time is not finite at step %lld (dt = %g s): the time step or the "
-                                 "collision time is absurd",
+    return SF_ERROR(SF_EPHYSICS,
+                    "the simulated time is not finite at step %lld (dt = %g s): the time step or the "
+                    "collision time is absurd",
                     (long long)sim->step, sim->dt);
   const double total = (double)sim->p.n + (double)sim->nlost;
   if (max_lost >= 0 && total > 0 && (double)sim->nlost > max_lost * total)

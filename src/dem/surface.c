@@ -25,8 +25,9 @@ sf_status sf_surface_create(sf_surface **out, double x0, double x1, double dx, d
   /* counted in double: a huge domain must not overflow the int */
   const double nbd = ceil((x1 - x0) / dx);
   if (!(nbd <= SF_SURF_MAXBINS))
-    return SF_ERROR(SF_EINVAL, "surface tracker: too many bins along x (%.3g, at most %d): is the heap's W (%g m) right?",
-                    nbd, SF_SURF_MAXBINS, x1 - x0);
+    return SF_ERROR(SF_EINVAL,
+                    "surface tracker: too many bins along x (%.3g, at most %d): is the heap's W (%g m) right?", nbd,
+                    SF_SURF_MAXBINS, x1 - x0);
   const int nb = (int)nbd;
   sf_surface *s = calloc(1, sizeof *s);
   if (!s) return SF_ERROR(SF_ENOMEM, "out of memory");

@@ -149,8 +149,8 @@ static const char *keys_wall[] = {"point", "normal", "u", "half_u", "half_v", "s
                                   "kt_ratio", "gt_ratio", NULL};
 static const char *keys_particles[] = {"file", "format", "type_map", "create", "lo", "hi", "spacing",
                                        "fraction", "velocity", "max_overlap", NULL};
-static const char *keys_run[] = {"dt", "steps", "time", "skin", "threads", "seed", "health_every",
-                                 "max_overlap", "max_lost", NULL};
+static const char *keys_run[] = {"dt",   "steps",        "time",        "skin",     "threads",
+                                 "seed", "health_every", "max_overlap", "max_lost", NULL};
 static const char *keys_output[] = {"dir", "dump", "dump_every", "dump_interval", "dump_gzip", "dump_start",
                                     "checkpoint", "checkpoint_every", "vtk_every", "vtk_interval", "cg_every",
                                     "cg_interval",
@@ -295,7 +295,7 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
       if (lo[d] < sim->lo[d] || hi[d] > sim->hi[d])
         return cfg_err(c, sec, lo[d] < sim->lo[d] ? "lo" : "hi",
                        "the lattice [%g, %g] along %c crosses the box [%g, %g] ([domain] lo, hi)", lo[d], hi[d],
-                       "xyz"[d], sim->lo[d], sim->hi[d]);
+                       (char)('x' + d), sim->lo[d], sim->hi[d]);
   double count = 1.0;
   for (int d = 0; d < 3; d++) {
     const double nd = fmax(0.0, floor((hi[d] - lo[d]) / spacing));
@@ -509,8 +509,10 @@ static sf_status load_heap(const cfg *c, sf_sim *sim, sf_run_config *rc) {
   SF_CHECK(get_num(c, sec, "steady_tol_x", R_POS, &rc->steady_tol_x));
   SF_CHECK(get_num(c, sec, "steady_tol_t", R_POS, &rc->steady_tol_t));
   if (!(W / rc->surface_bin <= SF_SURF_MAXBINS))
-    return cfg_err(c, sec, "w", "W = %g m is %.3g surface bins of %g m, more than the surface tracker's %d (check the value and its unit)",
-                   W, W / rc->surface_bin, rc->surface_bin, SF_SURF_MAXBINS);
+    return cfg_err(
+        c, sec, "w",
+        "W = %g m is %.3g surface bins of %g m, more than the surface tracker's %d (check the value and its unit)", W,
+        W / rc->surface_bin, rc->surface_bin, SF_SURF_MAXBINS);
   if (rc->t_end < 0 && rc->t_after_steady < 0)
     return cfg_err(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
   {

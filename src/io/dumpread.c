@@ -186,8 +186,9 @@ static int fill(sf_dumpread *r) {
     int zerr = Z_OK;
     gzerror(r->gz, &zerr);
     if (zerr != Z_OK || !gzeof(r->gz)) {
-      SF_ERROR(SF_EFORMAT, "%s:%ld: gzip data truncated (the file ends inside its compressed stream or lacks the "
-                           "gzip trailer: an interrupted copy or write?)",
+      SF_ERROR(SF_EFORMAT,
+               "%s:%ld: gzip data truncated (the file ends inside its compressed stream or lacks the "
+               "gzip trailer: an interrupted copy or write?)",
                r->name, r->line + 1);
       return -1;
     }
@@ -430,8 +431,9 @@ static sf_status read_box(sf_dumpread *r, sf_dump_frame *f, char *spec) {
   }
   for (int d = 0; d < 3; d++)
     if (!(f->hi[d] > f->lo[d]))
-      return SF_ERROR(SF_EFORMAT, "%s:%ld: box bounds along %c are inverted or empty (lo %g, hi %g) in the frame of line %ld",
-                      r->name, r->line, "xyz"[d], f->lo[d], f->hi[d], f->line);
+      return SF_ERROR(SF_EFORMAT,
+                      "%s:%ld: box bounds along %c are inverted or empty (lo %g, hi %g) in the frame of line %ld",
+                      r->name, r->line, (char)('x' + d), f->lo[d], f->hi[d], f->line);
   f->has_box = 1;
   return SF_OK;
 }
@@ -518,12 +520,13 @@ static sf_status read_atoms(sf_dumpread *r, sf_dump_frame *f, char *header, int6
     f->radius[j] = v[R_RAD] * rad_scale;
     f->mass[j] = v[R_MASS];
     f->density[j] = v[R_DENS];
-    const int bad = !(f->radius[j] > 0) ? R_RAD : (f->has_mass && !(f->mass[j] > 0)) ? R_MASS
-                    : (f->has_density && !(f->density[j] > 0))                      ? R_DENS
-                                                                                     : -1;
+    const int bad = !(f->radius[j] > 0)                        ? R_RAD
+                    : (f->has_mass && !(f->mass[j] > 0))       ? R_MASS
+                    : (f->has_density && !(f->density[j] > 0)) ? R_DENS
+                                                               : -1;
     if (bad >= 0)
-      return SF_ERROR(SF_EFORMAT, "%s:%ld: column %d (%s) must be > 0, got %g (the frame of line %ld)", r->name, r->line,
-                      col[bad] + 1, names[bad], v[bad], f->line);
+      return SF_ERROR(SF_EFORMAT, "%s:%ld: column %d (%s) must be > 0, got %g (the frame of line %ld)", r->name,
+                      r->line, col[bad] + 1, names[bad], v[bad], f->line);
     f->n = j + 1;
   }
   return SF_OK;

@@ -86,7 +86,8 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
   while (fgets(line, sizeof line, f)) {
     ln++;
     if (too_long(line, sizeof line, f)) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes (not a LAMMPS data file?)", path, ln, sizeof line - 1);
+      st = SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes (not a LAMMPS data file?)", path, ln,
+                    sizeof line - 1);
       goto done;
     }
     char *hash = strchr(line, '#');
@@ -362,8 +363,8 @@ sf_status sf_particles_check_input(const sf_sim *sim, size_t first, const char *
         return SF_ERROR(SF_EFORMAT,
                         "%s:%d: particle %lld lies outside the box: %c = %g is not in [%g, %g] (fix the file or "
                         "[domain] lo, hi)",
-                        path, particle_line(path, is_csv, i - first), (long long)p->id[i], "xyz"[d], v, sim->lo[d],
-                        sim->hi[d]);
+                        path, particle_line(path, is_csv, i - first), (long long)p->id[i], (char)('x' + d), v,
+                        sim->lo[d], sim->hi[d]);
     }
   const size_t n = p->n - first;
   id_at *t = malloc(n * sizeof *t);

@@ -56,8 +56,8 @@ static void test_symlinks(void) {
   slurp(victim, buf, sizeof buf);
   sf_test(!strcmp(buf, "precious\n"), "afile: the link target is untouched", "victim now holds '%s'", buf);
   struct stat sb;
-  sf_test(lstat(final, &sb) == 0 && S_ISREG(sb.st_mode), "afile: the final name is a regular file, not a link", "mode %o",
-          (unsigned)sb.st_mode);
+  sf_test(lstat(final, &sb) == 0 && S_ISREG(sb.st_mode), "afile: the final name is a regular file, not a link",
+          "mode %o", (unsigned)sb.st_mode);
   slurp(final, buf, sizeof buf);
   sf_test(!strcmp(buf, "step,time\n"), "afile: the final file holds what was written", "got '%s'", buf);
   /* a link planted at the final name is replaced, not written through */
