@@ -285,9 +285,6 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
     wsum += w[a];
   }
   if (!(wsum > 0)) return cfg_err(c, sec, "fraction", "all fractions are zero");
-  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-  if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
-  gsl_rng_set(rng, (unsigned long)seed);
   /* the lattice must lie in the box (particles outside are not silently dropped at step 0),
    * and its count must fit in memory */
   if (get(c, "domain", "lo") && get(c, "domain", "hi"))
@@ -302,6 +299,9 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
     count *= nd < 1e9 ? nd : INFINITY; /* one axis alone must not overflow the int below */
   }
   SF_CHECK(check_count(c, sec, "spacing", count, "the lattice holds"));
+  gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+  if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
+  gsl_rng_set(rng, (unsigned long)seed);
   int n[3];
   for (int d = 0; d < 3; d++) n[d] = (int)floor((hi[d] - lo[d]) / spacing);
   sf_status st = SF_OK;
