@@ -88,6 +88,7 @@ static const sf_ini_key keys_run[] = {
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
     K("health_every", SF_INI_T_INT, "steps", "1000", "integer >= 1", "cheap compared with 1000 steps"),
     K("max_overlap", SF_INI_T_NUM, "—", "0.1", "> 0", "10 % of the smaller diameter: contacts still resolved"),
+    K("max_lost", SF_INI_T_NUM, "—", "0.01", "[0, 1]", "a run that loses more particles is not physical"),
     {NULL, 0, NULL, NULL, NULL, NULL, 0}};
 static const sf_ini_key keys_output[] = {
     K("dir", SF_INI_T_STR, "—", "out", "a directory", "next to the working directory"),
@@ -197,6 +198,19 @@ static sf_status parse_type_map(const cfg *c, const sf_sim *sim, const char *s, 
   return SF_OK;
 }
 
+/* Refuse a run whose particle count would need more memory than the machine has (estimated
+ * at SF_BYTES_PER_PARTICLE, an upper bound of particle arrays, lists and history). */
+#define SF_BYTES_PER_PARTICLE 1024.0
+static sf_status check_count(const cfg *c, const char *sec, const char *key, double n, const char *what) {
+  const double mem = sf_phys_mem_bytes(), need = n * SF_BYTES_PER_PARTICLE;
+  if (!(n < 2.0e9) || (mem > 0 && need > mem))
+    return sf_ini_errf(c, sec, key,
+                   "%s up to %.3g particles, about %.3g GiB, more than this machine's %.3g GiB of memory "
+                   "(refused: check the sizes and units)",
+                   what, n, need / 1073741824.0, mem / 1073741824.0);
+  return SF_OK;
+}
+
 /* Jittered-free simple cubic lattice of spheres, species drawn by volume fraction. */
 static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
   const char *sec = "particles";
@@ -237,6 +251,20 @@ static sf_status create_lattice(const cfg *c, sf_sim *sim, uint64_t seed) {
     wsum += w[a];
   }
   if (!(wsum > 0)) return sf_ini_errf(c, sec, "fraction", "all fractions are zero");
+  /* the lattice must lie in the box (particles outside are not silently dropped at step 0),
+   * and its count must fit in memory */
+  if (sf_ini_get(c, "domain", "lo") && sf_ini_get(c, "domain", "hi"))
+    for (int d = 0; d < 3; d++)
+      if (lo[d] < sim->lo[d] || hi[d] > sim->hi[d])
+        return sf_ini_errf(c, sec, lo[d] < sim->lo[d] ? "lo" : "hi",
+                           "the lattice [%g, %g] along %c crosses the box [%g, %g] ([domain] lo, hi)", lo[d], hi[d],
+                           (char)('x' + d), sim->lo[d], sim->hi[d]);
+  double count = 1.0;
+  for (int d = 0; d < 3; d++) {
+    const double nd = fmax(0.0, floor((hi[d] - lo[d]) / spacing));
+    count *= nd < 1e9 ? nd : INFINITY; /* one axis alone must not overflow the int below */
+  }
+  SF_CHECK(check_count(c, sec, "spacing", count, "the lattice holds"));
   gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
   if (!rng) return SF_ERROR(SF_ENOMEM, "out of memory");
   gsl_rng_set(rng, (unsigned long)seed);
@@ -412,6 +440,9 @@ static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_
     rc->seed = (uint64_t)seed;
     rc->health_every = (int64_t)he;
     rc->max_overlap = mo;
+    SF_CHECK(sf_ini_num(cp, "run", "max_lost", SF_INI_NONNEG, &rc->max_lost));
+    if (rc->max_lost > 1.0)
+      return sf_ini_errf(cp, "run", "max_lost", "expected a fraction in [0, 1], got %g", rc->max_lost);
     rc->steps = steps >= 0 ? (int64_t)steps : -1;
     if (time >= 0) {
       /* dt may still be 0 (tc/40 default); resolve with the smallest tc now */
@@ -498,6 +529,22 @@ static sf_status load_output(const cfg *cp, const sf_sim *sim, sf_run_config *rc
   return SF_OK;
 }
 
+/* The output directory and file names stay inside their place: no empty directory, no
+ * '/', '.', '..' or control characters in the dump, thermo and checkpoint names. */
+static sf_status check_output_names(const cfg *c, const sf_run_config *rc) {
+  if (!rc->outdir[0]) return sf_ini_errf(c, "output", "dir", "empty directory name (give a directory, e.g. 'out')");
+  const char *keys[3] = {"dump", "thermo", "checkpoint"};
+  const char *vals[3] = {rc->dump_pattern, rc->thermo_name, rc->checkpoint_name};
+  for (int k = 0; k < 3; k++)
+    if (sf_path_check_name(vals[k]) != SF_OK) {
+      char why[512];
+      snprintf(why, sizeof why, "%s", sf_error_message());
+      sf_error_clear();
+      return sf_ini_errf(c, "output", keys[k], "%s", why);
+    }
+  return SF_OK;
+}
+
 /* [particles]: a LAMMPS data or CSV file (relative to the configuration) or a lattice; the box
  * from the data file where [domain] gives none. */
 static sf_status load_particles(const cfg *cp, sf_sim *sim, const sf_run_config *rc, int is_heap, int have_lo,
@@ -556,6 +603,7 @@ static sf_status load_particles(const cfg *cp, sf_sim *sim, const sf_run_config 
           if (!have_lo && have_box) sim->lo[k] = blo[k];
           if (!have_hi && have_box) sim->hi[k] = bhi[k];
         }
+        SF_CHECK(sf_particles_check_input(sim, 0, fpath, 0));
       }
     }
   }
@@ -572,6 +620,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   snprintf(rc->path, sizeof rc->path, "%s", path);
   rc->health_every = 1000;
   rc->max_overlap = 0.1;
+  rc->max_lost = 0.01;
   rc->seed = 1;
   strcpy(rc->outdir, "out");
   strcpy(rc->dump_pattern, "dump.*.lammpstrj");
@@ -619,6 +668,7 @@ sf_status sf_config_load(const char *path, sf_sim *sim, sf_run_config *rc) {
   TRY(load_walls(cp, sim));
   TRY(load_run(cp, sim, rc, is_heap));
   TRY(load_output(cp, sim, rc));
+  TRY(check_output_names(cp, rc));
   TRY(load_particles(cp, sim, rc, is_heap, have_lo, have_hi));
 #undef TRY
 done:
