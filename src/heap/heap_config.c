@@ -180,6 +180,11 @@ static sf_status read_run(const sf_ini *ci, sf_heap_config *hc) {
   SF_CHECK(sf_ini_len(c, sec, "surface_bin", 0, &hc->surface_bin));
   SF_CHECK(sf_ini_num(c, sec, "steady_tol_x", SF_INI_POS, &hc->steady_tol_x));
   SF_CHECK(sf_ini_num(c, sec, "steady_tol_t", SF_INI_POS, &hc->steady_tol_t));
+  if (!(hc->W / hc->surface_bin <= SF_SURF_MAXBINS))
+    return sf_ini_errf(
+        c, sec, "w",
+        "W = %g m is %.3g surface bins of %g m, more than the surface tracker's %d (check the value and its unit)",
+        hc->W, hc->W / hc->surface_bin, hc->surface_bin, SF_SURF_MAXBINS);
   if (hc->t_end < 0 && hc->t_after_steady < 0)
     return sf_ini_errf(c, sec, "t_end", "required key is missing (give t_end, t_after_steady, or both)");
   hc->dump_interval = heap_dump_interval;

@@ -588,6 +588,7 @@ static sf_status load_particles(const cfg *cp, sf_sim *sim, const sf_run_config 
       }
       if (is_csv) {
         SF_CHECK(sf_read_particles_csv(fpath, sim));
+        if (have_lo && have_hi) SF_CHECK(sf_particles_check_input(sim, 0, fpath, 1));
       } else {
         int map[64], fixed[64];
         for (int t = 0; t < 64; t++) {
