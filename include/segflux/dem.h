@@ -24,7 +24,7 @@
 /* Particle store, struct of arrays. Arrays are 64-byte aligned and hold cap elements.
  * Index order changes at every neighbour rebuild (particles are sorted by cell); use id to
  * follow a particle. Positions on periodic axes are wrapped into [lo, hi) at rebuilds only,
- * so between rebuilds they may lie up to skin/2 outside the box. */
+ * so between rebuilds they may lie up to their half-skin outside the box. */
 typedef struct sf_particles {
   size_t n, cap;
   double *x, *y, *z;    /* position, m */
@@ -131,6 +131,8 @@ struct sf_sim {
   double g[3];         /* gravity, m/s^2 */
   double dt;           /* time step, s (0: tc/40 chosen at setup) */
   double skin;         /* neighbour skin, m (0: 0.2 x smallest diameter) */
+  double fast_skin;    /* adaptive skin: largest per-particle skin / skin (0 or 1: off) */
+  double fast_steps;   /* a particle is fast when it would cross skin/2 in fewer steps (0: 40) */
   double max_initial_overlap; /* refuse initial overlaps above this fraction of the smaller diameter */
   double time;
   int64_t step;
@@ -163,9 +165,10 @@ sf_status sf_sim_add_wall(sf_sim *sim, const sf_wall *w, int *idx);
  * setup the particle enters the neighbour lists at the next step. */
 sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double x[3],
                               const double v[3], const double w[3], double radius, int fixed);
-/* Insert a particle during a run without forcing a neighbour rebuild: the caller guarantees
- * a gap of at least the skin to every particle and wall (see sf_nbr_is_free), so it cannot
- * touch anything before it joins the lists at the next regular rebuild. */
+/* Insert a particle during a run without forcing a neighbour rebuild: it joins the lists at
+ * the next rebuild, and until then every step checks whether it touches anything and rebuilds
+ * first if it does (sf_nbr_added_touch). The caller should leave a small gap (sf_nbr_is_free)
+ * so that such forced rebuilds stay rare. */
 sf_status sf_sim_insert_particle(sf_sim *sim, int species, const double x[3], const double v[3], double radius);
 /* Reserve room for n particles in all (so a known count is allocated exactly once). */
 sf_status sf_sim_reserve(sf_sim *sim, size_t n);

@@ -60,6 +60,7 @@ typedef struct sf_surface {
   double x0, dx;          /* bins [x0 + k dx, x0 + (k+1) dx) */
   double dz;              /* vertical slice thickness for the solid-fraction profile, m */
   double phi_min;         /* solid fraction that counts as heap (default 0.3) */
+  double vmax;            /* only particles slower than this count, m/s (the feed speed; inf: all) */
   double y0, y1;          /* spanwise extent (the gap), m */
   int kmin, kmax;         /* bins used for v_r statistics (outside the feed zone and end wall) */
   /* history ring (checkpointed) */
@@ -105,6 +106,7 @@ typedef struct sf_heap_config {
   double steady_tol_x, steady_tol_t;
   uint64_t seed;        /* feed random seed */
   double skin;          /* default neighbour skin for a heap, m ([run] skin overrides) */
+  double fast_skin;     /* default adaptive skin factor for a heap ([run] fast_skin overrides) */
   double dump_interval; /* default dump interval, s ([output] dump_every/dump_interval override) */
 } sf_heap_config;
 

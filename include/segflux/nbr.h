@@ -89,24 +89,45 @@ sf_nbr_wlist sf_nbr_wall_list(sf_nbr *nb);
 sf_nbr_slabs sf_nbr_slab_view(sf_nbr *nb);
 size_t sf_nbr_nbuilt(const sf_nbr *nb);  /* particles covered by the lists */
 size_t sf_nbr_entries(const sf_nbr *nb); /* pair list entries */
-/* The displacement tracker: the largest squared displacement since the last build, m^2. */
-double sf_nbr_max_disp2(const sf_nbr *nb);
-void sf_nbr_note_disp2(sf_nbr *nb, double d2);
+/* The rebuild criterion (adaptive skin, src/nbr/nbr_adaptive.c): particle i < n of the last
+ * build may move sqrt(lim2[q[i]]) from its position then, a particle added since sqrt(lim2[0])
+ * (lim2[0] = (skin/2)^2). Each step notes the largest |x - x0|^2 - lim2 (sf_nbr_note_excess);
+ * sf_nbr_expired says whether it went above 0, i.e. the lists must be rebuilt. */
+typedef struct sf_nbr_limits {
+  size_t n;
+  const uint8_t *q;
+  const double *lim2; /* 256 entries, m^2 */
+} sf_nbr_limits;
+sf_nbr_limits sf_nbr_limits_view(const sf_nbr *nb);
+void sf_nbr_note_excess(sf_nbr *nb, double e);
+int sf_nbr_expired(const sf_nbr *nb);
+/* Adaptive skin: a particle faster than fast_v (m/s) at a build gets a half-skin that grows
+ * with its speed, up to hmax_factor x skin/2; hmax_factor <= 1 or fast_v <= 0: off, one skin
+ * for all (the default). Call after sf_nbr_set_skin. */
+void sf_nbr_set_fast(sf_nbr *nb, double fast_v, double hmax_factor);
+double sf_nbr_fast_reach(const sf_nbr *nb); /* the largest per-particle skin, m */
+size_t sf_nbr_nfast(const sf_nbr *nb);      /* fast particles at the last build */
 size_t sf_nbr_bytes(const sf_nbr *nb);
 
 /* 1 when a sphere of radius r at x keeps at least `clearance` from every particle and wall
- * (current positions; uses the cell grids of the last build plus the particles added since). */
+ * (current positions; the cell grids of the last build, its fast particles and the particles
+ * added since). */
 int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
                     const double x[3], double r, double clearance);
 /* The same for a simulation (its box, walls and particles). */
 int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance);
+/* 1 when a particle added since the last build (not yet in any list) touches a particle or a
+ * wall: the lists must then be rebuilt before the forces. Added particles have no
+ * displacement limit; this test, run every step, is what keeps their contacts exact. */
+int sf_nbr_added_touch(const sf_sim *sim);
 
 /* Checkpoint section: the state of the last build (lists, springs, slabs, cell grids), as
  * length-prefixed blocks through put (which receives every byte in order). read_state parses
  * the same bytes from buf (len bytes available), validates every index against p, nspecies
- * and nwalls, and reports in *used how many it consumed; SF_EFORMAT when damaged. */
+ * and nwalls, and reports in *used how many it consumed; SF_EFORMAT when damaged. version is
+ * the checkpoint file's format (4 or 5). */
 sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void *data, size_t n), void *ctx);
-sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, const void *buf, size_t len,
-                            size_t *used);
+sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, unsigned version,
+                            const void *buf, size_t len, size_t *used);
 
 #endif

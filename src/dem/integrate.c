@@ -7,8 +7,9 @@
  * outside are always synchronous with positions.
  *
  * The drift also stores the predictor increment p = dt/2 a(t) used by the normal damping
- * (contact_kernel.h), zeroes the force accumulators and tracks the largest displacement since
- * the last neighbour build. Fixed particles are not integrated. Gravity enters as an
+ * (contact_kernel.h), zeroes the force accumulators and tracks, for the rebuild criterion, the
+ * largest excess of a particle's squared displacement since the last neighbour build over its
+ * squared half-skin (src/nbr/nbr_adaptive.c). Fixed particles are not integrated. Gravity enters as an
  * acceleration here, not as a force. */
 #include <math.h>
 
@@ -28,8 +29,12 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   const double *restrict invm = p->invm, *restrict invI = p->invI;
   const float *restrict x0 = p->x0, *restrict y0 = p->y0, *restrict z0 = p->z0;
   const uint8_t *restrict fl = p->flags;
-  double dmax = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : dmax) if (n >= SF_PAR_MIN)
+  const sf_nbr_limits lim = sf_nbr_limits_view(sim->nbr);
+  const uint8_t *restrict hq = lim.q;
+  const double *restrict lim2 = lim.lim2;
+  const size_t nq = lim.n;
+  double emax = -HUGE_VAL;
+#pragma omp parallel for schedule(static) reduction(max : emax) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (!(fl[i] & SF_PFLAG_FIXED)) {
       const double im = invm[i], iI = invI[i];
@@ -58,13 +63,14 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
       py[i] = uy;
       pz[i] = uz;
       const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
-      const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
-      if (d2 > dmax) dmax = d2;
+      /* particles added since the build are watched by sf_nbr_added_touch instead */
+      const double e = (ddx * ddx + ddy * ddy + ddz * ddz) - (i < nq ? lim2[hq[i]] : HUGE_VAL);
+      if (e > emax) emax = e;
     }
     fx[i] = fy[i] = fz[i] = 0.0;
     tx[i] = ty[i] = tz[i] = 0.0;
   }
-  sf_nbr_note_disp2(sim->nbr, dmax);
+  sf_nbr_note_excess(sim->nbr, emax);
 }
 
 void sf_integrate_kick(sf_sim *sim) {

@@ -1,8 +1,10 @@
 /* Simulation driver: set-up and validation, parameter resolution per species pair, the step
  * loop, health checks and energy diagnostics.
  *
- * Step (velocity Verlet, see integrate.c): kick + drift, neighbour rebuild when the largest
- * displacement since the last build exceeds skin/2 (or particles were added), forces
+ * Step (velocity Verlet, see integrate.c): kick + drift, neighbour rebuild when a particle has
+ * moved more than its half-skin since the last build (skin/2, more for fast particles with
+ * the adaptive skin, src/nbr/nbr_adaptive.c), when a particle added since touches anything
+ * (sf_nbr_added_touch), or when particles were added with a forced rebuild, forces
  * (forces.c), and the closing half-kick before sf_sim_run returns.
  *
  * Contact parameters (models.md s1): per pair k_n = m_eff (pi^2 + ln^2 e)/t_c^2 and
@@ -283,6 +285,20 @@ sf_status sf_sim_check_dt(const sf_sim *sim, double dt) {
   return SF_OK;
 }
 
+/* The adaptive skin (src/nbr/nbr_adaptive.c): a particle faster than skin / (2 fast_steps dt)
+ * at a build, which would cross its skin/2 in fewer than fast_steps steps, gets a half-skin
+ * growing with its speed, up to fast_skin x skin/2. */
+static sf_status setup_fast_skin(sf_sim *sim) {
+  if (sim->fast_skin == 0.0) sim->fast_skin = 1.0;
+  if (sim->fast_steps == 0.0) sim->fast_steps = 40.0;
+  if (!(sim->fast_skin >= 1.0 && sim->fast_skin <= 16.0))
+    return SF_ERROR(SF_EINVAL, "fast_skin must be in [1, 16] (1: one skin for all), got %g", sim->fast_skin);
+  if (!(sim->fast_steps >= 1.0) || !isfinite(sim->fast_steps))
+    return SF_ERROR(SF_EINVAL, "fast_steps must be >= 1, got %g", sim->fast_steps);
+  sf_nbr_set_fast(sim->nbr, 0.5 * sim->skin / (sim->fast_steps * sim->dt), sim->fast_skin);
+  return SF_OK;
+}
+
 sf_status sf_sim_setup_params(sf_sim *sim) {
   if (sim->nspecies == 0) return SF_ERROR(SF_EINVAL, "no species defined");
   for (int d = 0; d < 3; d++)
@@ -313,13 +329,13 @@ sf_status sf_sim_setup_params(sf_sim *sim) {
   if (!(sim->skin > 0.0)) return SF_ERROR(SF_EINVAL, "neighbour skin must be > 0, got %g", sim->skin);
   if (!sim->nbr) SF_CHECK(sf_nbr_create(&sim->nbr, sim->skin));
   sf_nbr_set_skin(sim->nbr, sim->skin);
+  SF_CHECK(setup_fast_skin(sim));
   sf_forces_setup(sim);
   return SF_OK;
 }
 
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
-  const double trigger = 0.25 * sim->skin * sim->skin; /* (skin/2)^2 */
   for (int64_t k = 0; k < nsteps; k++) {
     double t0 = sf_time_now();
     if (sim->need_rebuild && sim->half_pending) {
@@ -331,7 +347,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
-    if (sim->need_rebuild || sf_nbr_max_disp2(sim->nbr) > trigger) {
+    if (sim->need_rebuild || sf_nbr_expired(sim->nbr) || sf_nbr_added_touch(sim)) {
       SF_CHECK(sf_sim_rebuild(sim));
       sim->need_rebuild = 0;
     }

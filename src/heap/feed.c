@@ -12,9 +12,11 @@
  * Placement: random points in the feed zone (x0..x1 along x, the full gap along y, a band of
  * height `band` starting `drop` above the heap surface right below the point, as last measured
  * by the surface tracker), accepted only when no
- * particle and no wall lies within the neighbour skin of the new sphere (sf_nbr_is_free).
- * With that clearance the particle cannot touch anything before the next neighbour rebuild,
- * so it joins the lists at the next rebuild without forcing one. A blocked attempt is
+ * particle and no wall lies within a quarter of the neighbour skin of the new sphere
+ * (sf_nbr_is_free). The particle joins the lists at the next rebuild without forcing one;
+ * until then the DEM checks every step whether it touches anything, and rebuilds first if it
+ * does (sf_nbr_added_touch), so no contact is missed. The small clearance only makes such a
+ * forced rebuild rare; LIGGGHTS' insert/rate/region asks for no overlap alone. A blocked attempt is
  * retried elsewhere (up to 64 tries per step); what could not be placed is placed on the
  * following steps and counted in `blocked`. */
 #include <math.h>
@@ -80,7 +82,7 @@ static double feed_floor(const sf_feed *f, double x) {
 sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
   if (f->next_sp < 0) draw_next(sim, f);
   const double target = sf_feed_target(f, t_next);
-  const double clearance = sim->skin;
+  const double clearance = 0.25 * sim->skin; /* fewer rebuilds forced by sf_nbr_added_touch */
   int tries = 0;
   while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < 64) {
     const double r = 0.5 * f->next_d;

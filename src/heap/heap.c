@@ -52,6 +52,7 @@ static sf_status add_species_walls(const sf_heap_config *hc, sf_sim *sim) {
   SF_CHECK(sf_sim_add_species(sim, &s0, NULL));
   SF_CHECK(sf_sim_add_species(sim, &s1, NULL));
   sim->skin = hc->skin;
+  sim->fast_skin = hc->fast_skin;
   sim->lo[0] = sim->lo[1] = sim->lo[2] = 0.0;
   sim->hi[0] = hc->W;
   sim->hi[1] = hc->T;
@@ -114,6 +115,7 @@ sf_status sf_heap_create(sf_heap **out, const sf_heap_config *hc, sf_sim *sim) {
     return st;
   }
   sf_surface *s = h->surf;
+  s->vmax = hc->feed_velocity > 0.0 ? hc->feed_velocity : INFINITY;
   /* v_r statistics between the feed zone and the end wall */
   s->kmin = (int)ceil(f->x1 / hc->surface_bin) + 1;
   s->kmax = s->nbins - 2;

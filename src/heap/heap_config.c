@@ -57,6 +57,9 @@ static const sf_ini_key heap_keys[] = {
 /* Defaults that are not keys of [heap] but that a heap changes. */
 static const double heap_skin_per_ds = 0.4;    /* [run] skin = 0.4 d_s: the fast feed stream would
                                                   rebuild the lists every few steps at 0.2 d_s */
+static const double heap_fast_skin = 4.0;      /* [run] fast_skin: the falling feed stream (1-2 m/s) gets
+                                                  up to 4 skins, the flowing layer keeps one
+                                                  (src/nbr/nbr_adaptive.c) */
 static const double heap_dump_interval = 0.05; /* [output] dump_interval: the paper's output interval */
 
 const sf_ini_key *sf_heap_schema(void) {
@@ -102,6 +105,7 @@ static sf_status read_species(const sf_ini *c, sf_heap_config *hc) {
   }
   const double dmin = hc->density_mode ? hc->d : fmin(hc->d_s, hc->d_l);
   hc->skin = heap_skin_per_ds * dmin;
+  hc->fast_skin = heap_fast_skin;
   return SF_OK;
 }
 

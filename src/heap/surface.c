@@ -5,6 +5,10 @@
  * the surface lies in the highest slice whose solid fraction and that of the slice below are
  * both at least phi_min (so the dilute feed stream and single bouncing particles do not
  * count); within that slice h is interpolated linearly in its solid fraction up to 0.6.
+ * Particles at least as fast as vmax (the heap sets the feed's initial speed: every falling
+ * particle is faster) are not counted, so a dense feed stream over a narrow feed zone does
+ * not read as heap and lift the feed with it (as LIGGGHTS' input re-creates its feed above
+ * the slow material only).
  *
  * v_r(x): least-squares slope of h over the last `window` samples of each bin. The heap is
  * declared steady (the paper: "once the rise velocity is constant and spatially uniform")
@@ -38,6 +42,7 @@ sf_status sf_surface_create(sf_surface **out, double x0, double x1, double dx, d
   s->y0 = y0;
   s->y1 = y1;
   s->phi_min = 0.3;
+  s->vmax = INFINITY;
   s->kmin = 0;
   s->kmax = nb - 1;
   s->tol_x = 0.2;
@@ -75,9 +80,11 @@ sf_status sf_surface_sample(sf_surface *s, const sf_sim *sim) {
   const int nz = (int)nzd;
   double *vol = calloc((size_t)s->nbins * (size_t)nz, sizeof(double));
   if (!vol) return SF_ERROR(SF_ENOMEM, "out of memory (surface tracker)");
+  const double vmax2 = s->vmax * s->vmax;
   for (size_t i = 0; i < p->n; i++) {
     const double kd = floor((p->x[i] - s->x0) / s->dx), izd = floor((p->z[i] - zlo) / s->dz);
     if (!(kd >= 0 && kd < s->nbins && izd >= 0 && izd < nz)) continue;
+    if (!(p->vx[i] * p->vx[i] + p->vy[i] * p->vy[i] + p->vz[i] * p->vz[i] < vmax2)) continue; /* the feed stream */
     const int k = (int)kd, iz = (int)izd;
     vol[(size_t)k * nz + iz] += 4.0 / 3.0 * M_PI * p->r[i] * p->r[i] * p->r[i];
   }

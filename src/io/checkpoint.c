@@ -25,7 +25,8 @@
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 4u
+#define CK_VERSION 5u
+#define CK_VERSION_OLDEST 4u /* format 4: one neighbour skin for all particles */
 
 typedef struct sf_ckw {
   FILE *fp;
@@ -240,9 +241,12 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section 
   ckr r = {buf, (size_t)flen - 8, mlen, 0};
   uint32_t ver = 0;
   rd(&r, &ver, sizeof ver);
-  if (ver != CK_VERSION) {
+  if (ver < CK_VERSION_OLDEST || ver > CK_VERSION) {
     free(buf);
-    return SF_ERROR(SF_EFORMAT, "checkpoint '%s' has format version %u, this segflux reads %u: refused", path, ver, CK_VERSION);
+    return SF_ERROR(SF_EFORMAT,
+                    "checkpoint '%s' has format version %u, this segflux reads %u to %u: refused (start the run "
+                    "again without --resume, or resume it with the segflux that wrote it)",
+                    path, ver, CK_VERSION_OLDEST, CK_VERSION);
   }
   if ((st = read_sections(&r, sec, nsec, 1)) != SF_OK || r.bad) {
     free(buf);
@@ -290,7 +294,7 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section 
   {
     /* the neighbour state's section validates itself against the particles, species, walls */
     size_t used = 0;
-    st = sf_nbr_read_state(sim->nbr, &sim->p, sim->nspecies, sim->nwalls, r.buf + r.pos, r.n - r.pos, &used);
+    st = sf_nbr_read_state(sim->nbr, &sim->p, sim->nspecies, sim->nwalls, ver, r.buf + r.pos, r.n - r.pos, &used);
     if (st == SF_EFORMAT) goto bad;
     if (st != SF_OK) goto out;
     r.pos += used;

@@ -84,6 +84,8 @@ static const sf_ini_key keys_run[] = {
     K("time", SF_INI_T_NUM, "s", "", ">= 0", "no sensible default (steps = time/dt)"),
     K("dt", SF_INI_T_NUM, "s", "t_c/40", "> 0, <= t_c/10", "restitution error about 0.1 % with the predictor"),
     K("skin", SF_INI_T_NUM, "m", "0.2 × smallest diameter", "> 0", "few rebuilds for few extra list entries"),
+    K("fast_skin", SF_INI_T_NUM, "—", "1 (4 in a heap)", "[1, 16]", "the feed stream of a heap sets the rebuild rate"),
+    K("fast_steps", SF_INI_T_NUM, "steps", "40", ">= 1", "a flowing layer crosses skin/2 in about as many steps"),
     K("threads", SF_INI_T_INT, "—", "OMP_NUM_THREADS", "integer >= 0", "results do not depend on it"),
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
     K("health_every", SF_INI_T_INT, "steps", "1000", "integer >= 1", "cheap compared with 1000 steps"),
@@ -205,9 +207,9 @@ static sf_status check_count(const cfg *c, const char *sec, const char *key, dou
   const double mem = sf_phys_mem_bytes(), need = n * SF_BYTES_PER_PARTICLE;
   if (!(n < 2.0e9) || (mem > 0 && need > mem))
     return sf_ini_errf(c, sec, key,
-                   "%s up to %.3g particles, about %.3g GiB, more than this machine's %.3g GiB of memory "
-                   "(refused: check the sizes and units)",
-                   what, n, need / 1073741824.0, mem / 1073741824.0);
+                       "%s up to %.3g particles, about %.3g GiB, more than this machine's %.3g GiB of memory "
+                       "(refused: check the sizes and units)",
+                       what, n, need / 1073741824.0, mem / 1073741824.0);
   return SF_OK;
 }
 
@@ -404,6 +406,19 @@ static sf_status load_walls(const cfg *cp, sf_sim *sim) {
   return SF_OK;
 }
 
+/* [run] fast_skin and fast_steps: the adaptive skin (src/nbr/nbr_adaptive.c). */
+static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
+  double v = sim->fast_skin >= 1.0 ? sim->fast_skin : 1.0; /* a heap sets its own default */
+  SF_CHECK(sf_ini_num(cp, "run", "fast_skin", SF_INI_POS, &v));
+  if (!(v >= 1.0 && v <= 16.0)) return sf_ini_errf(cp, "run", "fast_skin", "expected a number in [1, 16], got %g", v);
+  sim->fast_skin = v;
+  v = sim->fast_steps > 0.0 ? sim->fast_steps : 40.0;
+  SF_CHECK(sf_ini_num(cp, "run", "fast_steps", SF_INI_POS, &v));
+  if (!(v >= 1.0)) return sf_ini_errf(cp, "run", "fast_steps", "expected a number >= 1, got %g", v);
+  sim->fast_steps = v;
+  return SF_OK;
+}
+
 /* [run]: time step (checked against t_c/10 by the DEM), skin, length, threads, seed, health. */
 static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_heap) {
   /* run control */
@@ -422,6 +437,7 @@ static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_
                          tcmin / 10.0, tcmin, sim->dt);
     }
     SF_CHECK(sf_ini_num(cp, "run", "skin", SF_INI_POS, &sim->skin));
+    SF_CHECK(load_fast_skin(cp, sim));
     double steps = -1, time = -1;
     SF_CHECK(sf_ini_num(cp, "run", "steps", SF_INI_INT_NONNEG, &steps));
     SF_CHECK(sf_ini_num(cp, "run", "time", SF_INI_NONNEG, &time));
@@ -520,7 +536,8 @@ static sf_status load_output(const cfg *cp, const sf_sim *sim, sf_run_config *rc
     SF_CHECK(sf_ini_num(cp, "output", "checkpoint_every", SF_INI_ANY, &rc->checkpoint_every));
     const char *ds = sf_ini_get(cp, "output", "dump_start");
     if (ds) {
-      if (!strcasecmp(ds, "steady")) rc->dump_start_steady = 1;
+      if (!strcasecmp(ds, "steady"))
+        rc->dump_start_steady = 1;
       else if (strcmp(ds, "0")) {
         return sf_ini_errf(cp, "output", "dump_start", "expected 0 (from the start) or steady, got '%s'", ds);
       }
@@ -580,8 +597,10 @@ static sf_status load_particles(const cfg *cp, sf_sim *sim, const sf_run_config 
       const size_t fl = strlen(file);
       int is_csv = fl > 4 && !strcasecmp(file + fl - 4, ".csv");
       if (fmt) {
-        if (!strcasecmp(fmt, "csv")) is_csv = 1;
-        else if (!strcasecmp(fmt, "lammps")) is_csv = 0;
+        if (!strcasecmp(fmt, "csv"))
+          is_csv = 1;
+        else if (!strcasecmp(fmt, "lammps"))
+          is_csv = 0;
         else {
           return sf_ini_errf(cp, "particles", "format", "expected csv or lammps, got '%s'", fmt);
         }

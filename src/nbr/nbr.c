@@ -1,10 +1,11 @@
 /* Neighbour search for the DEM: linked cells, per-species stencils, a half Verlet list with a
  * skin, contact history carried across rebuilds, and the x-slabs of the race-free force loop.
  * This file holds the state's lifecycle, the two calls of a rebuild and their phases in
- * order, the views the force loop reads, and the free-space query of the heap feed.
+ * order, and the views the force loop reads.
  *
- * Algorithm (one rebuild, called when the largest displacement since the last build exceeds
- * skin/2, or when particles were added; the particle store wraps periodic positions first):
+ * Algorithm (one rebuild, called when a particle has moved more than its half-skin since the
+ * last build, skin/2 unless it is fast (nbr_adaptive.c), or when particles were added; the
+ * particle store wraps periodic positions first):
  *  sf_nbr_sort
  *  1. The tangential springs of the old list are compacted into small tables indexed by old
  *     particle index (nbr_history.c).
@@ -14,11 +15,13 @@
  *     particles are counting-sorted by cell in x-major order, those outside a non-periodic
  *     side of the box dropped (nbr_cells.c). The particle store then applies the permutation.
  *  sf_nbr_build
- *  4. Per-species cell lists with packed float positions, and the x-slabs (nbr_cells.c).
+ *  4. The half-skins of the adaptive skin and the fast particles (nbr_adaptive.c); per-species
+ *     cell lists of the other particles with packed float positions, and the x-slabs
+ *     (nbr_cells.c).
  *  5. The half list in one parallel pass over fixed chunks (nbr_list.c; one particle's row
  *     walk in nbr_list_one.h with the candidate scan of nbr_scan_scalar.c or
- *     nbr_scan_avx512.c), each spring carried over through the sort
- *     permutation (nbr_history.c).
+ *     nbr_scan_avx512.c; a fast particle lists its own pairs, nbr_adaptive.c), each spring
+ *     carried over through the sort permutation (nbr_history.c).
  *  6. The wall candidate list and its springs (nbr_walls.c).
  * The checkpoint section of this state is nbr_checkpoint.c.
  *
@@ -40,12 +43,15 @@ sf_status sf_nbr_create(sf_nbr **out, double skin) {
   if (!nb) return SF_ERROR(SF_ENOMEM, "out of memory");
   nb->skin = skin;
   nb->nslab = 1;
+  nb->max_excess = -HUGE_VAL;
+  sf_nbr_set_fast(nb, 0.0, 1.0);
   *out = nb;
   return SF_OK;
 }
 
 void sf_nbr_set_skin(sf_nbr *nb, double skin) {
   nb->skin = skin;
+  sf_nbr_set_fast(nb, nb->fast_v, 1.0 + nb->qmax / 16.0);
 }
 
 void sf_nbr_destroy(sf_nbr **pnb) {
@@ -75,6 +81,10 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->ww);
   sf_free(nb->wh);
   sf_free(nb->sidx);
+  sf_free(nb->q);
+  sf_free(nb->fast);
+  sf_free(nb->fidx);
+  sf_free(nb->fg.start);
   if (nb->spos_owned) sf_free(nb->spos);
   for (size_t c = 0; c < nb->nchunkcap; c++) free(nb->chunks[c].j);
   free(nb->chunks);
@@ -92,6 +102,7 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   b += nb->entcap * (4 + 4 + 1 + 24 + 1) + nb->wcap * (4 + 1 + 24);
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
+  b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fg.startcap * 4;
   return b;
 }
 
@@ -135,7 +146,8 @@ sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
   }
   nb->sorted = 0;
   const size_t n = p->n;
-  sf_status st = sf_nbr_species_cells(nb, p);
+  sf_status st = sf_nbr_half_skins(nb, p);
+  if (st == SF_OK) st = sf_nbr_species_cells(nb, p);
   if (st == SF_OK) st = sf_nbr_slabs_build(nb, n);
   if (st == SF_OK) st = sf_nbr_list_build(nb, p);
   if (st == SF_OK) {
@@ -146,7 +158,7 @@ sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
     st = sf_nbr_walls_build(nb, p, walls, nwalls);
   }
   if (st == SF_OK) {
-    nb->max_disp2 = 0.0;
+    nb->max_excess = -HUGE_VAL;
     nb->nbuilt = n;
   }
   sf_nbr_history_free(nb);
@@ -184,96 +196,9 @@ size_t sf_nbr_nbuilt(const sf_nbr *nb) {
 size_t sf_nbr_entries(const sf_nbr *nb) {
   return nb->nent;
 }
-double sf_nbr_max_disp2(const sf_nbr *nb) {
-  return nb->max_disp2;
+int sf_nbr_expired(const sf_nbr *nb) {
+  return nb->max_excess > 0.0;
 }
-void sf_nbr_note_disp2(sf_nbr *nb, double d2) {
-  if (d2 > nb->max_disp2) nb->max_disp2 = d2;
-}
-
-/* Minimum-image difference along an axis. */
-static inline double min_image(double d, int per, double L) {
-  return per ? d - L * nearbyint(d / L) : d;
-}
-
-int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
-                    const double x[3], double r, double clearance) {
-  double L[3];
-  for (int d = 0; d < 3; d++) L[d] = box->hi[d] - box->lo[d];
-  for (int w = 0; w < nwalls; w++) {
-    const sf_wall *wl = &walls[w];
-    const double sx = x[0] - wl->p[0], sy = x[1] - wl->p[1], sz = x[2] - wl->p[2];
-    const double dist = sx * wl->n[0] + sy * wl->n[1] + sz * wl->n[2];
-    if (wl->bounded) {
-      const double su = sx * wl->u[0] + sy * wl->u[1] + sz * wl->u[2];
-      const double sv = sx * wl->v[0] + sy * wl->v[1] + sz * wl->v[2];
-      if (fabs(su) > wl->hu + r + clearance || fabs(sv) > wl->hv + r + clearance) continue;
-      if (dist < -r) continue; /* behind a finite wall */
-    }
-    if (dist < r + clearance) return 0;
-  }
-  /* particles added since the last build are not in the grids */
-  for (size_t j = nb ? nb->nbuilt : 0; j < p->n; j++) {
-    const double dx = min_image(x[0] - p->x[j], box->periodic[0], L[0]);
-    const double dy = min_image(x[1] - p->y[j], box->periodic[1], L[1]);
-    const double dz = min_image(x[2] - p->z[j], box->periodic[2], L[2]);
-    const double c = r + p->r[j] + clearance;
-    if (dx * dx + dy * dy + dz * dz < c * c) return 0;
-  }
-  if (!nb || nb->nbuilt == 0) {
-    if (!nb)
-      for (size_t j = 0; j < p->n; j++) {
-        const double dx = x[0] - p->x[j], dy = x[1] - p->y[j], dz = x[2] - p->z[j];
-        const double c = r + p->r[j] + clearance;
-        if (dx * dx + dy * dy + dz * dz < c * c) return 0;
-      }
-    return 1;
-  }
-  for (int b = 0; b < nb->nspec; b++) {
-    if (nb->rmax[b] <= 0.0) continue;
-    const sf_sgrid *sg = &nb->sg[b];
-    /* grid cells were assigned at the last build; particles have moved up to skin/2 since */
-    const double reach = r + nb->rmax[b] + clearance + nb->skin;
-    int c0[3], c1[3];
-    for (int d = 0; d < 3; d++) {
-      c0[d] = (int)floor((x[d] - reach - nb->glo[d]) * sg->invh[d]);
-      c1[d] = (int)floor((x[d] + reach - nb->glo[d]) * sg->invh[d]);
-      if (box->periodic[d]) {
-        if (c1[d] - c0[d] + 1 >= sg->nc[d]) {
-          c0[d] = 0;
-          c1[d] = sg->nc[d] - 1;
-        }
-      } else {
-        if (c0[d] < 0) c0[d] = 0;
-        if (c1[d] >= sg->nc[d]) c1[d] = sg->nc[d] - 1;
-      }
-    }
-    for (int cx = c0[0]; cx <= c1[0]; cx++)
-      for (int cy = c0[1]; cy <= c1[1]; cy++)
-        for (int cz = c0[2]; cz <= c1[2]; cz++) {
-          const int ux = ((cx % sg->nc[0]) + sg->nc[0]) % sg->nc[0];
-          const int uy = ((cy % sg->nc[1]) + sg->nc[1]) % sg->nc[1];
-          const int uz = ((cz % sg->nc[2]) + sg->nc[2]) % sg->nc[2];
-          const size_t key = ((size_t)ux * sg->nc[1] + uy) * sg->nc[2] + uz;
-          for (int32_t q = sg->start[key]; q < sg->start[key + 1]; q++) {
-            const int32_t j = sg->idx[q];
-            const double dx = min_image(x[0] - p->x[j], box->periodic[0], L[0]);
-            const double dy = min_image(x[1] - p->y[j], box->periodic[1], L[1]);
-            const double dz = min_image(x[2] - p->z[j], box->periodic[2], L[2]);
-            const double c = r + p->r[j] + clearance;
-            if (dx * dx + dy * dy + dz * dz < c * c) return 0;
-          }
-        }
-  }
-  return 1;
-}
-
-int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance) {
-  sf_nbr_box box = {.nspecies = sim->nspecies};
-  for (int d = 0; d < 3; d++) {
-    box.lo[d] = sim->lo[d];
-    box.hi[d] = sim->hi[d];
-    box.periodic[d] = sim->periodic[d];
-  }
-  return sf_nbr_is_clear(sim->nbr, &sim->p, &box, sim->walls, sim->nwalls, x, r, clearance);
+void sf_nbr_note_excess(sf_nbr *nb, double e) {
+  if (e > nb->max_excess) nb->max_excess = e;
 }

@@ -214,7 +214,9 @@ sf_status sf_nbr_species_cells(sf_nbr *nb, const sf_particles *p) {
     const int cz = sf_nbr_cell_of(p->z[i], g->lo[2], sg->invh[2], sg->nc[2]);
     ck[i] = (uint32_t)(((size_t)cx * sg->nc[1] + cy) * sg->nc[2] + cz);
   }
+  const uint8_t *fq = nb->q; /* fast particles (q > 0) stay out of the grids (nbr_adaptive.c) */
   for (size_t i = 0; i < n; i++) {
+    if (fq[i]) continue;
     const int b = p->species[i];
     nb->sg[b].start[ck[i] + 1]++;
     count[b]++;
@@ -229,6 +231,7 @@ sf_status sf_nbr_species_cells(sf_nbr *nb, const sf_particles *p) {
     base += count[b];
   }
   for (size_t i = 0; i < n; i++) {
+    if (fq[i]) continue;
     sf_sgrid *sg = &nb->sg[p->species[i]];
     const int32_t q = sg->start[ck[i]]++;
     sg->idx[q] = (int32_t)i;

@@ -1,15 +1,17 @@
 /* The neighbour state's section of a checkpoint (src/io/checkpoint.c holds the file: magic,
  * version, CRC). Everything the next force evaluations and the next rebuild's history carry
  * depend on is stored, so a resumed run continues bitwise identically: the counts, the
- * displacement tracker, the image shifts, radii, grid origin and float margin, the slabs, the
- * pair list with springs and contact flags, the wall list with springs, and the species cell
- * grids (the heap feed's free-space query walks them). The per-entry owners and species pairs
- * (li, lp) are derived, not stored.
+ * rebuild criterion's largest excess, the image shifts, radii, grid origin and float margin, the slabs, the
+ * pair list with springs and contact flags, the wall list with springs, the species cell
+ * grids (the heap feed's free-space query walks them) and, since format 5, the half-skin
+ * class of each particle (nbr_adaptive.c; a format-4 file is read with one skin for all). The per-entry owners and
+ * species pairs (li, lp) are derived, not stored.
  *
  * Format: length-prefixed blocks (a uint64 byte count, then the bytes), in the order written
  * below; reading allocates each array at its stored length and checks every length and index
  * against the particles, species and walls, so a crafted file cannot send the kernels out of
  * bounds. */
+#include <math.h>
 #include <string.h>
 
 #include "nbr_internal.h"
@@ -25,7 +27,7 @@ static void put_blk(put_fn put, void *ctx, const void *p, size_t n) {
 sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void *data, size_t n), void *ctx) {
   const uint64_t nbi[5] = {nb->nbuilt, (uint64_t)nb->nslab, nb->nent, nb->nw, (uint64_t)nb->nspec};
   put_blk(put, ctx, nbi, sizeof nbi);
-  put_blk(put, ctx, &nb->max_disp2, sizeof nb->max_disp2);
+  put_blk(put, ctx, &nb->max_excess, sizeof nb->max_excess);
   put_blk(put, ctx, nb->shift, sizeof nb->shift);
   put_blk(put, ctx, nb->rmax, sizeof nb->rmax);
   put_blk(put, ctx, nb->glo, sizeof nb->glo);
@@ -50,6 +52,10 @@ sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void
     put(ctx, &base, sizeof base);
   }
   put_blk(put, ctx, nb->sidx, nb->nbuilt * sizeof(int32_t));
+  put_blk(put, ctx, nb->q, nb->nbuilt);
+  put_blk(put, ctx, nb->fg.nc, sizeof nb->fg.nc);
+  put_blk(put, ctx, nb->fg.h, sizeof nb->fg.h);
+  put_blk(put, ctx, nb->fg.invh, sizeof nb->fg.invh);
   return SF_OK;
 }
 
@@ -217,8 +223,35 @@ static sf_status validate(const sf_nbr *nb, const sf_particles *p, int nspecies,
   return SF_OK;
 }
 
-sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, const void *buf, size_t len,
-                            size_t *used) {
+/* The half-skin classes q (format 5; format 4 had one skin: every q = 0) and the fast list
+ * derived from them. */
+static sf_status read_half_skins(sf_nbr *nb, const sf_particles *p, rdr *r, unsigned version) {
+  SF_CHECK(sf_nbr_grow((void **)&nb->q, &nb->qcap, nb->nbuilt + 1, 1));
+  nb->nq = nb->nbuilt;
+  sf_sgrid *fg = &nb->fg;
+  if (version >= 5) {
+    rd_blk(r, nb->q, nb->nbuilt);
+    rd_blk(r, fg->nc, sizeof fg->nc);
+    rd_blk(r, fg->h, sizeof fg->h);
+    rd_blk(r, fg->invh, sizeof fg->invh);
+  } else {
+    memset(nb->q, 0, nb->nbuilt);
+    for (int d = 0; d < 3; d++) fg->nc[d] = 1, fg->h[d] = fg->invh[d] = 1.0;
+  }
+  if (r->bad) BAD();
+  for (int d = 0; d < 3; d++)
+    if (fg->nc[d] < 1 || fg->nc[d] > 1024 || !(fg->invh[d] > 0.0) || !isfinite(fg->invh[d])) BAD();
+  size_t nf = 0;
+  for (size_t i = 0; i < nb->nbuilt; i++) nf += nb->q[i] > 0;
+  SF_CHECK(sf_nbr_grow((void **)&nb->fast, &nb->fastcap, nf + 1, sizeof(int32_t)));
+  nb->nfast = 0;
+  for (size_t i = 0; i < nb->nbuilt; i++)
+    if (nb->q[i]) nb->fast[nb->nfast++] = (int32_t)i;
+  return sf_nbr_fast_grid_fill(nb, NULL, NULL, NULL, p->x0, p->y0, p->z0);
+}
+
+sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, unsigned version,
+                            const void *buf, size_t len, size_t *used) {
   rdr r = {buf, len, 0, 0};
   uint64_t nbi[5];
   rd_blk(&r, nbi, sizeof nbi);
@@ -226,7 +259,8 @@ sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int
   nb->nbuilt = nbi[0];
   nb->nslab = (int)nbi[1];
   nb->nspec = (int)nbi[4];
-  rd_blk(&r, &nb->max_disp2, sizeof nb->max_disp2);
+  rd_blk(&r, &nb->max_excess, sizeof nb->max_excess);
+  if (version < 5) nb->max_excess -= nb->lim2[0]; /* version 4 kept the largest |x - x0|^2 */
   rd_blk(&r, nb->shift, sizeof nb->shift);
   rd_blk(&r, nb->rmax, sizeof nb->rmax);
   rd_blk(&r, nb->glo, sizeof nb->glo);
@@ -234,6 +268,7 @@ sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int
   SF_CHECK(read_slabs(nb, &r));
   SF_CHECK(read_lists(nb, &r, nbi[2], nbi[3]));
   SF_CHECK(read_grids(nb, &r));
+  SF_CHECK(read_half_skins(nb, p, &r, version));
   SF_CHECK(validate(nb, p, nspecies, nwalls));
   /* the per-entry owners and species pairs are derived, not stored */
   sf_free(nb->li);

@@ -98,10 +98,30 @@ struct sf_nbr {
   size_t nsorted; /* particles kept by that sort */
   int have_ht;    /* ht and wt hold the springs of the previous list */
   sf_htab ht, wt;
+  /* adaptive skin (nbr_adaptive.c): particle i of the last build may move hq(q[i]) from its
+   * position at the build, h(q) = (skin/2)(1 + q/16); q > 0 only for the fast particles
+   * (speed above fast_v at the build), which are kept out of the species grids and list their
+   * pairs themselves, with cutoff r_i + r_j + h_i + h_j. */
+  double fast_v;       /* m/s; 0: adaptive skin off (every q = 0) */
+  int qmax;            /* largest q */
+  double lim2[256];    /* h(q)^2, m^2 */
+  uint8_t *q;          /* nq entries: the particles of the last build (of this one, during a build) */
+  size_t nq, qcap;
+  int32_t *fast;       /* the fast particles, ascending */
+  size_t nfast, fastcap;
+  sf_sgrid fg;         /* the fast particles by cell (edge >= the largest fast-fast cutoff), placed
+                        * by their float positions of the build (= x0, so a checkpoint rebuilds it) */
+  int32_t *fidx;
+  size_t fidxcap;
   /* statistics */
-  size_t nbuilt;    /* particles covered by off[] since the last build */
-  double max_disp2; /* largest squared displacement since the build (updated by integrate) */
+  size_t nbuilt;     /* particles covered by off[] since the last build */
+  double max_excess; /* largest |x - x0|^2 - h(q)^2 since the build (updated by integrate); > 0: rebuild */
 };
+
+/* Half-skin of particle i of the last build (particles added since have q = 0). */
+static inline double sf_nbr_half_skin(const sf_nbr *nb, size_t i) {
+  return 0.5 * nb->skin * (1.0 + (i < nb->nq ? nb->q[i] : 0) / 16.0);
+}
 
 static inline int sf_nbr_cell_of(double x, double lo, double invh, int nc) {
   int c = (int)floor((x - lo) * invh);
@@ -146,6 +166,15 @@ sf_status sf_nbr_stencils(sf_nbr *nb, const size_t spcount[SF_MAX_SPECIES]);
 /* nbr_list.c: the half list with its owners and species pairs, springs carried over. */
 sf_status sf_nbr_list_build(sf_nbr *nb, const sf_particles *p);
 void sf_nbr_list_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib);
+
+/* nbr_adaptive.c: the half-skins of a build (q, the fast list, before the species cells) and
+ * the listing of one fast particle (same contract as sf_nbr_list_one). */
+sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p);
+int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap);
+/* The fast grid's cell lists from float positions (xf, or x rounded to float when xf is NULL);
+ * its geometry (fg.nc, h, invh) is set by the build or read from a checkpoint. */
+sf_status sf_nbr_fast_grid_fill(sf_nbr *nb, const double *x, const double *y, const double *z, const float *xf,
+                                const float *yf, const float *zf);
 
 /* nbr_walls.c: the wall candidate list, springs carried over. */
 sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *walls, int nwalls);

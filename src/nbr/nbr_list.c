@@ -8,7 +8,8 @@
  * the candidate scan of nbr_scan_scalar.c, or of nbr_scan_avx512.c 8 candidates at a time, the
  * same entries). Each entry packs j and the periodic image code; the pair's own cutoff
  * r_i + r_j + skin (plus the margin for the packed floats' rounding) is tested before listing.
- * Frozen-frozen pairs are never listed.
+ * Frozen-frozen pairs are never listed. A fast particle of the adaptive skin lists all its
+ * pairs itself (sf_nbr_list_fast, nbr_adaptive.c), with its own larger cutoff.
  *
  * One pass: fixed chunks of SF_NBR_CHUNK particles (independent of the thread count) list
  * into their own growable buffers in parallel; a prefix sum places them in the list, and the
@@ -53,7 +54,8 @@ static int list_chunks(sf_nbr *nb, const sf_particles *p, size_t n, size_t nchun
     for (size_t i = ia; i < ib && !failed; i++) {
       for (;;) {
         const int32_t room = (int32_t)(c->cap - used);
-        const int32_t m = sf_nbr_list_one(nb, p, i, c->j + used, room);
+        const int32_t m =
+            nb->q[i] ? sf_nbr_list_fast(nb, p, i, c->j + used, room) : sf_nbr_list_one(nb, p, i, c->j + used, room);
         if (m <= room) {
           off[i + 1] = m;
           used += (size_t)m;

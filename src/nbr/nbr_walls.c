@@ -49,7 +49,8 @@ sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *w
   for (size_t i = 0; i < n; i++) {
     uint32_t bits = 0;
     if (!(p->flags[i] & SF_PFLAG_FIXED))
-      for (int w = 0; w < nwalls; w++) bits |= (uint32_t)wall_candidate(&walls[w], p, i, skin) << w;
+      for (int w = 0; w < nwalls; w++)
+        bits |= (uint32_t)wall_candidate(&walls[w], p, i, skin * (1.0 + nb->q[i] / 16.0)) << w;
     wbits[i] = bits;
     nw += (size_t)__builtin_popcount(bits);
   }
