@@ -19,13 +19,16 @@ include(cmake/deps.cmake)
 
 file(GLOB SEGFLUX_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/*.c)
 list(FILTER SEGFLUX_LIB_SOURCES EXCLUDE REGEX ".*/par_mpi\\.c$")
-# SIMD kernels: each is a pair of translation units with the same signature, src/*/*_scalar.c
-# and src/*/*_avx512.c, of which one is built. auto takes AVX-512 when the build targets a CPU
-# with AVX-512 F, VL, BW and BMI2 (SEGFLUX_NATIVE on, no sanitizer); avx512 forces it (with
-# the instruction-set flags on those files: for compile checks on other CPUs, where it would
-# not run).
-set(SEGFLUX_SIMD "auto" CACHE STRING "SIMD kernels: auto, scalar or avx512")
-set_property(CACHE SEGFLUX_SIMD PROPERTY STRINGS auto scalar avx512)
+# SIMD kernels: each is a set of translation units with the same signature, src/*/*_scalar.c,
+# src/*/*_avx2.c and src/*/*_avx512.c, of which one is built; all give the same bits. auto
+# takes AVX-512 when the build targets a CPU with AVX-512 F, VL, BW and BMI2, else AVX2 when it
+# has AVX2 and BMI2 (SEGFLUX_NATIVE on, no sanitizer), else scalar; avx2 or avx512 forces one
+# (with the instruction-set flags on those files: for compile checks on other CPUs, where it
+# would not run). The kernels are compiled with -ffp-contract=off: the vector and scalar
+# versions must round every product and sum alike, which an FMA (-march=native enables it;
+# only an ISO -std keeps GCC from contracting, and Clang contracts by default) would break.
+set(SEGFLUX_SIMD "auto" CACHE STRING "SIMD kernels: auto, scalar, avx2 or avx512")
+set_property(CACHE SEGFLUX_SIMD PROPERTY STRINGS auto scalar avx2 avx512)
 set(SEGFLUX_SIMD_USED ${SEGFLUX_SIMD})
 if(SEGFLUX_SIMD STREQUAL "auto")
   set(SEGFLUX_SIMD_USED scalar)
@@ -37,20 +40,31 @@ if(SEGFLUX_SIMD STREQUAL "auto")
 #error no AVX-512
 #endif
 int main(void) { return 0; }" SEGFLUX_NATIVE_HAS_AVX512)
+    check_c_source_compiles("
+#if !(defined(__AVX2__) && defined(__BMI2__))
+#error no AVX2
+#endif
+int main(void) { return 0; }" SEGFLUX_NATIVE_HAS_AVX2)
     unset(CMAKE_REQUIRED_FLAGS)
     if(SEGFLUX_NATIVE_HAS_AVX512)
       set(SEGFLUX_SIMD_USED avx512)
+    elseif(SEGFLUX_NATIVE_HAS_AVX2)
+      set(SEGFLUX_SIMD_USED avx2)
     endif()
   endif()
-elseif(NOT SEGFLUX_SIMD MATCHES "^(scalar|avx512)$")
-  message(FATAL_ERROR "SEGFLUX_SIMD must be auto, scalar or avx512, got '${SEGFLUX_SIMD}'")
+elseif(NOT SEGFLUX_SIMD MATCHES "^(scalar|avx2|avx512)$")
+  message(FATAL_ERROR "SEGFLUX_SIMD must be auto, scalar, avx2 or avx512, got '${SEGFLUX_SIMD}'")
 endif()
-list(FILTER SEGFLUX_LIB_SOURCES EXCLUDE REGEX ".*_(scalar|avx512)\\.c$")
+list(FILTER SEGFLUX_LIB_SOURCES EXCLUDE REGEX ".*_(scalar|avx2|avx512)\\.c$")
 file(GLOB SEGFLUX_SIMD_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/*_${SEGFLUX_SIMD_USED}.c)
 list(APPEND SEGFLUX_LIB_SOURCES ${SEGFLUX_SIMD_SOURCES})
+set(SEGFLUX_SIMD_FLAGS "-ffp-contract=off")
 if(SEGFLUX_SIMD_USED STREQUAL "avx512")
-  set_source_files_properties(${SEGFLUX_SIMD_SOURCES} PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512vl;-mavx512bw;-mbmi2")
+  list(APPEND SEGFLUX_SIMD_FLAGS -mavx512f -mavx512vl -mavx512bw -mbmi2)
+elseif(SEGFLUX_SIMD_USED STREQUAL "avx2")
+  list(APPEND SEGFLUX_SIMD_FLAGS -mavx2 -mbmi2)
 endif()
+set_source_files_properties(${SEGFLUX_SIMD_SOURCES} PROPERTIES COMPILE_OPTIONS "${SEGFLUX_SIMD_FLAGS}")
 message(STATUS "segflux SIMD kernels: ${SEGFLUX_SIMD_USED}")
 configure_file(include/segflux/version.h.in ${PROJECT_BINARY_DIR}/include/segflux/version.h @ONLY)
 

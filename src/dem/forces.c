@@ -17,8 +17,9 @@
 
 /* Touching contacts are evaluated in batches: a scan over the list entries finds the touching
  * pairs (branch-free; the springs of the others are cleared) and appends them to
- * struct-of-arrays buffers (sf_forces_scan: forces_scan_scalar.c, or forces_scan_avx512.c
- * vectorised by hand, the same operations in the same order), one straight-line loop
+ * struct-of-arrays buffers (sf_forces_scan: forces_scan_scalar.c, or forces_scan_avx2.c or
+ * forces_scan_avx512.c vectorised by hand, the same operations in the same order), one
+ * straight-line loop
  * evaluates the contact law for the whole batch (which the compiler vectorises, gathering
  * the kinematics), and a scatter adds the forces and torques in list order. The order of
  * every addition is fixed, so results stay independent of the thread count.

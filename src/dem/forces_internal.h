@@ -1,6 +1,6 @@
 /* Internal interfaces of the force loop (src/dem/forces*.c, not installed): the contact batch
- * and the pair scan, whose scalar and AVX-512 versions are separate translation units chosen
- * by CMake (forces_scan_scalar.c, forces_scan_avx512.c). */
+ * and the pair scan, whose scalar, AVX2 and AVX-512 versions are separate translation units
+ * chosen by CMake (forces_scan_scalar.c, forces_scan_avx2.c, forces_scan_avx512.c). */
 #ifndef SEGFLUX_FORCES_INTERNAL_H
 #define SEGFLUX_FORCES_INTERNAL_H
 
@@ -29,7 +29,7 @@ void sf_forces_flush(sf_sim *sim, sf_cbatch *b);
 /* Scan the list entries of particles [i0, i1) in list order: entries whose pair touches are
  * appended to b (flushed whenever it holds SF_BATCH or more), the contact flags are updated
  * and the springs of contacts that ended are cleared; returns the number of touching pairs.
- * Both versions perform the same floating-point operations in the same order. */
+ * All versions perform the same floating-point operations in the same order. */
 int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
 
 #endif

@@ -1,5 +1,6 @@
-/* The pair scan of the force loop, scalar version (CMake builds this one unless the AVX-512
- * version, forces_scan_avx512.c, is chosen; contract in forces_internal.h). Branch-free: every
+/* The pair scan of the force loop, scalar version (CMake builds this one unless the AVX2
+ * version, forces_scan_avx2.c, or the AVX-512 one, forces_scan_avx512.c, is chosen; contract
+ * in forces_internal.h). Branch-free: every
  * entry is written into the batch and the batch count advances only when the pair touches. */
 #include "forces_internal.h"
 

@@ -16,8 +16,8 @@
  *  sf_nbr_build
  *  4. Per-species cell lists with packed float positions, and the x-slabs (nbr_cells.c).
  *  5. The half list in one parallel pass over fixed chunks (nbr_list.c; one particle's row
- *     walk in nbr_list_one.h with the candidate scan of nbr_scan_scalar.c or
- *     nbr_scan_avx512.c), each spring carried over through the sort
+ *     walk in nbr_list_one.h with the candidate scan of nbr_scan_scalar.c,
+ *     nbr_scan_avx2.c or nbr_scan_avx512.c), each spring carried over through the sort
  *     permutation (nbr_history.c).
  *  6. The wall candidate list and its springs (nbr_walls.c).
  * The checkpoint section of this state is nbr_checkpoint.c.

@@ -1,6 +1,7 @@
 /* Internal interfaces of src/nbr (not installed): the neighbour state itself, the geometry
  * shared by the phases of a rebuild, the compacted contact history, and the candidate-scan
- * kernel whose scalar and AVX-512 versions are separate translation units chosen by CMake. */
+ * kernel whose scalar, AVX2 and AVX-512 versions are separate translation units chosen by
+ * CMake. */
 #ifndef SEGFLUX_NBR_INTERNAL_H
 #define SEGFLUX_NBR_INTERNAL_H
 
@@ -151,9 +152,10 @@ void sf_nbr_list_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib)
 sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *walls, int nwalls);
 
 /* The listing of one particle i (nbr_list_one.h, instantiated with the scalar candidate scan
- * in nbr_scan_scalar.c or the AVX-512 one in nbr_scan_avx512.c; CMake links one): its
- * neighbours into out (at most cap written); returns the number of neighbours, so a caller
- * whose buffer was too small can grow it and call again. Both give the same entries. */
+ * in nbr_scan_scalar.c, the AVX2 one in nbr_scan_avx2.c or the AVX-512 one in
+ * nbr_scan_avx512.c; CMake links one): its neighbours into out (at most cap written); returns
+ * the number of neighbours, so a caller whose buffer was too small can grow it and call again.
+ * All give the same entries. */
 int32_t sf_nbr_list_one(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap);
 
 #endif

@@ -5,10 +5,10 @@
  * each stencil it searches as z-rows; a row's candidates are one contiguous range of the
  * sorted grid, split where it crosses a periodic z boundary (its lower part first), so the
  * candidates come in the stencil's order, cell by cell (sf_nbr_list_one: nbr_list_one.h with
- * the candidate scan of nbr_scan_scalar.c, or of nbr_scan_avx512.c 8 candidates at a time, the
- * same entries). Each entry packs j and the periodic image code; the pair's own cutoff
- * r_i + r_j + skin (plus the margin for the packed floats' rounding) is tested before listing.
- * Frozen-frozen pairs are never listed.
+ * the candidate scan of nbr_scan_scalar.c, of nbr_scan_avx2.c 4 candidates at a time or of
+ * nbr_scan_avx512.c 8 at a time, the same entries). Each entry packs j and the periodic image
+ * code; the pair's own cutoff r_i + r_j + skin (plus the margin for the packed floats'
+ * rounding) is tested before listing. Frozen-frozen pairs are never listed.
  *
  * One pass: fixed chunks of SF_NBR_CHUNK particles (independent of the thread count) list
  * into their own growable buffers in parallel; a prefix sum places them in the list, and the

@@ -1,5 +1,6 @@
-/* The listing of one particle, shared by the scalar and AVX-512 translation units
- * (nbr_scan_scalar.c, nbr_scan_avx512.c) and instantiated in each with its candidate scan:
+/* The listing of one particle, shared by the scalar, AVX2 and AVX-512 translation units
+ * (nbr_scan_scalar.c, nbr_scan_avx2.c, nbr_scan_avx512.c) and instantiated in each with its
+ * candidate scan:
  * sf_nbr_list_one_impl is always inlined and calls the scan through a constant function
  * pointer, so each unit compiles one straight loop, as if written out by hand.
  *

@@ -1,6 +1,6 @@
 /* The listing of one particle with the scalar candidate scan (CMake builds this unit unless
- * the AVX-512 one, nbr_scan_avx512.c, is chosen). The row walk and the scan are in
- * nbr_list_one.h. */
+ * the AVX2 one, nbr_scan_avx2.c, or the AVX-512 one, nbr_scan_avx512.c, is chosen). The row
+ * walk and the scan are in nbr_list_one.h. */
 #include "nbr_list_one.h"
 
 int32_t sf_nbr_list_one(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap) {

@@ -1,0 +1,142 @@
+/* The pair scan of the force loop, AVX2 version, chosen by CMake instead of
+ * forces_scan_scalar.c when the build targets a CPU with AVX2 and BMI2 but no AVX-512
+ * (SEGFLUX_NATIVE; see CMakeLists.txt); contract in forces_internal.h.
+ *
+ * The flat loop of forces_scan_avx512.c on AVX2: the entries 4 at a time across particle
+ * boundaries (li gives each entry's i, lp its species pair), the positions gathered, the same
+ * operations in the same order as the scalar scan (no FMA: CMake compiles the kernels with
+ * -ffp-contract=off), so both give the same bits. AVX2 has neither mask registers nor
+ * compress: the last group's lanes are loaded with _mm_maskload_epi32 (its unused lanes read
+ * index 0 and are dropped from the touch mask), the compare becomes a 4-bit movemask, and that
+ * mask indexes a 16-entry table of lane permutations that moves the touching lanes to the
+ * front (vpermilps on the 4 int32 lanes, vpermps on the 4 doubles as 8 floats); the vectors
+ * are then stored whole at the end of the batch (SF_BATCH_CAP leaves room), in list order.
+ * The touch bytes of the contact flags come from the mask by a multiply instead of pdep,
+ * which is microcoded on AMD Zen 1 and 2. */
+#include <immintrin.h>
+#include <string.h>
+
+#include "forces_internal.h"
+
+#if !defined(__AVX2__)
+#error "forces_scan_avx2.c needs AVX2 (CMake selects it only then)"
+#endif
+
+/* compress4[m]: for the 4-bit mask m, the lanes set in m in increasing order, then zeros */
+static const int32_t compress4[16][4] __attribute__((aligned(16))) = {
+    {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0}, {1, 2, 0, 0}, {0, 1, 2, 0},
+    {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0}, {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+/* compress8[m]: the same for 4 doubles seen as 8 floats (double lane l = floats 2l, 2l + 1) */
+static const int32_t compress8[16][8] __attribute__((aligned(32))) = {
+    {0, 1, 0, 1, 0, 1, 0, 1}, {0, 1, 0, 1, 0, 1, 0, 1}, {2, 3, 0, 1, 0, 1, 0, 1}, {0, 1, 2, 3, 0, 1, 0, 1},
+    {4, 5, 0, 1, 0, 1, 0, 1}, {0, 1, 4, 5, 0, 1, 0, 1}, {2, 3, 4, 5, 0, 1, 0, 1}, {0, 1, 2, 3, 4, 5, 0, 1},
+    {6, 7, 0, 1, 0, 1, 0, 1}, {0, 1, 6, 7, 0, 1, 0, 1}, {2, 3, 6, 7, 0, 1, 0, 1}, {0, 1, 2, 3, 6, 7, 0, 1},
+    {4, 5, 6, 7, 0, 1, 0, 1}, {0, 1, 4, 5, 6, 7, 0, 1}, {2, 3, 4, 5, 6, 7, 0, 1}, {0, 1, 2, 3, 4, 5, 6, 7}};
+
+static inline __m128i compress_epi32(__m128i v, __m128i sel) {
+  return _mm_castps_si128(_mm_permutevar_ps(_mm_castsi128_ps(v), sel));
+}
+static inline __m256d compress_pd(__m256d v, __m256i sel) {
+  return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), sel));
+}
+
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+  const sf_particles *p = &sim->p;
+  const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
+  const int32_t *restrict off = nl->off;
+  const uint32_t *restrict jl = nl->jl;
+  double *restrict hist = nl->hist;
+  uint8_t *restrict tflag = nl->tflag;
+  int64_t ncontact = 0;
+  const __m128i idxmask = _mm_set1_epi32((int)SF_NBR_INDEX_MASK);
+  const __m128i iota = _mm_setr_epi32(0, 1, 2, 3);
+  const int32_t *restrict li = nl->li;
+  const uint8_t *restrict lp = nl->lp;
+  /* shift[26] = (L_x, L_y, L_z): shift[code] = w * L with w in {-1, 0, 1} per axis */
+  const __m256d Lx = _mm256_set1_pd(nl->shift[26][0]), Ly = _mm256_set1_pd(nl->shift[26][1]);
+  const __m256d Lz = _mm256_set1_pd(nl->shift[26][2]);
+  const int32_t kb = off[i0], ke = off[i1];
+  for (int32_t k = kb; k < ke; k += 4) {
+    const int left = ke - k;
+    __m128i iv, e;
+    unsigned lanes;
+    if (left >= 4) {
+      iv = _mm_loadu_si128((const __m128i *)(li + k));
+      e = _mm_loadu_si128((const __m128i *)(jl + k));
+      lanes = 0xfu;
+    } else { /* the last group: lanes >= left read nothing and hold index 0 */
+      const __m128i m = _mm_cmpgt_epi32(_mm_set1_epi32(left), iota);
+      iv = _mm_maskload_epi32(li + k, m);
+      e = _mm_maskload_epi32((const int *)(jl + k), m);
+      lanes = (1u << left) - 1u;
+    }
+    const __m128i jv = _mm_and_si128(e, idxmask);
+    /* image code (w_x + 1) * 9 + (w_y + 1) * 3 + (w_z + 1) -> shift w * L, as the table */
+    const __m128i code = _mm_srli_epi32(e, SF_NBR_CODE_SHIFT);
+    const __m128i cx = _mm_srli_epi32(_mm_mullo_epi32(code, _mm_set1_epi32(57)), 9); /* code / 9 */
+    const __m128i cyz = _mm_sub_epi32(code, _mm_mullo_epi32(cx, _mm_set1_epi32(9)));
+    const __m128i cy = _mm_srli_epi32(_mm_mullo_epi32(cyz, _mm_set1_epi32(11)), 5); /* cyz / 3 */
+    const __m128i cz = _mm_sub_epi32(cyz, _mm_mullo_epi32(cy, _mm_set1_epi32(3)));
+    const __m128i one = _mm_set1_epi32(1);
+    const __m256d sx = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cx, one)), Lx);
+    const __m256d sy = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cy, one)), Ly);
+    const __m256d sz = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cz, one)), Lz);
+    const __m256d xi = _mm256_i32gather_pd(x, iv, 8), yi = _mm256_i32gather_pd(y, iv, 8);
+    const __m256d zi = _mm256_i32gather_pd(z, iv, 8), ri = _mm256_i32gather_pd(r, iv, 8);
+    const __m256d xj = _mm256_i32gather_pd(x, jv, 8), yj = _mm256_i32gather_pd(y, jv, 8);
+    const __m256d zj = _mm256_i32gather_pd(z, jv, 8), rj = _mm256_i32gather_pd(r, jv, 8);
+    const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(xi, xj), sx);
+    const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(yi, yj), sy);
+    const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(zi, zj), sz);
+    const __m256d rs = _mm256_add_pd(ri, rj);
+    const __m256d r2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const unsigned touch = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(r2, _mm256_mul_pd(rs, rs), _CMP_LT_OQ)) & lanes;
+    /* contact flags: 4 bytes per group, disjoint from the previous group's (no stalled
+     * store forwarding); a contact that ended has its spring cleared (rare). Bit l of touch
+     * goes to bit 8 l: the products touch << 7 m do not overlap, so no carries. */
+    uint32_t tf = 0;
+    if (left >= 4) {
+      memcpy(&tf, tflag + k, 4);
+    } else {
+      for (int l = 0; l < left; l++) tf |= (uint32_t)tflag[k + l] << (8 * l);
+    }
+    const uint32_t tbits = (touch * 0x00204081u) & 0x01010101u;
+    const uint32_t ended = tf & ~tbits;
+    if (ended) {
+      for (int l = 0; l < 4; l++)
+        if (ended >> (8 * l) & 1u) {
+          double *h = hist + 3 * (size_t)(k + l);
+          h[0] = h[1] = h[2] = 0.0;
+        }
+    }
+    if (left >= 4) {
+      memcpy(tflag + k, &tbits, 4);
+    } else {
+      for (int l = 0; l < left; l++) tflag[k + l] = (uint8_t)(tbits >> (8 * l));
+    }
+    uint32_t pp4 = 0;
+    if (left >= 4) {
+      memcpy(&pp4, lp + k, 4);
+    } else {
+      for (int l = 0; l < left; l++) pp4 |= (uint32_t)lp[k + l] << (8 * l);
+    }
+    const int c = b->n;
+    /* whole-vector stores of the compressed lanes (SF_BATCH_CAP leaves room for them) */
+    const __m128i sel4 = _mm_load_si128((const __m128i *)compress4[touch]);
+    const __m256i sel8 = _mm256_load_si256((const __m256i *)compress8[touch]);
+    _mm_storeu_si128((__m128i *)(b->i + c), compress_epi32(iv, sel4));
+    _mm_storeu_si128((__m128i *)(b->j + c), compress_epi32(jv, sel4));
+    _mm_storeu_si128((__m128i *)(b->k + c), compress_epi32(_mm_add_epi32(_mm_set1_epi32(k), iota), sel4));
+    _mm_storeu_si128((__m128i *)(b->pp + c), compress_epi32(_mm_cvtepu8_epi32(_mm_cvtsi32_si128((int)pp4)), sel4));
+    _mm256_storeu_pd(b->dx + c, compress_pd(dx, sel8));
+    _mm256_storeu_pd(b->dy + c, compress_pd(dy, sel8));
+    _mm256_storeu_pd(b->dz + c, compress_pd(dz, sel8));
+    _mm256_storeu_pd(b->r2 + c, compress_pd(r2, sel8));
+    const int nt = __builtin_popcount(touch);
+    b->n = c + nt;
+    ncontact += nt;
+    if (b->n >= SF_BATCH) sf_forces_flush(sim, b);
+  }
+  return ncontact;
+}
