@@ -3,8 +3,9 @@
  * (SEGFLUX_NATIVE; see CMakeLists.txt); contract in forces_internal.h.
  *
  * The flat loop of forces_scan_avx512.c on AVX2: the entries 4 at a time across particle
- * boundaries (li gives each entry's i, lp its species pair), the positions gathered, the same
- * operations in the same order as the scalar scan (no FMA: CMake compiles the kernels with
+ * boundaries (li gives each entry's i, lp its species pair), the positions read lane by lane
+ * (scalar loads: vgatherdpd measured slower here, see gather4), the same operations in the
+ * same order as the scalar scan (no FMA: CMake compiles the kernels with
  * -ffp-contract=off), so both give the same bits. AVX2 has neither mask registers nor
  * compress: the last group's lanes are loaded with _mm_maskload_epi32 (its unused lanes read
  * index 0 and are dropped from the touch mask), the compare becomes a 4-bit movemask, and that
@@ -38,6 +39,13 @@ static inline __m128i compress_epi32(__m128i v, __m128i sel) {
 }
 static inline __m256d compress_pd(__m256d v, __m256i sel) {
   return _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(v), sel));
+}
+
+/* a[idx[0..3]] by scalar loads: vgatherdpd is microcoded on AMD Zen 1 and 2, and on this
+ * machine's EPYC (family 23) a version with it ran the force loop about 10 % slower, this
+ * one at most as slow as the scalar scan (a loaded machine: rough numbers) */
+static inline __m256d gather4(const double *restrict a, const int32_t idx[4]) {
+  return _mm256_setr_pd(a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]);
 }
 
 int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
@@ -81,10 +89,11 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
     const __m256d sx = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cx, one)), Lx);
     const __m256d sy = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cy, one)), Ly);
     const __m256d sz = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cz, one)), Lz);
-    const __m256d xi = _mm256_i32gather_pd(x, iv, 8), yi = _mm256_i32gather_pd(y, iv, 8);
-    const __m256d zi = _mm256_i32gather_pd(z, iv, 8), ri = _mm256_i32gather_pd(r, iv, 8);
-    const __m256d xj = _mm256_i32gather_pd(x, jv, 8), yj = _mm256_i32gather_pd(y, jv, 8);
-    const __m256d zj = _mm256_i32gather_pd(z, jv, 8), rj = _mm256_i32gather_pd(r, jv, 8);
+    int32_t ia[4], ja[4];
+    _mm_storeu_si128((__m128i *)ia, iv);
+    _mm_storeu_si128((__m128i *)ja, jv);
+    const __m256d xi = gather4(x, ia), yi = gather4(y, ia), zi = gather4(z, ia), ri = gather4(r, ia);
+    const __m256d xj = gather4(x, ja), yj = gather4(y, ja), zj = gather4(z, ja), rj = gather4(r, ja);
     const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(xi, xj), sx);
     const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(yi, yj), sy);
     const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(zi, zj), sz);
