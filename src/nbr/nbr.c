@@ -19,9 +19,9 @@
  *     cell lists of the other particles with packed float positions, and the x-slabs
  *     (nbr_cells.c).
  *  5. The half list in one parallel pass over fixed chunks (nbr_list.c; one particle's row
- *     walk in nbr_list_one.h with the candidate scan of nbr_scan_scalar.c or
- *     nbr_scan_avx512.c; a fast particle lists its own pairs, nbr_adaptive.c), each spring
- *     carried over through the sort permutation (nbr_history.c).
+ *     walk in nbr_list_one.h with the candidate scan of nbr_scan_scalar.c,
+ *     nbr_scan_avx2.c or nbr_scan_avx512.c; a fast particle lists its own pairs,
+ *     nbr_adaptive.c), each spring carried over through the sort permutation (nbr_history.c).
  *  6. The wall candidate list and its springs (nbr_walls.c).
  * The checkpoint section of this state is nbr_checkpoint.c.
  *
