@@ -20,10 +20,11 @@ def frames(path):
         lines = iter(f.read().splitlines())
     t = step = None
     for ln in lines:
-        if ln.startswith("ITEM: TIME"):
-            t = float(next(lines))
-        elif ln.startswith("ITEM: TIMESTEP"):
+        # exact item names: "ITEM: TIME" is a prefix of "ITEM: TIMESTEP"
+        if ln.strip() == "ITEM: TIMESTEP":
             step = int(next(lines))
+        elif ln.strip() == "ITEM: TIME":
+            t = float(next(lines))
         elif ln.startswith("ITEM: NUMBER OF ATOMS"):
             n = int(next(lines))
         elif ln.startswith("ITEM: ATOMS"):
