@@ -89,14 +89,17 @@ sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p) {
   return sf_nbr_fast_grid_fill(nb, p->x, p->y, p->z, NULL, NULL, NULL);
 }
 
-/* The fast grid's cells: edge at least the largest fast-fast cutoff, over the sort grid's
+/* The fast grid's cells: edge about half the largest fast-fast cutoff, over the sort grid's
  * extent (the box along periodic axes). */
 static void fast_grid_geometry(sf_nbr *nb) {
   const sf_grid *g = &nb->g;
   sf_sgrid *fg = &nb->fg;
   double rmax = 0.0;
   for (int b = 0; b < g->nspec; b++) rmax = fmax(rmax, nb->rmax[b]);
-  double hf = 2.0 * rmax + sf_nbr_fast_reach(nb) + nb->fmargin;
+  /* half the largest fast-fast cutoff: the searches take the box of cells within their reach,
+   * which smaller cells fit more tightly (a dense feed stream has tens of particles per cell
+   * of the full cutoff) */
+  double hf = 0.5 * (2.0 * rmax + sf_nbr_fast_reach(nb)) + nb->fmargin;
   /* at most about 8 cells per fast particle: a larger edge is as correct, and a sparse feed
    * stream in a tall box does not allocate a grid of empty cells */
   const double cap = 8.0 * (double)nb->nfast + 64.0;
@@ -163,8 +166,33 @@ static void cell_range(const sf_nbr *nb, const sf_sgrid *sg, int per, int d, dou
   }
 }
 
+/* A cell index of a range from cell_range onto the grid (such a range is less than one period
+ * past either end). */
 static inline int wrap(int c, int n) {
-  return ((c % n) + n) % n;
+  return c < 0 ? c + n : c >= n ? c - n : c;
+}
+
+/* The slots of grid sg in the cells (cx, cy, c0z..c1z), a range from cell_range: a z-row is
+ * contiguous in the x-major cell order, so one range of slots, two where it wraps. */
+static inline int row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, int c1z, int32_t k0[3], int32_t k1[3]) {
+  const int nz = sg->nc[2];
+  const size_t base = ((size_t)wrap(cx, sg->nc[0]) * sg->nc[1] + wrap(cy, sg->nc[1])) * nz;
+  int n = 0;
+  if (c0z < 0) {
+    k0[n] = sg->start[base + c0z + nz];
+    k1[n++] = sg->start[base + nz];
+    c0z = 0;
+  }
+  const int hi = c1z < nz ? c1z : nz - 1;
+  if (c0z <= hi) {
+    k0[n] = sg->start[base + c0z];
+    k1[n++] = sg->start[base + hi + 1];
+  }
+  if (c1z >= nz) {
+    k0[n] = sg->start[base];
+    k1[n++] = sg->start[base + c1z - nz + 1];
+  }
+  return n;
 }
 
 /* Entry of pair (i, j) when j is within cut of i (minimum image), else 0 with *ok = 0. */
@@ -189,11 +217,11 @@ static int32_t list_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid
   int c0[3], c1[3];
   for (int d = 0; d < 3; d++) cell_range(nb, sg, g->per[d], d, xi[d], reach, &c0[d], &c1[d]);
   for (int cx = c0[0]; cx <= c1[0]; cx++)
-    for (int cy = c0[1]; cy <= c1[1]; cy++)
-      for (int cz = c0[2]; cz <= c1[2]; cz++) {
-        const size_t key =
-            ((size_t)wrap(cx, sg->nc[0]) * sg->nc[1] + wrap(cy, sg->nc[1])) * sg->nc[2] + wrap(cz, sg->nc[2]);
-        for (int32_t k = sg->start[key]; k < sg->start[key + 1]; k++) {
+    for (int cy = c0[1]; cy <= c1[1]; cy++) {
+      int32_t k0[3], k1[3];
+      const int nr = row_slots(sg, cx, cy, c0[2], c1[2], k0, k1);
+      for (int r = 0; r < nr; r++)
+        for (int32_t k = k0[r]; k < k1[r]; k++) {
           const int32_t j = sg->idx[k];
           if ((int64_t)j <= jmin) continue;
           int ok;
@@ -201,7 +229,7 @@ static int32_t list_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid
           if (ok && cnt < cap) out[cnt] = e;
           cnt += ok;
         }
-      }
+    }
   return cnt;
 }
 
@@ -264,13 +292,13 @@ static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_b
     int c0[3], c1[3];
     for (int d = 0; d < 3; d++) cell_range(nb, sg, box->periodic[d], d, x[d], reach, &c0[d], &c1[d]);
     for (int ix = c0[0]; ix <= c1[0]; ix++)
-      for (int iy = c0[1]; iy <= c1[1]; iy++)
-        for (int iz = c0[2]; iz <= c1[2]; iz++) {
-          const size_t key =
-              ((size_t)wrap(ix, sg->nc[0]) * sg->nc[1] + wrap(iy, sg->nc[1])) * sg->nc[2] + wrap(iz, sg->nc[2]);
-          for (int32_t q = sg->start[key]; q < sg->start[key + 1]; q++)
+      for (int iy = c0[1]; iy <= c1[1]; iy++) {
+        int32_t k0[3], k1[3];
+        const int nr = row_slots(sg, ix, iy, c0[2], c1[2], k0, k1);
+        for (int r = 0; r < nr; r++)
+          for (int32_t q = k0[r]; q < k1[r]; q++)
             if ((size_t)sg->idx[q] != self && within(p, box, L, x, (size_t)sg->idx[q], cut)) return 0;
-        }
+      }
   }
   return 1;
 }

@@ -110,7 +110,7 @@ struct sf_nbr {
   size_t nq, qcap;
   int32_t *fast;       /* the fast particles, ascending */
   size_t nfast, fastcap;
-  sf_sgrid fg;         /* the fast particles by cell (edge >= the largest fast-fast cutoff), placed
+  sf_sgrid fg;         /* the fast particles by cell (edge about half the largest fast-fast cutoff), placed
                         * by their float positions of the build (= x0, so a checkpoint rebuilds it) */
   int32_t *fidx;
   size_t fidxcap;
