@@ -3,18 +3,9 @@
 # time-averaged table: x-column units): fit.json gets the "bootstrap" object with the intervals,
 # the summary prints them, the same seed gives the same fit.json, and bad values are usage errors
 # (exit 2). Usage: bootstrap_cli.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-analysis-bootstrap-cli
 cg=$src/tests/continuum/hostile-cg/good.csv
 "$bin" fit "$cg" --out "$tmp/a" --no-plot --bootstrap 40 --seed 7 > "$tmp/a.log" 2>&1
 check "fit --bootstrap 40 runs" test $? -eq 0
@@ -34,5 +25,4 @@ for bad in "--bootstrap 5" "--bootstrap abc" "--seed -1" "--block 0" "--level 1.
   "$bin" fit "$cg" --out "$tmp/c" --no-plot $bad > "$tmp/c.log" 2>&1
   check "usage error for $bad (exit 2)" test $? -eq 2
 done
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

@@ -4,17 +4,9 @@
 # One thread per run: ctest runs tests side by side, and OpenMP threads that share a busy core
 # slow down many times over (results do not depend on the thread count: tests/physics/threads.c).
 # Usage: insitu.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-cg-insitu
 # loose steady-state tolerances so the tiny heap is declared steady after one window (1.5 s)
 cat > "$tmp/t.ini" <<CFG
 [heap]
@@ -61,5 +53,4 @@ check "coarse-graining state saved with the checkpoint" test -s "$tmp/res/checkp
 check "resumed run completes" test $? -eq 0
 check "no restart warning on resume" bash -c "! grep -q 'restarts at this resume' '$tmp/r2.log'"
 check "resumed in-situ average identical to the uninterrupted one" cmp -s "$tmp/out/cg/cg.csv" "$tmp/res/cg/cg.csv"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

@@ -8,48 +8,28 @@
 # (no contacts: the particles only fall) and d1, d2 are the diameters LIGGGHTS was given.
 #   bash liggghts.sh SEGFLUX_BIN SOURCE_DIR
 # Exit 77 (ctest: skipped) when liggghts is not installed; LIGGGHTS=path overrides the search.
-set -u
-bin=${1:?usage: liggghts.sh SEGFLUX_BIN SOURCE_DIR}
-src=${2:?usage: liggghts.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-src=$(cd "$src" && pwd)
-lig=${LIGGGHTS:-$(command -v liggghts || true)}
-if [ -z "$lig" ] || [ ! -x "$lig" ]; then
-  echo "SKIP: liggghts not found; on Debian 12: apt-get install liggghts"
-  exit 77
-fi
-npass=0
-nfail=0
-check() { # check NAME STATUS DETAILS
-  if [ "$2" -eq 0 ]; then
-    echo "PASS: $1"
-    npass=$((npass + 1))
-  else
-    echo "FAIL: $1 ($3)"
-    nfail=$((nfail + 1))
-  fi
-}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/sf_cg_lig.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_need_tool lig LIGGGHTS liggghts "on Debian 12: apt-get install liggghts"
+sf_scratch segflux-cg-liggghts
 cp "$src/tests/cg/data/in.cg.lig" "$tmp/"
 cd "$tmp" || exit 1
 timeout 120 "$lig" -in in.cg.lig -log none -screen none > lig.out 2>&1
 st=$?
-check "liggghts ran the tiny input" $st "status $st: $(tail -n 3 lig.out)"
+check_status "liggghts ran the tiny input" $st "status $st: $(tail -n 3 lig.out)"
 nitems=$(grep -c '^ITEM: ATOMS' dump.cg.lig 2>/dev/null || echo 0)
-check "liggghts wrote 4 frames" $([ "$nitems" -eq 4 ]; echo $?) "$nitems frames"
+check_status "liggghts wrote 4 frames" $([ "$nitems" -eq 4 ]; echo $?) "$nitems frames"
 "$bin" cg dump.cg.lig --out out --alpha 0 --surface-z0 0.04 --bin-dx 0.01 --bin-dz 0.005 --grid-x 0 0.06 \
   --grid-z -0.04 0.005 --y-range 0 0.012 > cg.out 2>&1
 st=$?
-check "segflux cg reads the LIGGGHTS dump" $st "status $st: $(cat cg.out)"
+check_status "segflux cg reads the LIGGGHTS dump" $st "status $st: $(cat cg.out)"
 csv=out/cg.csv
-check "frames = 4" $(grep -qx '# frames = 4' $csv; echo $?) "$(grep frames $csv)"
-check "d1 = 2 mm, d2 = 4.4 mm from the radius column" \
+check_status "frames = 4" $(grep -qx '# frames = 4' $csv; echo $?) "$(grep frames $csv)"
+check_status "d1 = 2 mm, d2 = 4.4 mm from the radius column" \
   $(grep -qx '# d1 = 0.002' $csv && grep -qx '# d2 = 0.0044' $csv; echo $?) "$(grep -E '^# d[12]' $csv)"
 sums=$(awk -F, '!/^#/ && !/^x,/ { n1 += $17; n2 += $18 } END { printf "%.12f %.12f", n1, n2 }' $csv)
-check "mean counts over the bins: 3 of type 1, 2 of type 2" \
+check_status "mean counts over the bins: 3 of type 1, 2 of type 2" \
   $(awk -v s="$sums" 'BEGIN { split(s, a, " "); exit !(a[1] > 3 - 1e-9 && a[1] < 3 + 1e-9 && a[2] > 2 - 1e-9 && a[2] < 2 + 1e-9) }'; echo $?) "$sums"
 bad=$(awk -F, '!/^#/ && !/^x,/ && $16 > 0 && ($9 < 0.1 - 1e-9 || $9 > 0.1 + 1e-9) { n++ } END { print n + 0 }' $csv)
-check "u = 0.1 m/s in every bin with particles" $([ "$bad" -eq 0 ]; echo $?) "$bad bins differ"
-echo "$npass passed, $nfail failed"
-[ "$nfail" -eq 0 ]
+check_status "u = 0.1 m/s in every bin with particles" $([ "$bad" -eq 0 ]; echo $?) "$bad bins differ"
+sf_summary

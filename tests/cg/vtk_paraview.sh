@@ -5,18 +5,10 @@
 # array with cg.csv.
 #   bash vtk_paraview.sh SEGFLUX_BIN SOURCE_DIR
 # Exit 77 (ctest: skipped) when pvpython is not installed; PVPYTHON=path overrides the search.
-set -u
-bin=${1:?usage: vtk_paraview.sh SEGFLUX_BIN SOURCE_DIR}
-src=${2:?usage: vtk_paraview.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-src=$(cd "$src" && pwd)
-pv=${PVPYTHON:-$(command -v pvpython || true)}
-if [ -z "$pv" ] || [ ! -x "$pv" ]; then
-  echo "SKIP: pvpython not found; on Debian 12: apt-get install --no-install-recommends paraview python3-paraview"
-  exit 77
-fi
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/sf_cg_vtk.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_need_tool pv PVPYTHON pvpython "on Debian 12: apt-get install --no-install-recommends paraview python3-paraview"
+sf_scratch segflux-cg-vtk-paraview
 cd "$tmp" || exit 1
 awk 'BEGIN {
   a = 0.002; t = 0.36; n = 0

@@ -3,18 +3,9 @@
 # CG file with 10 flowing columns of 4 flowing bins (bin_dx 10 mm, bin_dz 5.5 mm) must give
 # L = 0.1 m, delta = 0.022 m, and q, alpha, c_inlet from its metadata; its bottom-bin c1 is the
 # DEM overlay. Usage: fromcg.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-continuum-fromcg
 python3 - "$tmp/cg.csv" <<'PY'
 import sys
 with open(sys.argv[1], 'w') as f:
@@ -42,5 +33,4 @@ check "--compare with a CG table as the DEM profile and Savage-Lun as the third 
 printf 'x,z\n1,2\n' > "$tmp/bad.csv"
 "$bin" continuum "$src/examples/continuum/heap_size.ini" --out "$tmp/out2" --from "$tmp/bad.csv" --no-plot > "$tmp/log2" 2>&1
 check "a file that is not a CG CSV is refused with file and line" bash -c "grep -q 'bad.csv:1: not a segflux-cg table' '$tmp/log2'"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

@@ -4,19 +4,10 @@
 # table of tests/continuum/hostile-cg/ is refused by `segflux continuum --from` with the message
 # listed in expected.txt (file and line), and by `segflux fit` with the same message where the
 # requirement is the format's ("both"); good.csv is accepted by both. Usage: hostile_cg.sh BIN SRC
-set -u
-bin=$1
-src=$2
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
 dir=$src/tests/continuum/hostile-cg
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+sf_scratch segflux-continuum-hostile-cg
 ini=$src/examples/continuum/heap_size.ini
 "$bin" continuum "$ini" --out "$tmp/good" --from "$dir/good.csv" --no-plot --quiet > "$tmp/log" 2>&1
 check "good.csv accepted by continuum --from" test $? -eq 0
@@ -38,5 +29,4 @@ done < "$dir/expected.txt"
 # the hostile table as a --dem profile is refused too
 "$bin" continuum "$ini" --out "$tmp/d" --dem "$dir/flowing-2.csv" --no-plot --quiet > "$tmp/d.log" 2>&1
 check "a hostile CG table given as --dem is refused" test $? -ne 0
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

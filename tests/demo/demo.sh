@@ -3,17 +3,9 @@
 # meaningful fit): every stage runs, the report names the scale and the paper's values and
 # embeds its figures, and a second run keeps the finished heaps and redoes only the fast stages.
 # Usage: demo.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-demo-demo
 "$bin" demo --scale tiny --threads 1 --out "$tmp/d" > "$tmp/run1.log" 2>&1
 rc=$?
 check "demo --scale tiny exits 0" test $rc -eq 0
@@ -52,5 +44,4 @@ check "second run keeps the three finished heaps" bash -c "[ \$(grep -c 'done ea
 echo "  second run: $((t1 - t0)) s"
 "$bin" demo --scale huge > /dev/null 2> "$tmp/bad.err"
 check "bad --scale refused (exit 2)" bash -c "[ $? -eq 2 ] && grep -q 'expects demo, reduced, paper or tiny' '$tmp/bad.err'"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

@@ -8,18 +8,9 @@
 #  - truncated and corrupted checkpoints are refused with a clear message;
 #  - heap configuration errors are refused with file, line, section and key.
 # Usage: heap.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() { # name, then a command that succeeds for PASS
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-heap-heap
 
 mkcfg() { # dir, t_end or steps, extra lines
   cat > "$tmp/$1.ini" <<CFG
@@ -139,5 +130,4 @@ err "bad length unit" 'e.ini:3: \[heap\] w: unknown length unit' $'[heap]\nq = 4
 err "species section with heap" '\[species.small\]: not allowed together with \[heap\]' $'[heap]\nq = 40 cm2/s\nt_end = 1\n[species.small]\ndiameter = 0.002\ndensity = 2500'
 err "d_l below d_s" '\[heap\] d_l: expected d_l >= d_s' $'[heap]\nq = 40 cm2/s\nd_s = 3 mm\nd_l = 2 mm\nt_end = 1'
 
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

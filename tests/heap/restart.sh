@@ -12,17 +12,9 @@
 # The heap is made fast: soft contacts (t_c = 5 ms, so dt = 0.125 ms), a slow feed, a 4-sample
 # surface window and loose steadiness tolerances (steady after about 1.25 s of feed).
 # Usage: restart.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-heap-restart
 mkcfg() { # name, extra [output] lines, W, q
   cat > "$tmp/$1.ini" <<CFG
 [heap]
@@ -114,5 +106,4 @@ sed -i "s#^dir = .*#dir = $tmp/pq2#" "$tmp/q.ini"
 sleep 1
 "$bin" run "$tmp/q.ini" --quiet --steps 600 > /dev/null 2>&1
 check "two identical runs: byte-identical checkpoints" cmp "$tmp/pq1/checkpoint.sfck" "$tmp/pq2/checkpoint.sfck"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

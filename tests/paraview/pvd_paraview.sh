@@ -6,23 +6,17 @@
 # ParaView sees with the values written.
 #   bash pvd_paraview.sh SEGFLUX_BIN SOURCE_DIR
 # Exit 77 (ctest: skipped) when pvpython is not installed; PVPYTHON=path overrides the search.
-set -u
-bin=${1:?usage: pvd_paraview.sh SEGFLUX_BIN SOURCE_DIR}
-src=${2:?usage: pvd_paraview.sh SEGFLUX_BIN SOURCE_DIR}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
 sample="$(dirname "$bin")/paraview_write_sample"
 
-pv=${PVPYTHON:-$(command -v pvpython || true)}
-if [ -z "$pv" ] || [ ! -x "$pv" ]; then
-  echo "SKIP: pvpython not found; on Debian 12: apt-get install --no-install-recommends paraview python3-paraview"
-  exit 77
-fi
+sf_need_tool pv PVPYTHON pvpython "on Debian 12: apt-get install --no-install-recommends paraview python3-paraview"
 if [ ! -x "$sample" ]; then
   echo "FAIL: $sample is not built (make paraview_write_sample)"
   exit 1
 fi
 
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/sf_pvd.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+sf_scratch segflux-paraview-pvd-paraview
 if ! "$sample" "$tmp" > "$tmp/write.log" 2>&1; then
   cat "$tmp/write.log"
   echo "FAIL: paraview_write_sample could not write the sample"

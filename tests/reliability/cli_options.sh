@@ -8,22 +8,9 @@
 #     unknown option is refused with status 2;
 #   - an option without its value is refused, naming the option.
 # Prints one PASS/FAIL line per check and "N passed, M failed".
-set -u
-bin=${1:?usage: cli_options.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-npass=0
-nfail=0
-check() { # check NAME CONDITION-STATUS DETAILS
-  if [ "$2" -eq 0 ]; then
-    echo "PASS: $1"
-    npass=$((npass + 1))
-  else
-    echo "FAIL: $1 ($3)"
-    nfail=$((nfail + 1))
-  fi
-}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/segflux-options-XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-reliability-cli-options
 cd "$tmp" || exit 1
 printf '[domain]\nlo = 0 0 0\n' > x.ini
 
@@ -35,7 +22,7 @@ refused() {
   err=$("$bin" "$cmd" "$@" "$opt" "$val" 2>&1 >/dev/null)
   st=$?
   [ $st -eq 2 ] && case "$err" in "segflux $cmd: error: $opt expects "*"got '$val'"*) true ;; *) false ;; esac
-  check "$cmd $opt '$val': refused with status 2, naming the option" $? "status $st: $err"
+  check_status "$cmd $opt '$val': refused with status 2, naming the option" $? "status $st: $err"
 }
 for v in abc 1e3 -1 1.5 '' ' 5' 99999999999999999999; do refused run --steps "$v" x.ini; done
 for v in abc -1 0 99999999999 1.5 4097; do refused run --threads "$v" x.ini; done
@@ -62,11 +49,11 @@ for c in run demo cg fit sl continuum sweep; do
   err=$("$bin" $c $opt 2>&1 >/dev/null)
   st=$?
   [ $st -eq 2 ] && case "$err" in *"segflux $c: error: $opt needs a value"*) true ;; *) false ;; esac
-  check "$c $opt without its value: status 2, naming it" $? "status $st: $err"
+  check_status "$c $opt without its value: status 2, naming it" $? "status $st: $err"
   err=$("$bin" $c --no-such-option 2>&1 >/dev/null)
   st=$?
   [ $st -eq 2 ] && case "$err" in *"segflux $c: error: unknown option '--no-such-option'"*) true ;; *) false ;; esac
-  check "$c --no-such-option: status 2, unknown option" $? "status $st: $err"
+  check_status "$c --no-such-option: status 2, unknown option" $? "status $st: $err"
 done
 
 # usage and parser agree: each option in the help is known to the parser. A value of the right
@@ -75,23 +62,22 @@ done
 for c in run demo cg fit sl continuum sweep; do
   help=$("$bin" $c --help)
   st=$?
-  check "$c --help: exit status 0" $([ $st -eq 0 ]; echo $?) "status $st"
+  check_status "$c --help: exit status 0" $([ $st -eq 0 ]; echo $?) "status $st"
   # the option lines and the synopsis (prose may name other commands' options)
   opts=$(printf '%s\n' "$help" | grep -E '^(  --|usage: |       segflux )' | grep -oE -- '--[a-zA-Z][a-zA-Z0-9-]*' |
     sort -u | grep -v -- '^--help$')
   [ -n "$opts" ]
-  check "$c --help lists options" $? "$help"
+  check_status "$c --help lists options" $? "$help"
   for o in $opts; do
     err=$("$bin" $c "$o" 1 1 2>&1 >/dev/null)
     case "$err" in *"unknown option '$o'"*) r=1 ;; *) r=0 ;; esac
-    check "$c: $o of the usage is known to the parser" $r "$err"
+    check_status "$c: $o of the usage is known to the parser" $r "$err"
   done
 done
 # and the other way: the help of run lists exactly the options run accepts
 for o in --resume --threads --steps --quiet; do
   "$bin" run --help | grep -q -- "$o"
-  check "run --help lists $o" $? "$("$bin" run --help)"
+  check_status "run --help lists $o" $? "$("$bin" run --help)"
 done
 
-echo "$npass passed, $nfail failed"
-[ $nfail -eq 0 ]
+sf_summary

@@ -5,24 +5,10 @@
 # "segflux CMD: error:" line that names the file and the expected text, and echo no raw
 # control byte (ESC sequences of a hostile file are shown escaped, not sent to the terminal).
 # Prints one PASS/FAIL line per check and "N passed, M failed".
-set -u
-bin=${1:?usage: hostile_inputs.sh SEGFLUX_BIN SOURCE_DIR}
-src=${2:?usage: hostile_inputs.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
 corpus=$src/tests/reliability/corpus
-npass=0
-nfail=0
-check() { # check NAME CONDITION-STATUS DETAILS
-  if [ "$2" -eq 0 ]; then
-    echo "PASS: $1"
-    npass=$((npass + 1))
-  else
-    echo "FAIL: $1 ($3)"
-    nfail=$((nfail + 1))
-  fi
-}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/segflux-hostile-XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
+sf_scratch segflux-reliability-hostile-inputs
 
 # expect NAME WANT-STATUS NEEDLE NAMES -- ARGS...: run segflux ARGS in a fresh directory holding
 # the corpus; WANT-STATUS is a number or "fail"; NEEDLE (may be empty) must be in stderr, and
@@ -43,18 +29,18 @@ expect() {
   else
     [ $st -eq "$want" ]
   fi
-  check "$name: exit status $want" $? "status $st: $err"
+  check_status "$name: exit status $want" $? "status $st: $err"
   [ $st -lt 128 ]
-  check "$name: no crash" $? "status $st"
+  check_status "$name: no crash" $? "status $st"
   if [ -n "$needle" ]; then
     grep -qF -- "$needle" "$d/err.txt"
-    check "$name: message" $? "got '$err', expected '$needle'"
+    check_status "$name: message" $? "got '$err', expected '$needle'"
   fi
   if [ $st -ne 0 ]; then
     grep -qF -- "$names" "$d/err.txt" && grep -q "^segflux [a-z]*: error: " "$d/err.txt"
-    check "$name: one 'segflux CMD: error:' line naming $names" $? "got '$err'"
+    check_status "$name: one 'segflux CMD: error:' line naming $names" $? "got '$err'"
     ! LC_ALL=C grep -q "$(printf '[\001-\010\013-\037\177]')" "$d/err.txt"
-    check "$name: no raw control byte on the terminal" $? "$(od -c "$d/err.txt" | head -5)"
+    check_status "$name: no raw control byte on the terminal" $? "$(od -c "$d/err.txt" | head -5)"
   fi
 }
 
@@ -72,5 +58,4 @@ SETUP='mkdir cfgdir' expect "directory as SWEEP file" 1 "cannot read configurati
 SETUP='mkdir pdir.csv' expect "directory as the particle file" 1 "cannot read particle file 'pdir.csv': is a directory" pdir.csv -- run particle_dir.ini --quiet
 SETUP='mkdir -p out/checkpoint.sfck' expect "directory as the checkpoint" 1 "cannot read checkpoint 'out/checkpoint.sfck': is a directory" checkpoint.sfck -- run good.ini --resume --quiet
 
-echo "$npass passed, $nfail failed"
-[ $nfail -eq 0 ]
+sf_summary

@@ -6,17 +6,11 @@
 #    and the next run removes the NAME.tmp.PID.N files the killed run left, keeping files that
 #    only look similar.
 # Usage: run_lock.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=${1:?usage: run_lock.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-npass=0
-nfail=0
-check() { # check NAME STATUS DETAILS
-  if [ "$2" -eq 0 ]; then echo "PASS: $1"; npass=$((npass + 1)); else echo "FAIL: $1 ($3)"; nfail=$((nfail + 1)); fi
-}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/segflux-lock-XXXXXX")
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-reliability-run-lock
 holder=
-trap '[ -n "$holder" ] && kill -9 $holder 2>/dev/null; rm -rf "$tmp"' EXIT
+sf_at_exit '[ -n "$holder" ] && kill -9 $holder 2>/dev/null'
 cd "$tmp" || exit 1
 cat > run.ini <<'CFG'
 [domain]
@@ -55,32 +49,31 @@ for _ in $(seq 1 100); do # until the holder has its thermo log open (it holds t
   sleep 0.1
 done
 ls out/thermo.csv.tmp.* > /dev/null 2>&1
-check "the first run is writing its log" $? "$(cat holder.log)"
+check_status "the first run is writing its log" $? "$(cat holder.log)"
 
 err=$("$bin" run run.ini --quiet --steps 10 2>&1 >/dev/null)
 st=$?
-check "a second run on the same directory is refused (exit 1)" $([ $st -eq 1 ]; echo $?) "status $st: $err"
+check_status "a second run on the same directory is refused (exit 1)" $([ $st -eq 1 ]; echo $?) "status $st: $err"
 case "$err" in *"output directory 'out' is in use by another segflux run (pid $holder)"*) r=0 ;; *) r=1 ;; esac
-check "the message names the directory and the holder's pid" $r "got '$err'"
+check_status "the message names the directory and the holder's pid" $r "got '$err'"
 err=$("$bin" run run.ini --quiet --resume 2>&1 >/dev/null)
 st=$?
-check "a second run --resume is refused too (exit 1)" $([ $st -eq 1 ]; echo $?) "status $st: $err"
+check_status "a second run --resume is refused too (exit 1)" $([ $st -eq 1 ]; echo $?) "status $st: $err"
 kill -0 $holder 2>/dev/null
-check "the first run goes on" $? "it stopped: $(cat holder.log)"
+check_status "the first run goes on" $? "it stopped: $(cat holder.log)"
 
 kill -9 $holder
 wait $holder 2>/dev/null
 holder=
 left=$(ls out/*.tmp.* 2>/dev/null | wc -l)
-check "the killed run left its temporaries" $([ "$left" -ge 1 ]; echo $?) "$left left"
+check_status "the killed run left its temporaries" $([ "$left" -ge 1 ]; echo $?) "$left left"
 echo keep > out/notes.tmp.txt
 err=$("$bin" run run.ini --steps 100 2>&1 >/dev/null)
 st=$?
-check "after SIGKILL the lock is free: a new run succeeds" $([ $st -eq 0 ]; echo $?) "status $st: $err"
+check_status "after SIGKILL the lock is free: a new run succeeds" $([ $st -eq 0 ]; echo $?) "status $st: $err"
 left=$(ls out/*.tmp.[0-9]* 2>/dev/null)
-check "the new run removed the killed run's temporaries" $([ -z "$left" ]; echo $?) "left: $left"
+check_status "the new run removed the killed run's temporaries" $([ -z "$left" ]; echo $?) "left: $left"
 case "$err" in *"removed "*" temporary file(s) left in out"*) r=0 ;; *) r=1 ;; esac
-check "it says so" $r "got '$err'"
-check "files that only look like temporaries are kept" $([ -f out/notes.tmp.txt ]; echo $?) "notes.tmp.txt removed"
-echo "$npass passed, $nfail failed"
-[ "$nfail" -eq 0 ]
+check_status "it says so" $r "got '$err'"
+check_status "files that only look like temporaries are kept" $([ -f out/notes.tmp.txt ]; echo $?) "notes.tmp.txt removed"
+sf_summary

@@ -4,16 +4,9 @@
 # executing nothing of the name (the old scripts pasted paths into '...' unescaped, so the
 # quote ended the word and $(touch INJECTED) ran). A line break in an #SBATCH value is refused.
 # Usage: slurm_quote.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=${1:?usage: slurm_quote.sh SEGFLUX_BIN SOURCE_DIR}
-bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
-npass=0
-nfail=0
-check() { # check NAME STATUS DETAILS
-  if [ "$2" -eq 0 ]; then echo "PASS: $1"; npass=$((npass + 1)); else echo "FAIL: $1 ($3)"; nfail=$((nfail + 1)); fi
-}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/segflux-slurm-XXXXXX")
-trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-reliability-slurm-quote
 w="$tmp/it's \$(touch INJECTED) a \`touch INJECTED2\` dir
 second line"
 mkdir -p "$w" || exit 1
@@ -32,10 +25,10 @@ CFG
 printf '[sweep]\nname = q\nbase = base.ini\nout = out\nR = 1.5, 2.2\nc_inlet = 0.5\n' > "$w/sw.ini"
 (cd "$w" && ./segflux sweep sw.ini --slurm) > "$tmp/slurm.log" 2>&1
 st=$?
-check "--slurm succeeds in the odd directory" $([ $st -eq 0 ]; echo $?) "status $st: $(cat "$tmp/slurm.log")"
+check_status "--slurm succeeds in the odd directory" $([ $st -eq 0 ]; echo $?) "status $st: $(cat "$tmp/slurm.log")"
 for s in array collect submit; do
   bash -n "$w/out/slurm/$s.sh" 2> "$tmp/n.err"
-  check "$s.sh is valid bash" $? "$(cat "$tmp/n.err")"
+  check_status "$s.sh is valid bash" $? "$(cat "$tmp/n.err")"
 done
 for s in array collect; do
   # run the script with exec replaced by a printer of its arguments, after printing the cwd
@@ -57,22 +50,21 @@ for s in array collect; do
 <$w/sw.ini>
 <--quiet>" ;;
   esac
-  check "$s.sh: cd and exec get the paths as single words" $([ "$got" = "$want" ]; echo $?) "got:
+  check_status "$s.sh: cd and exec get the paths as single words" $([ "$got" = "$want" ]; echo $?) "got:
 $got
 expected:
 $want"
 done
 found=$(find "$tmp" -name 'INJECTED*')
-check "nothing of the directory name was executed" $([ -z "$found" ]; echo $?) "found $found"
+check_status "nothing of the directory name was executed" $([ -z "$found" ]; echo $?) "found $found"
 printf '[sweep]\nname = q\nbase = base.ini\nout = out\nR = 1.5\nc_inlet = 0.5\nslurm_partition = "a\n#SBATCH --uid=0"\n' > "$w/nl.ini"
 err=$(cd "$w" && ./segflux sweep nl.ini --slurm 2>&1 >/dev/null)
 st=$?
 if [ $st -eq 0 ]; then
   grep -q '^#SBATCH --uid' "$w/out/slurm/array.sh"
-  check "a line break in an #SBATCH value adds no #SBATCH line" $([ $? -ne 0 ]; echo $?) "$(cat "$w/out/slurm/array.sh")"
+  check_status "a line break in an #SBATCH value adds no #SBATCH line" $([ $? -ne 0 ]; echo $?) "$(cat "$w/out/slurm/array.sh")"
 else
   case "$err" in *"cannot go into an #SBATCH line"*) r=0 ;; *) r=1 ;; esac
-  check "a line break in an #SBATCH value is refused" $r "status $st: $err"
+  check_status "a line break in an #SBATCH value is refused" $r "status $st: $err"
 fi
-echo "$npass passed, $nfail failed"
-[ "$nfail" -eq 0 ]
+sf_summary

@@ -14,9 +14,8 @@
 #   SEGFLUX_TEST_SLURM=1 bash tests/slurm/slurm.sh build/segflux .
 # (as root or with sudo; scripts/install-deps --slurm installs slurm-wlm and munge if missing).
 # Usage: slurm.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$(readlink -f "$1")
-src=$(readlink -f "$2")
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
 if [ "${SEGFLUX_TEST_SLURM:-0}" != 1 ]; then
   echo "SKIP: set SEGFLUX_TEST_SLURM=1 to run the SLURM test (6-14 minutes; see tests/slurm/slurm.sh)"
   exit 77
@@ -24,7 +23,8 @@ fi
 if ! command -v slurmctld > /dev/null || ! command -v munged > /dev/null; then
   "$src/scripts/install-deps" --slurm || { echo "SKIP: cannot install slurm-wlm and munge"; exit 77; }
 fi
-tmp=$(mktemp -d /tmp/segflux_slurm_XXXXXX)
+# in /tmp whatever TMPDIR says: munge's and slurm's socket paths must stay short
+TMPDIR=/tmp sf_scratch segflux-slurm
 chmod 700 "$tmp"
 pids=()
 stop_daemons() {
@@ -35,14 +35,7 @@ stop_daemons() {
   done
   pids=()
 }
-trap 'stop_daemons; rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+sf_at_exit stop_daemons
 t_start=$(date +%s)
 host=$(hostname -s)
 port=$((20000 + RANDOM % 20000))
@@ -186,5 +179,4 @@ for p in "${started[@]}"; do kill -0 "$p" 2> /dev/null && alive=$((alive + 1)); 
 check "every daemon started here (${#started[@]}) is stopped, by PID" test $alive -eq 0
 echo "  slurm test: $(($(date +%s) - t_start)) s in all"
 [ $fail -eq 0 ] || { echo "--- logs"; tail -n 15 "$tmp/slurmctld.log" "$tmp/slurmd.log"; cat "$out/sweep_status.csv"; }
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

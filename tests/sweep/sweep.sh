@@ -4,17 +4,10 @@
 # and finishes; a case whose checkpoint is corrupt fails, is reported with its log, and the
 # others go on; collect aggregates the finished ratios; --dry-run, status, --slurm and --case.
 # Usage: sweep.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-sweep-sweep
+sf_at_exit 'kill $(jobs -p) 2>/dev/null'
 cat > "$tmp/base.ini" <<CFG
 ; tiny heap, loose steadiness tolerances: steady after one window (about 1.5 s)
 [heap]
@@ -124,5 +117,4 @@ check "unknown key refused" bash -c "[ $? -eq 1 ] && grep -q 'colour' '$tmp/bad2
 printf '[sweep]\nbase = nothere.ini\nR = 2\nc_inlet = 0.5\n' > "$tmp/bad3.ini"
 "$bin" sweep "$tmp/bad3.ini" --dry-run > /dev/null 2> "$tmp/bad3.err"
 check "missing base refused" bash -c "[ $? -eq 1 ] && grep -q 'cannot read' '$tmp/bad3.err'"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary

@@ -8,17 +8,9 @@
 #    truncated so that two sets shared one case directory);
 #  - a valid sweep with a set still lists its cases.
 # Usage: sweep_config.sh SEGFLUX_BIN SOURCE_DIR
-set -u
-bin=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0
-fail=0
-check() {
-  local name=$1
-  shift
-  if "$@"; then echo "PASS: $name"; pass=$((pass + 1)); else echo "FAIL: $name"; fail=$((fail + 1)); fi
-}
+. "$(dirname "$0")/../lib.sh"
+sf_init "$@"
+sf_scratch segflux-sweep-sweep-config
 printf '[heap]\nd_s = 2 mm\nd_l = 4.4 mm\nq = 20 cm2/s\nW = 20 dl\nT = 3 dl\nt_end = 0.1\n' > "$tmp/base.ini"
 # refused: name, expected message (grep -E), sweep file text
 refused() {
@@ -41,5 +33,4 @@ refused setdup 'setdup.ini:9: \[set.fast\] q: duplicate key' "$head"$'sets = fas
 printf '%s' "$head"$'sets = fast\n[set.fast]\nq = 30 cm2/s\n' > "$tmp/ok.ini"
 "$bin" sweep "$tmp/ok.ini" --dry-run > "$tmp/ok.log" 2>&1
 check "a plain set name is accepted" bash -c "[ $? -eq 0 ] && grep -q 'R2_fast_cin0.5' '$tmp/ok.log'"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+sf_summary
