@@ -9,23 +9,8 @@ import math
 import os
 import sys
 
-from paraview import servermanager as sm
-from paraview.simple import LegacyVTKReader
-
-npass = 0
-nfail = 0
-
-
-def check(ok, name, detail=""):
-    global npass, nfail
-    if ok:
-        npass += 1
-        print("PASS: " + name)
-    else:
-        nfail += 1
-        print("FAIL: %s (%s)" % (name, detail))
-    sys.stdout.flush()
-
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from vtk_read import check, read, summary  # noqa: E402
 
 d = sys.argv[1]
 rows = []
@@ -41,9 +26,7 @@ xs = sorted(set(r[0] for r in rows))
 zs = sorted(set(r[1] for r in rows))
 nx, nz = len(xs), len(zs)
 
-reader = LegacyVTKReader(FileNames=[os.path.join(d, "cg.vtk")])
-reader.UpdatePipeline()
-data = sm.Fetch(reader)
+data = read(os.path.join(d, "cg.vtk"))
 check(data.GetClassName() == "vtkStructuredGrid", "ParaView reads a vtkStructuredGrid", data.GetClassName())
 ext = data.GetExtent()
 dims = (ext[1] - ext[0] + 1, ext[3] - ext[2] + 1, ext[5] - ext[4] + 1)
@@ -81,5 +64,4 @@ check(vel is not None and vel.GetNumberOfComponents() == 3, "velocity: a 3-vecto
 if vel is not None:
     spanwise = max(abs(vel.GetTuple3(c)[1]) for c in range(data.GetNumberOfCells()))
     check(spanwise == 0.0, "velocity: no spanwise component", str(spanwise))
-print("%d passed, %d failed" % (npass, nfail))
-sys.exit(1 if nfail else 0)
+sys.exit(summary())

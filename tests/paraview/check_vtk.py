@@ -11,33 +11,8 @@ import csv
 import os
 import sys
 
-from paraview import servermanager as sm
-from paraview.simple import PVDReader, XMLPolyDataReader, XMLUnstructuredGridReader
-
-npass = 0
-nfail = 0
-
-
-def check(ok, name, detail=""):
-    global npass, nfail
-    if ok:
-        npass += 1
-        print("PASS: " + name)
-    else:
-        nfail += 1
-        print("FAIL: %s (%s)" % (name, detail))
-    sys.stdout.flush()
-
-
-def dataset(proxy):
-    ds = sm.Fetch(proxy)
-    if ds is not None and ds.IsA("vtkMultiBlockDataSet") and ds.GetNumberOfBlocks() > 0:
-        ds = ds.GetBlock(0)
-    return ds
-
-
-def arrays(attr):
-    return {attr.GetArrayName(i): attr.GetArray(i) for i in range(attr.GetNumberOfArrays())}
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from vtk_read import arrays, check, fetch, open_reader, read, summary  # noqa: E402
 
 
 def check_frame(ds, rows, t, label):
@@ -76,28 +51,21 @@ def main(d):
             with open(os.path.join(d, csvname)) as c:
                 frames.append((float(t), vtu, list(csv.DictReader(c))))
 
-    r = PVDReader(FileName=os.path.join(d, "run.pvd"))
+    r = open_reader(os.path.join(d, "run.pvd"))
     times = list(r.TimestepValues)
     check(times == [fr[0] for fr in frames], "pvd: PVDReader lists the %d frame times exactly" % len(frames),
           "got %s" % str(times))
     for t, vtu, rows in frames:
-        r.UpdatePipeline(t)
-        check_frame(dataset(r), rows, t, "pvd t=%.6g" % t)
+        check_frame(fetch(r, t), rows, t, "pvd t=%.6g" % t)
 
     t, vtu, rows = frames[-1]
-    u = XMLUnstructuredGridReader(FileName=[os.path.join(d, vtu)])
-    u.UpdatePipeline()
-    check_frame(dataset(u), rows, t, "vtu " + vtu)
+    check_frame(read(os.path.join(d, vtu)), rows, t, "vtu " + vtu)
 
-    e = XMLUnstructuredGridReader(FileName=[os.path.join(d, "empty.vtu")])
-    e.UpdatePipeline()
-    ds = dataset(e)
+    ds = read(os.path.join(d, "empty.vtu"))
     check(ds is not None and ds.GetNumberOfPoints() == 0 and ds.GetNumberOfCells() == 0, "vtu empty.vtu: 0 points, 0 cells",
           "got %s" % (ds.GetNumberOfPoints() if ds is not None else None))
 
-    w = XMLPolyDataReader(FileName=[os.path.join(d, "walls.vtp")])
-    w.UpdatePipeline()
-    ds = dataset(w)
+    ds = read(os.path.join(d, "walls.vtp"))
     ok = ds is not None and ds.IsA("vtkPolyData") and ds.GetNumberOfCells() == 7 and ds.GetNumberOfPoints() == 28
     check(ok, "vtp walls.vtp: 7 polygons, 28 points",
           "got %s" % str((ds.GetClassName(), ds.GetNumberOfCells(), ds.GetNumberOfPoints()) if ds is not None else None))
@@ -112,8 +80,7 @@ def main(d):
                   "wall %s sticking %s" % (idx, stick))
         check(all(ds.GetCell(i).GetNumberOfPoints() == 4 for i in range(7)), "vtp walls.vtp: every wall a quadrilateral")
 
-    print("%d passed, %d failed" % (npass, nfail))
-    return 1 if nfail else 0
+    return summary()
 
 
 if __name__ == "__main__":
