@@ -304,6 +304,161 @@ static int cg_check_species(sf_cg_params *par, cg_args *ca) {
   return SF_OPT_CONTINUE;
 }
 
+/* The species of each particle of a frame: by --radius-threshold, else by type (255: neither
+ * species); *species grows to the frame's size. */
+static sf_status cg_species(const sf_dump_frame *df, const cg_args *ca, uint8_t **species, size_t *scap) {
+  if (df->n > *scap) {
+    free(*species);
+    *species = malloc(df->n);
+    *scap = *species ? df->n : 0;
+    if (!*species) return SF_ERROR(SF_ENOMEM, "out of memory");
+  }
+  uint8_t *sp = *species;
+  for (size_t i = 0; i < df->n; i++) {
+    if (isfinite(ca->rthr))
+      sp[i] = df->radius[i] < ca->rthr ? 0 : 1;
+    else
+      sp[i] = in_list(df->type[i], ca->small.t, ca->small.n)   ? 0
+              : in_list(df->type[i], ca->large.t, ca->large.n) ? 1
+                                                               : 255;
+  }
+  return SF_OK;
+}
+
+/* The CG frame that views the dump frame's arrays; its time from ITEM: TIME, else TIMESTEP x
+ * --dt. */
+static void cg_frame_view(const sf_dump_frame *df, const uint8_t *species, double dt, sf_frame *f) {
+  sf_frame_init(f);
+  f->n = df->n;
+  f->time = isfinite(df->time) ? df->time : (isfinite(dt) && df->step >= 0) ? (double)df->step * dt : NAN;
+  f->step = df->step;
+  f->x = df->x;
+  f->y = df->y;
+  f->z = df->z;
+  f->vx = df->vx;
+  f->vy = df->vy;
+  f->vz = df->vz;
+  f->r = df->radius;
+  f->species = species;
+  f->id = df->has_id ? df->id : NULL;
+  f->mass = df->has_mass ? df->mass : NULL;
+  f->density = df->has_density ? df->density : NULL;
+  if (df->has_box)
+    for (int d = 0; d < 3; d++) f->lo[d] = df->lo[d], f->hi[d] = df->hi[d];
+}
+
+/* Adds one frame to the average; errors name the dump file and line. A solid fraction above 1
+ * (beyond round-off) means radii too large for the positions. */
+static sf_status cg_add_dump_frame(sf_cg *cg, const sf_dump_frame *df, const sf_frame *f, const sf_cg_params *par) {
+  if (isfinite(par->t_min) && !isfinite(f->time))
+    return SF_ERROR(SF_EINVAL, "%s:%ld: --t-min needs frame times: the dump has no ITEM: TIME; give --dt", df->file,
+                    df->line);
+  const sf_status st = sf_cg_add_frame(cg, f);
+  if (st != SF_OK) {
+    char msg[2200];
+    snprintf(msg, sizeof msg, "%s", sf_error_message());
+    sf_error_clear();
+    return SF_ERROR(st, "%s:%ld (frame at step %lld): %s", df->file, df->line, (long long)df->step, msg);
+  }
+  sf_cg_info fi;
+  sf_cg_info_get(cg, &fi);
+  if (fi.phi_frame_max > 1.0 + 1e-6)
+    return SF_ERROR(SF_EFORMAT,
+                    "%s:%ld (frame at step %lld): a bin holds a solid fraction of %.4g > 1 (radii or positions are "
+                    "wrong, or particles overlap heavily)",
+                    df->file, df->line, (long long)df->step, fi.phi_frame_max);
+  return SF_OK;
+}
+
+/* Reads every frame of the dumps (every --every-th one is used) into the average; *nread
+ * frames read, *nempty of the used ones without atoms. */
+static sf_status cg_read_frames(sf_cg *cg, char **paths, size_t npaths, const cg_args *ca, const sf_cg_params *par,
+                                long *nread, long *nempty) {
+  sf_dumpread *rd = NULL;
+  sf_dump_frame df;
+  sf_dump_frame_init(&df);
+  uint8_t *species = NULL;
+  size_t scap = 0;
+  sf_status st = sf_dumpread_open(&rd, (const char *const *)paths, npaths);
+  while (st == SF_OK) {
+    int got = 0;
+    st = sf_dumpread_next(rd, &df, &got);
+    if (st != SF_OK || !got) break;
+    if (((*nread)++) % ca->every != 0) continue;
+    if (!df.has_v) {
+      st = SF_ERROR(SF_EFORMAT, "%s:%ld: the frame has no vx vy vz columns (needed for velocities)", df.file, df.line);
+      break;
+    }
+    if (df.n == 0) {
+      (*nempty)++;
+      continue;
+    }
+    st = cg_species(&df, ca, &species, &scap);
+    if (st != SF_OK) break;
+    sf_frame f;
+    cg_frame_view(&df, species, ca->dt, &f);
+    st = cg_add_dump_frame(cg, &df, &f, par);
+  }
+  sf_dumpread_close(&rd);
+  sf_dump_frame_free(&df);
+  free(species);
+  return st;
+}
+
+/* DIR/cg.csv, cg.vtk and (--block-frames) cg_blocks.csv. */
+static sf_status cg_write_outputs(const sf_cg *cg, const char *out, long long block_frames) {
+  char path[8192];
+  SF_CHECK(sf_mkdir_p(out));
+  snprintf(path, sizeof path, "%s/cg.csv", out);
+  SF_CHECK(sf_cg_write_csv(cg, path));
+  snprintf(path, sizeof path, "%s/cg.vtk", out);
+  SF_CHECK(sf_cg_write_vtk(cg, path));
+  if (block_frames > 0) {
+    snprintf(path, sizeof path, "%s/cg_blocks.csv", out);
+    SF_CHECK(sf_cg_write_blocks_csv(cg, path));
+  }
+  return SF_OK;
+}
+
+static void cg_print_summary(const sf_cg *cg, const sf_cg_info *info, const char *out, long nread, long nempty,
+                             size_t npaths, double t0) {
+  sf_cg_grid g;
+  (void)sf_cg_grid_get(cg, &g);
+  printf("segflux cg: %ld frames averaged (%ld read, %ld before t_min) from %zu file%s in %.2f s\n", info->frames,
+         nread, info->skipped, npaths, npaths == 1 ? "" : "s", sf_time_now() - t0);
+  printf("  %s mode: d1 = %.4g m, d2 = %.4g m, rho1 = %.4g, rho2 = %.4g kg/m3 (R = %.4g, R_D = %.4g)\n",
+         info->mode == SF_CG_MODE_DENSITY ? "density" : "size", info->d[0], info->d[1], info->rho[0], info->rho[1],
+         info->R, info->R_D);
+  printf("  surface angle alpha = %.3f deg (sd %.3f over frames), height above x = 0: %.5g m\n", info->alpha_deg,
+         info->alpha_sd_deg, info->z0_mean);
+  printf("  %d x %d bins of %.4g x %.4g m (along x from %.4g m, normal from %.4g m), span %.4g .. %.4g m\n", g.nx, g.nz,
+         g.dx, g.dz, g.xi0, g.zeta0, g.y0, g.y1);
+  if (nempty) printf("  %ld frame%s without atoms left out\n", nempty, nempty == 1 ? "" : "s");
+  if (info->ignored) printf("  %ld particle-frames of other types left out\n", info->ignored);
+  printf("  wrote %s/cg.csv and %s/cg.vtk\n", out, out);
+}
+
+/* The coarse-graining of the dumps in paths with the checked options. */
+static sf_status cg_run(char **paths, size_t npaths, const cg_args *ca, const sf_cg_params *par) {
+  sf_cg *cg = NULL;
+  long nread = 0, nempty = 0;
+  const double t0 = sf_time_now();
+  sf_status st = sf_cg_create(&cg, par);
+  if (st == SF_OK) st = sf_cg_set_blocks(cg, ca->block_frames);
+  if (st == SF_OK) st = cg_read_frames(cg, paths, npaths, ca, par, &nread, &nempty);
+  sf_cg_info info;
+  if (st == SF_OK) {
+    sf_cg_info_get(cg, &info);
+    if (info.frames == 0)
+      st = SF_ERROR(SF_EINVAL, "no frame to average (%ld read, %ld before --t-min, %ld without atoms)", nread,
+                    info.skipped, nempty);
+  }
+  if (st == SF_OK) st = cg_write_outputs(cg, ca->out, ca->block_frames);
+  if (st == SF_OK && !ca->quiet) cg_print_summary(cg, &info, ca->out, nread, nempty, npaths, t0);
+  sf_cg_destroy(&cg);
+  return st;
+}
+
 int sf_cmd_cg(int argc, char **argv) {
   sf_cg_params par;
   sf_cg_params_default(&par);
@@ -322,136 +477,12 @@ int sf_cmd_cg(int argc, char **argv) {
     if (!add_paths(pos[k], &paths, &npaths, &pcap)) rc = 2;
   free(pos);
   if (rc == SF_OPT_CONTINUE) rc = cg_check_species(&par, &ca);
-  if (rc != SF_OPT_CONTINUE) goto done;
-  const char *out = ca.out;
-  const int *t1 = ca.small.t, *t2 = ca.large.t, n1 = ca.small.n, n2 = ca.large.n, quiet = ca.quiet,
-            threads = ca.threads;
-  const long long every = ca.every, block_frames = ca.block_frames;
-  const double rthr = ca.rthr, dt = ca.dt;
-  if (quiet) sf_log_set_level(SF_LOG_WARN);
-  if (threads) sf_threads_set(threads);
-  sf_dumpread_sort_paths(paths, npaths);
-
-  rc = 1;
-  sf_cg *cg = NULL;
-  sf_dumpread *rd = NULL;
-  sf_dump_frame df;
-  sf_dump_frame_init(&df);
-  uint8_t *species = NULL;
-  size_t scap = 0;
-  long nread = 0, nempty = 0;
-  char path[8192];
-  const double t0 = sf_time_now();
-  if (sf_cg_create(&cg, &par) != SF_OK || sf_cg_set_blocks(cg, block_frames) != SF_OK ||
-      sf_dumpread_open(&rd, (const char *const *)paths, npaths) != SF_OK) goto fail;
-  for (;;) {
-    int got = 0;
-    if (sf_dumpread_next(rd, &df, &got) != SF_OK) goto fail;
-    if (!got) break;
-    if ((nread++) % every != 0) continue;
-    if (!df.has_v) {
-      SF_ERROR(SF_EFORMAT, "%s:%ld: the frame has no vx vy vz columns (needed for velocities)", df.file, df.line);
-      goto fail;
-    }
-    if (df.n == 0) {
-      nempty++;
-      continue;
-    }
-    if (df.n > scap) {
-      free(species);
-      species = malloc(df.n);
-      scap = species ? df.n : 0;
-      if (!species) {
-        SF_ERROR(SF_ENOMEM, "out of memory");
-        goto fail;
-      }
-    }
-    for (size_t i = 0; i < df.n; i++) {
-      if (isfinite(rthr)) species[i] = df.radius[i] < rthr ? 0 : 1;
-      else species[i] = in_list(df.type[i], t1, n1) ? 0 : in_list(df.type[i], t2, n2) ? 1 : 255;
-    }
-    sf_frame f;
-    sf_frame_init(&f);
-    f.n = df.n;
-    f.time = isfinite(df.time) ? df.time : (isfinite(dt) && df.step >= 0) ? (double)df.step * dt : NAN;
-    f.step = df.step;
-    f.x = df.x;
-    f.y = df.y;
-    f.z = df.z;
-    f.vx = df.vx;
-    f.vy = df.vy;
-    f.vz = df.vz;
-    f.r = df.radius;
-    f.species = species;
-    f.id = df.has_id ? df.id : NULL;
-    f.mass = df.has_mass ? df.mass : NULL;
-    f.density = df.has_density ? df.density : NULL;
-    if (df.has_box)
-      for (int d = 0; d < 3; d++) f.lo[d] = df.lo[d], f.hi[d] = df.hi[d];
-    if (isfinite(par.t_min) && !isfinite(f.time)) {
-      SF_ERROR(SF_EINVAL, "%s:%ld: --t-min needs frame times: the dump has no ITEM: TIME; give --dt", df.file, df.line);
-      goto fail;
-    }
-    const sf_status st = sf_cg_add_frame(cg, &f);
-    if (st != SF_OK) {
-      char msg[2200];
-      snprintf(msg, sizeof msg, "%s", sf_error_message());
-      sf_error_clear();
-      SF_ERROR(st, "%s:%ld (frame at step %lld): %s", df.file, df.line, (long long)df.step, msg);
-      goto fail;
-    }
-    sf_cg_info fi;
-    sf_cg_info_get(cg, &fi);
-    if (fi.phi_frame_max > 1.0 + 1e-6) { /* beyond round-off: radii too large for the positions */
-      SF_ERROR(SF_EFORMAT,
-               "%s:%ld (frame at step %lld): a bin holds a solid fraction of %.4g > 1 (radii or positions are wrong, "
-               "or particles overlap heavily)",
-               df.file, df.line, (long long)df.step, fi.phi_frame_max);
-      goto fail;
-    }
+  if (rc == SF_OPT_CONTINUE) {
+    if (ca.quiet) sf_log_set_level(SF_LOG_WARN);
+    if (ca.threads) sf_threads_set(ca.threads);
+    sf_dumpread_sort_paths(paths, npaths);
+    rc = cg_run(paths, npaths, &ca, &par) == SF_OK ? 0 : sf_app_fail();
   }
-  sf_cg_info info;
-  sf_cg_info_get(cg, &info);
-  if (info.frames == 0) {
-    SF_ERROR(SF_EINVAL, "no frame to average (%ld read, %ld before --t-min, %ld without atoms)", nread, info.skipped,
-             nempty);
-    goto fail;
-  }
-  if (sf_mkdir_p(out) != SF_OK) goto fail;
-  snprintf(path, sizeof path, "%s/cg.csv", out);
-  if (sf_cg_write_csv(cg, path) != SF_OK) goto fail;
-  snprintf(path, sizeof path, "%s/cg.vtk", out);
-  if (sf_cg_write_vtk(cg, path) != SF_OK) goto fail;
-  if (block_frames > 0) {
-    snprintf(path, sizeof path, "%s/cg_blocks.csv", out);
-    if (sf_cg_write_blocks_csv(cg, path) != SF_OK) goto fail;
-  }
-  if (!quiet) {
-    sf_cg_grid g;
-    (void)sf_cg_grid_get(cg, &g);
-    printf("segflux cg: %ld frames averaged (%ld read, %ld before t_min) from %zu file%s in %.2f s\n", info.frames, nread,
-           info.skipped, npaths, npaths == 1 ? "" : "s", sf_time_now() - t0);
-    printf("  %s mode: d1 = %.4g m, d2 = %.4g m, rho1 = %.4g, rho2 = %.4g kg/m3 (R = %.4g, R_D = %.4g)\n",
-           info.mode == SF_CG_MODE_DENSITY ? "density" : "size", info.d[0], info.d[1], info.rho[0], info.rho[1], info.R,
-           info.R_D);
-    printf("  surface angle alpha = %.3f deg (sd %.3f over frames), height above x = 0: %.5g m\n", info.alpha_deg,
-           info.alpha_sd_deg, info.z0_mean);
-    printf("  %d x %d bins of %.4g x %.4g m (along x from %.4g m, normal from %.4g m), span %.4g .. %.4g m\n", g.nx,
-           g.nz, g.dx, g.dz, g.xi0, g.zeta0, g.y0, g.y1);
-    if (nempty) printf("  %ld frame%s without atoms left out\n", nempty, nempty == 1 ? "" : "s");
-    if (info.ignored) printf("  %ld particle-frames of other types left out\n", info.ignored);
-    printf("  wrote %s/cg.csv and %s/cg.vtk\n", out, out);
-  }
-  rc = 0;
-  goto cleanup;
-fail:
-  rc = sf_app_fail();
-cleanup:
-  sf_dumpread_close(&rd);
-  sf_dump_frame_free(&df);
-  sf_cg_destroy(&cg);
-  free(species);
-done:
   for (size_t i = 0; i < npaths; i++) free(paths[i]);
   free(paths);
   return rc;

@@ -182,193 +182,229 @@ static int ct_parse(int argc, char **argv, ct_args *a) {
   return SF_OPT_CONTINUE;
 }
 
-int sf_cmd_continuum(int argc, char **argv) {
-  ct_args ca = {.plot = 1, .levels = 4, .model = -1, .kin = -1};
-  const int arc = ct_parse(argc, argv, &ca);
-  if (arc != SF_OPT_CONTINUE) return arc;
-  const char *config = ca.config, *out = ca.out, *from = ca.from, *fit = ca.fit, *slfit = ca.slfit;
-  const char *dem_single = ca.dem.single, *const *dem_by = ca.dem.by;
-  const int compare = ca.compare, convergence = ca.convergence, plot = ca.plot, quiet = ca.quiet, nx = ca.nx,
-            nz = ca.nz, levels = ca.levels, model = ca.model, kin = ca.kin;
-  if (compare && convergence) {
+/* The options that cannot go together; 0 or the exit status. */
+static int ct_check(const ct_args *ca) {
+  const char *const *dem_by = ca->dem.by;
+  if (ca->compare && ca->convergence) {
     return sf_app_error(2, "give --compare or --convergence, not both");
   }
-  if (compare && dem_single) {
+  if (ca->compare && ca->dem.single) {
     return sf_app_error(2, "with --compare give the DEM profiles per inlet: --dem 0.2=FILE");
   }
-  if (!compare && (dem_by[0] || dem_by[1] || dem_by[2])) {
+  if (!ca->compare && (dem_by[0] || dem_by[1] || dem_by[2])) {
     return sf_app_error(2, "--dem CIN=FILE is for --compare; give --dem FILE for one run");
   }
-  if (quiet) sf_log_set_level(SF_LOG_WARN);
+  return 0;
+}
 
-  sf_ads_params par;
-  sf_ads *a = NULL;
-  sf_ads_profile dem[3], one;
-  memset(dem, 0, sizeof dem);
-  memset(&one, 0, sizeof one);
-  sf_afile hf = {0};
-  hist_ctx hc = {NULL, 1};
-  int rc = 1;
-  if (sf_ads_config_load(config, &par) != SF_OK) return sf_app_fail();
-  int from_dep = 0;
-  if (kin >= 0) par.kin = (sf_ads_kin)kin;
-  if (par.kin == SF_ADS_KIN_MEASURED && !from) {
+/* The model's parameters: CONFIG, then the options over it (--kin, --from with its kinematics
+ * and, for a single run without --dem, its deposition in *one: *from_dep; --nx, --nz, --fit,
+ * --sl-fit, --model); 0 or the exit status. */
+static int ct_params(const ct_args *ca, sf_ads_params *par, sf_ads_profile *one, int *from_dep) {
+  const char *from = ca->from;
+  if (sf_ads_config_load(ca->config, par) != SF_OK) return sf_app_fail();
+  *from_dep = 0;
+  if (ca->kin >= 0) par->kin = (sf_ads_kin)ca->kin;
+  if (par->kin == SF_ADS_KIN_MEASURED && !from) {
     fprintf(stderr, "segflux continuum: error: measured kinematics need the run's CG table: --from CG.csv\n");
     return 2;
   }
-  if (from) snprintf(par.kin_cg, sizeof par.kin_cg, "%s", from);
   if (from) {
-    if (sf_ads_from_cg(from, &par, (dem_single || compare) ? NULL : &one) != SF_OK) return sf_app_fail();
-    from_dep = !(dem_single || compare);
-    if (!quiet)
-      printf("segflux continuum: kinematics from %s: L = %.4g m, delta = %.4g m, q = %.4g m^2/s, alpha = %.2f deg, "
-             "c_inlet = %.3g\n",
-             from, par.L, par.delta, par.q, par.alpha * 180.0 / 3.14159265358979323846, par.c_inlet);
+    snprintf(par->kin_cg, sizeof par->kin_cg, "%s", from);
+    const int want_dep = !(ca->dem.single || ca->compare);
+    if (sf_ads_from_cg(from, par, want_dep ? one : NULL) != SF_OK) return sf_app_fail();
+    *from_dep = want_dep;
+    if (!ca->quiet)
+      printf(
+          "segflux continuum: kinematics from %s: L = %.4g m, delta = %.4g m, q = %.4g m^2/s, alpha = %.2f deg, "
+          "c_inlet = %.3g\n",
+          from, par->L, par->delta, par->q, par->alpha * 180.0 / 3.14159265358979323846, par->c_inlet);
   }
-  if (nx) par.nx = nx;
-  if (nz) par.nz = nz;
-  if (fit) {
-    if (sf_ads_fit_load(fit, &par.A_l, &par.B_l) != SF_OK) return sf_app_fail();
-    if (!(par.A_l >= 0.0 && par.A_l + par.B_l >= 0.0)) {
-      return sf_app_error(1, "%s: A_l = %g, B_l = %g: need A_l >= 0 and A_l + B_l >= 0", fit, par.A_l, par.B_l);
+  if (ca->nx) par->nx = ca->nx;
+  if (ca->nz) par->nz = ca->nz;
+  if (ca->fit) {
+    if (sf_ads_fit_load(ca->fit, &par->A_l, &par->B_l) != SF_OK) return sf_app_fail();
+    if (!(par->A_l >= 0.0 && par->A_l + par->B_l >= 0.0)) {
+      return sf_app_error(1, "%s: A_l = %g, B_l = %g: need A_l >= 0 and A_l + B_l >= 0", ca->fit, par->A_l, par->B_l);
     }
   }
-  if (slfit) {
-    if (par.kind != SF_ADS_SIZE) {
+  if (ca->slfit) {
+    if (par->kind != SF_ADS_SIZE) {
       return sf_app_error(1, "--sl-fit: Savage-Lun is for size-bidisperse mixtures");
     }
     double Ru;
-    if (sf_ads_slfit_load(slfit, par.d_l / par.d_s, &par.sl, &Ru) != SF_OK) return sf_app_fail();
-    par.have_sl = 1;
-    if (!quiet)
-      printf("segflux continuum: Savage-Lun parameters from %s (%s): Ebar = %.4g, M/N = %.4g, k_av = %.4g\n", slfit,
-             isfinite(Ru) ? "its fit at this R" : "its global fit", par.sl.Ebar, par.sl.MN, par.sl.kav);
+    if (sf_ads_slfit_load(ca->slfit, par->d_l / par->d_s, &par->sl, &Ru) != SF_OK) return sf_app_fail();
+    par->have_sl = 1;
+    if (!ca->quiet)
+      printf("segflux continuum: Savage-Lun parameters from %s (%s): Ebar = %.4g, M/N = %.4g, k_av = %.4g\n", ca->slfit,
+             isfinite(Ru) ? "its fit at this R" : "its global fit", par->sl.Ebar, par->sl.MN, par->sl.kav);
   }
-  if (model >= 0) {
+  if (ca->model >= 0) {
     static const sf_ads_seg segs[] = {SF_ADS_SEG_NONE, SF_ADS_SEG_LINEAR, SF_ADS_SEG_QUADRATIC, SF_ADS_SEG_SL};
-    par.seg = segs[model];
-    if (par.seg == SF_ADS_SEG_SL) par.have_sl = 1;
+    par->seg = segs[ca->model];
+    if (par->seg == SF_ADS_SEG_SL) par->have_sl = 1;
   }
+  return 0;
+}
 
-  if (compare) {
-    const sf_ads_profile *dp[3] = {NULL, NULL, NULL};
-    for (int k = 0; k < 3; k++)
-      if (dem_by[k]) {
-        if (read_dem(dem_by[k], &dem[k]) != SF_OK) goto fail;
-        dp[k] = &dem[k];
-      }
-    sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
-    int nrows = 0;
-    const double t0 = sf_time_now();
-    if (sf_ads_compare(&par, out, dp, plot, rows, &nrows) != SF_OK) goto fail;
-    if (!quiet) {
-      printf("segflux continuum: comparison, grid %d x %d, %.3f s\n", par.nx, par.nz, sf_time_now() - t0);
-      printf("%8s %10s %12s %10s %10s %10s %10s %10s\n", "c_inlet", "model", "mass_err", "dep_mean", "l1_other",
-             "max_other", "l1_dem", "max_dem");
-      for (int r = 0; r < nrows; r++) {
-        printf("%8.1f %10s %12.3e %10.4f %10.4f %10.4f", rows[r].c_inlet,
-               rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic"
-               : rows[r].model == SF_ADS_SEG_SL      ? "savage-lun"
-                                                     : "linear",
-               rows[r].mass_rel_err, rows[r].c_dep_mean,
-               rows[r].l1_vs_other, rows[r].linf_vs_other);
-        if (isfinite(rows[r].l1_vs_dem)) printf(" %10.4f %10.4f\n", rows[r].l1_vs_dem, rows[r].linf_vs_dem);
-        else printf(" %10s %10s\n", "-", "-");
-      }
-      printf("segflux continuum: outputs in %s (compare_summary.csv, compare_deposition.csv, compare.png, one "
-             "directory per run)\n",
-             out);
+/* --compare: the paper's three inlets with each w_p model, against the DEM profiles given. */
+static sf_status ct_compare(const ct_args *ca, const sf_ads_params *par, sf_ads_profile dem[3]) {
+  const sf_ads_profile *dp[3] = {NULL, NULL, NULL};
+  for (int k = 0; k < 3; k++)
+    if (ca->dem.by[k]) {
+      SF_CHECK(read_dem(ca->dem.by[k], &dem[k]));
+      dp[k] = &dem[k];
     }
-    rc = 0;
-    goto done;
+  sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
+  int nrows = 0;
+  const double t0 = sf_time_now();
+  SF_CHECK(sf_ads_compare(par, ca->out, dp, ca->plot, rows, &nrows));
+  if (ca->quiet) return SF_OK;
+  printf("segflux continuum: comparison, grid %d x %d, %.3f s\n", par->nx, par->nz, sf_time_now() - t0);
+  printf("%8s %10s %12s %10s %10s %10s %10s %10s\n", "c_inlet", "model", "mass_err", "dep_mean", "l1_other",
+         "max_other", "l1_dem", "max_dem");
+  for (int r = 0; r < nrows; r++) {
+    printf("%8.1f %10s %12.3e %10.4f %10.4f %10.4f", rows[r].c_inlet,
+           rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic"
+           : rows[r].model == SF_ADS_SEG_SL      ? "savage-lun"
+                                                 : "linear",
+           rows[r].mass_rel_err, rows[r].c_dep_mean, rows[r].l1_vs_other, rows[r].linf_vs_other);
+    if (isfinite(rows[r].l1_vs_dem))
+      printf(" %10.4f %10.4f\n", rows[r].l1_vs_dem, rows[r].linf_vs_dem);
+    else
+      printf(" %10s %10s\n", "-", "-");
   }
+  printf(
+      "segflux continuum: outputs in %s (compare_summary.csv, compare_deposition.csv, compare.png, one "
+      "directory per run)\n",
+      ca->out);
+  return SF_OK;
+}
 
-  if (convergence) {
-    if (sf_mkdir_p(out) != SF_OK) goto fail;
-    for (int ax = 0; ax < 2; ax++) {
-      const char axis = ax ? 'z' : 'x';
-      sf_ads_conv cv;
-      if (sf_ads_convergence(&par, axis, levels, 2, &cv) != SF_OK) goto fail;
-      char path[SF_ADS_PATH_LEN + 64];
-      snprintf(path, sizeof path, "%s/convergence_%c.csv", out, axis);
-      if (sf_ads_write_convergence_csv(&cv, &par, path) != SF_OK) goto fail;
-      if (!quiet) {
-        printf("segflux continuum: convergence along %c (%s in x, %s in z; reference %d cells)\n", axis,
-               par.xscheme == SF_ADS_X_TVD ? "tvd" : "upwind", par.zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind",
-               cv.ref_n);
-        printf("%8s %12s %8s %12s %8s %10s\n", axis == 'x' ? "nx" : "nz", "err_field", "order", "err_dep", "order",
-               "mass_err");
-        for (int l = 0; l < cv.levels; l++)
-          printf("%8d %12.4e %8.3f %12.4e %8.3f %10.2e\n", cv.n[l], cv.err_field[l], cv.order_field[l], cv.err_dep[l],
-                 cv.order_dep[l], cv.mass_rel_err[l]);
-      }
+/* --convergence: grid-convergence studies along x and along z. */
+static sf_status ct_convergence(const ct_args *ca, const sf_ads_params *par) {
+  SF_CHECK(sf_mkdir_p(ca->out));
+  for (int ax = 0; ax < 2; ax++) {
+    const char axis = ax ? 'z' : 'x';
+    sf_ads_conv cv;
+    SF_CHECK(sf_ads_convergence(par, axis, ca->levels, 2, &cv));
+    char path[SF_ADS_PATH_LEN + 64];
+    snprintf(path, sizeof path, "%s/convergence_%c.csv", ca->out, axis);
+    SF_CHECK(sf_ads_write_convergence_csv(&cv, par, path));
+    if (!ca->quiet) {
+      printf("segflux continuum: convergence along %c (%s in x, %s in z; reference %d cells)\n", axis,
+             par->xscheme == SF_ADS_X_TVD ? "tvd" : "upwind", par->zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind",
+             cv.ref_n);
+      printf("%8s %12s %8s %12s %8s %10s\n", axis == 'x' ? "nx" : "nz", "err_field", "order", "err_dep", "order",
+             "mass_err");
+      for (int l = 0; l < cv.levels; l++)
+        printf("%8d %12.4e %8.3f %12.4e %8.3f %10.2e\n", cv.n[l], cv.err_field[l], cv.order_field[l], cv.err_dep[l],
+               cv.order_dep[l], cv.mass_rel_err[l]);
     }
-    if (!quiet) printf("segflux continuum: outputs in %s (convergence_x.csv, convergence_z.csv)\n", out);
-    rc = 0;
-    goto done;
   }
+  if (!ca->quiet) printf("segflux continuum: outputs in %s (convergence_x.csv, convergence_z.csv)\n", ca->out);
+  return SF_OK;
+}
 
-  if (dem_single && read_dem(dem_single, &one) != SF_OK) goto fail;
-  if (from_dep) dem_single = from; /* the CG file's deposition is the overlay */
-  if (sf_ads_create(&a) != SF_OK) goto fail;
-  a->par = par;
-  if (sf_ads_setup(a) != SF_OK) goto fail;
-  if (sf_mkdir_p(out) != SF_OK) goto fail;
-  if (par.mode == SF_ADS_TRANSIENT) {
-    char hpath[SF_ADS_PATH_LEN + 64];
-    snprintf(hpath, sizeof hpath, "%s/history.csv", out);
-    if (sf_afile_open(&hf, hpath, "w") != SF_OK) goto fail;
-    hc.f = hf.fp;
-    const double nsteps = ceil(par.t_end / par.dt);
-    hc.every = nsteps > 10000 ? (long)(nsteps / 10000) : 1;
-    fprintf(hc.f, "# segflux continuum transient history; inventory in m2 (per unit span), fluxes in m2/s\n");
-    fprintf(hc.f, "t,inventory,fed,deposited,max_change,mass_rel_err\n");
+/* The summary lines of a single run (against the DEM deposition one when dem is set). */
+static sf_status ct_print_run(const sf_ads *a, const sf_ads_params *par, const char *dem, const sf_ads_profile *one,
+                              const char *out) {
+  char mt[128];
+  if (par->kind == SF_ADS_SIZE)
+    printf("segflux continuum: size-bidisperse, R = %.4g, c_s,inlet = %.4g, %s, %s\n", a->R, par->c_inlet,
+           model_text(a, mt, sizeof mt), par->D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
+  else
+    printf("segflux continuum: density-bidisperse, R_D = %.4g, c_H,inlet = %.4g, %s, %s\n", a->R, par->c_inlet,
+           model_text(a, mt, sizeof mt), par->D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
+  printf("segflux continuum: grid %d x %d (%s in x, %s in z), ", par->nx, par->nz,
+         par->xscheme == SF_ADS_X_TVD ? (par->limiter == SF_ADS_LIM_VANALBADA ? "tvd/vanalbada" : "tvd/vanleer")
+                                      : "upwind",
+         par->zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind");
+  if (par->mode == SF_ADS_TRANSIENT)
+    printf("transient to t = %.4g s: %ld steps, last max change %.3g, %ld Newton iterations, %.3f s\n", a->t, a->steps,
+           a->last_change, a->newton_its, a->solve_seconds);
+  else
+    printf("steady: %d sweep(s), %ld Newton iterations, %.3f s\n", a->sweeps, a->newton_its, a->solve_seconds);
+  printf(
+      "segflux continuum: Lambda = %.4g, Pe = %.4g; c in [%.4g, %.4g]; fed %.6g m2/s, deposited %.6g m2/s, "
+      "relative balance error %.2e\n",
+      a->Lambda, a->Pe, a->c_min, a->c_max, a->fed, a->deposited, a->mass_rel_err);
+  if (par->kin == SF_ADS_KIN_MEASURED)
+    printf(
+        "segflux continuum: measured kinematics from %s (w from continuity): measured flux rescaled to q (1 - x/L) "
+        "by %.4f..%.4f, %d face(s) with the exponential profile\n",
+        par->kin_cg, a->kin.scale_min, a->kin.scale_max, a->kin.fallback_faces);
+  if (dem) {
+    double l1, linf;
+    int used;
+    SF_CHECK(sf_ads_profile_diff(a, one, &l1, &linf, &used));
+    printf("segflux continuum: against the DEM deposition (%d points): mean |diff| %.4f, max %.4f\n", used, l1, linf);
   }
-  if (sf_ads_solve(a, on_step, &hc) != SF_OK) goto fail;
-  if (hc.f) {
+  printf("segflux continuum: outputs in %s\n", out);
+  return SF_OK;
+}
+
+/* The transient history, history.csv, opened in hf, its rows every hc->every steps (at most
+ * about 10000 rows). */
+static sf_status ct_open_history(const char *out, const sf_ads_params *par, sf_afile *hf, hist_ctx *hc) {
+  char hpath[SF_ADS_PATH_LEN + 64];
+  snprintf(hpath, sizeof hpath, "%s/history.csv", out);
+  SF_CHECK(sf_afile_open(hf, hpath, "w"));
+  hc->f = hf->fp;
+  const double nsteps = ceil(par->t_end / par->dt);
+  hc->every = nsteps > 10000 ? (long)(nsteps / 10000) : 1;
+  fprintf(hc->f, "# segflux continuum transient history; inventory in m2 (per unit span), fluxes in m2/s\n");
+  fprintf(hc->f, "t,inventory,fed,deposited,max_change,mass_rel_err\n");
+  return SF_OK;
+}
+
+/* One run: solve, write the outputs (with the DEM deposition: --dem FILE, or the --from CG
+ * table's when from_dep), print the summary. */
+static sf_status ct_single(const ct_args *ca, const sf_ads_params *par, sf_ads_profile *one, int from_dep) {
+  const char *dem = ca->dem.single, *out = ca->out;
+  if (dem) SF_CHECK(read_dem(dem, one));
+  if (from_dep) dem = ca->from; /* the CG file's deposition is the overlay */
+  sf_ads *a = NULL;
+  sf_afile hf = {0};
+  hist_ctx hc = {NULL, 1};
+  sf_status st = sf_ads_create(&a);
+  if (st == SF_OK) {
+    a->par = *par;
+    st = sf_ads_setup(a);
+  }
+  if (st == SF_OK) st = sf_mkdir_p(out);
+  if (st == SF_OK && par->mode == SF_ADS_TRANSIENT) st = ct_open_history(out, par, &hf, &hc);
+  if (st == SF_OK) st = sf_ads_solve(a, on_step, &hc);
+  if (st == SF_OK && hc.f) {
     hc.f = NULL;
-    if (sf_afile_commit(&hf) != SF_OK) goto fail;
+    st = sf_afile_commit(&hf);
   }
-  if (sf_ads_write_outputs(a, out, plot, dem_single ? &one : NULL) != SF_OK) goto fail;
-  if (!quiet) {
-    char mt[128];
-    if (par.kind == SF_ADS_SIZE)
-      printf("segflux continuum: size-bidisperse, R = %.4g, c_s,inlet = %.4g, %s, %s\n", a->R, par.c_inlet,
-             model_text(a, mt, sizeof mt), par.D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
-    else
-      printf("segflux continuum: density-bidisperse, R_D = %.4g, c_H,inlet = %.4g, %s, %s\n", a->R, par.c_inlet,
-             model_text(a, mt, sizeof mt), par.D > 0 ? "constant D" : "D = C_D gammadot dbar^2");
-    printf("segflux continuum: grid %d x %d (%s in x, %s in z), ", par.nx, par.nz,
-           par.xscheme == SF_ADS_X_TVD ? (par.limiter == SF_ADS_LIM_VANALBADA ? "tvd/vanalbada" : "tvd/vanleer")
-                                       : "upwind",
-           par.zscheme == SF_ADS_Z_HYBRID ? "hybrid" : "upwind");
-    if (par.mode == SF_ADS_TRANSIENT)
-      printf("transient to t = %.4g s: %ld steps, last max change %.3g, %ld Newton iterations, %.3f s\n", a->t,
-             a->steps, a->last_change, a->newton_its, a->solve_seconds);
-    else
-      printf("steady: %d sweep(s), %ld Newton iterations, %.3f s\n", a->sweeps, a->newton_its, a->solve_seconds);
-    printf("segflux continuum: Lambda = %.4g, Pe = %.4g; c in [%.4g, %.4g]; fed %.6g m2/s, deposited %.6g m2/s, "
-           "relative balance error %.2e\n",
-           a->Lambda, a->Pe, a->c_min, a->c_max, a->fed, a->deposited, a->mass_rel_err);
-    if (par.kin == SF_ADS_KIN_MEASURED)
-      printf("segflux continuum: measured kinematics from %s (w from continuity): measured flux rescaled to q (1 - x/L) "
-             "by %.4f..%.4f, %d face(s) with the exponential profile\n",
-             par.kin_cg, a->kin.scale_min, a->kin.scale_max, a->kin.fallback_faces);
-    if (dem_single) {
-      double l1, linf;
-      int used;
-      if (sf_ads_profile_diff(a, &one, &l1, &linf, &used) != SF_OK) goto fail;
-      printf("segflux continuum: against the DEM deposition (%d points): mean |diff| %.4f, max %.4f\n", used, l1, linf);
-    }
-    printf("segflux continuum: outputs in %s\n", out);
-  }
-  rc = 0;
-  goto done;
-fail:
-  rc = sf_app_fail();
-  if (hf.fp) sf_afile_abort(&hf);
-done:
+  if (st == SF_OK) st = sf_ads_write_outputs(a, out, ca->plot, dem ? one : NULL);
+  if (st == SF_OK && !ca->quiet) st = ct_print_run(a, par, dem, one, out);
+  if (st != SF_OK && hf.fp) sf_afile_abort(&hf);
   sf_ads_destroy(&a);
+  return st;
+}
+
+int sf_cmd_continuum(int argc, char **argv) {
+  ct_args ca = {.plot = 1, .levels = 4, .model = -1, .kin = -1};
+  int rc = ct_parse(argc, argv, &ca);
+  if (rc != SF_OPT_CONTINUE) return rc;
+  rc = ct_check(&ca);
+  if (rc != 0) return rc;
+  if (ca.quiet) sf_log_set_level(SF_LOG_WARN);
+  sf_ads_params par;
+  sf_ads_profile dem[3], one;
+  memset(dem, 0, sizeof dem);
+  memset(&one, 0, sizeof one);
+  int from_dep = 0;
+  rc = ct_params(&ca, &par, &one, &from_dep);
+  if (rc == 0) {
+    const sf_status st = ca.compare       ? ct_compare(&ca, &par, dem)
+                         : ca.convergence ? ct_convergence(&ca, &par)
+                                          : ct_single(&ca, &par, &one, from_dep);
+    rc = st == SF_OK ? 0 : sf_app_fail();
+  }
   for (int k = 0; k < 3; k++) sf_ads_profile_free(&dem[k]);
   sf_ads_profile_free(&one);
   return rc;

@@ -349,161 +349,156 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
   return SF_OPT_CONTINUE;
 }
 
-int sf_cmd_demo(int argc, char **argv) {
-  const char *out = "out/demo";
-  int threads = 0, plot = 1, quiet = 0, scale = 0;
-  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale);
-  if (arc != SF_OPT_CONTINUE) return arc;
-  const demo_scale *sc = &scales[scale];
-  if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
-  if (threads > 0) sf_threads_set(threads);
-  const int nth = sf_threads_get();
-  const double t0 = sf_time_now();
-  const char *q = quiet ? " --quiet" : "";
-  const char *np = plot ? "" : " --no-plot";
+/* What the stages share: the options, the paths built from DIR, and what the continuum stage
+ * measured for the report. */
+typedef struct demo_run {
+  const char *out;
+  const demo_scale *sc;
+  int nth, plot, quiet;
+  const char *q, *np; /* " --quiet" and " --no-plot", or "" */
+  double t0;
   char hd[NCASE][3200], cg[NCASE][3300];
   double wall_heap[NCASE];
+  char fitd[3200], sld[3200], slfd[3200], cond[3200], fitjson[3300], slfitjson[3300];
+  sf_ads_params par;
+  sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
+  int nrows;
+} demo_run;
 
-  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, nth, out);
-  /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
-  printf("segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"
-         "scales linearly; %.1f h); the rest about a minute\n",
-         sc->est_min, sc->est_min * 2.0 / nth, nth, sc->est_min * 2.0 / nth / 60.0);
-
-  /* 1. DEM heaps */
-  for (int k = 0; k < NCASE; k++) {
-    snprintf(hd[k], sizeof hd[k], "%s/heap_cin%.1f", out, cins[k]);
-    snprintf(cg[k], sizeof cg[k], "%s/cg/cg.csv", hd[k]);
-    wall_heap[k] = NAN;
-    if (heap_done(hd[k])) {
-      stage("stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], hd[k]);
-      continue;
-    }
-    if (sf_mkdir_p(hd[k]) != SF_OK) return sf_app_fail();
-    const int resume = exists("%s/checkpoint.sfck", hd[k]);
-    if (!resume && write_heap_ini(hd[k], sc, cins[k]) != SF_OK) return sf_app_fail();
-    stage("stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k],
-          sc->W_dl, sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
-    const double ts = sf_time_now();
-    const int rc = call(sf_cmd_run, "run %s/heap.ini --threads %d%s%s", hd[k], nth, resume ? " --resume" : "", q);
-    wall_heap[k] = sf_time_now() - ts;
-    if (rc == 130) {
-      fprintf(stderr, "segflux demo: interrupted; run the same command again to resume\n");
-      return 130;
-    }
-    if (rc != 0) {
-      return sf_app_error(1, "the heap run for c_inlet = %.1f failed (see above; its files are in %s)", cins[k], hd[k]);
-    }
-    if (!exists("%s", cg[k])) {
-      return sf_app_error(1,
-                          "the heap for c_inlet = %.1f did not reach a steady state by t_end, so there is no "
-                          "coarse-grained average (%s); see %s/run.json",
-                          cins[k], cg[k], hd[k]);
-    }
+/* Stage 1, heap k: skipped when done, resumed from its checkpoint when one is there; 0 or the
+ * exit status. */
+static int demo_heap(demo_run *d, int k) {
+  const demo_scale *sc = d->sc;
+  snprintf(d->hd[k], sizeof d->hd[k], "%s/heap_cin%.1f", d->out, cins[k]);
+  snprintf(d->cg[k], sizeof d->cg[k], "%s/cg/cg.csv", d->hd[k]);
+  d->wall_heap[k] = NAN;
+  if (heap_done(d->hd[k])) {
+    stage("stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], d->hd[k]);
+    return 0;
   }
-  for (int k = 0; k < NCASE; k++)
-    if (!exists("%s/heap.png", hd[k])) heap_picture(hd[k], plot, "heap.png");
+  if (sf_mkdir_p(d->hd[k]) != SF_OK) return sf_app_fail();
+  const int resume = exists("%s/checkpoint.sfck", d->hd[k]);
+  if (!resume && write_heap_ini(d->hd[k], sc, cins[k]) != SF_OK) return sf_app_fail();
+  stage("stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k], sc->W_dl,
+        sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
+  const double ts = sf_time_now();
+  const int rc =
+      call(sf_cmd_run, "run %s/heap.ini --threads %d%s%s", d->hd[k], d->nth, resume ? " --resume" : "", d->q);
+  d->wall_heap[k] = sf_time_now() - ts;
+  if (rc == 130) {
+    fprintf(stderr, "segflux demo: interrupted; run the same command again to resume\n");
+    return 130;
+  }
+  if (rc != 0) {
+    return sf_app_error(1, "the heap run for c_inlet = %.1f failed (see above; its files are in %s)", cins[k],
+                        d->hd[k]);
+  }
+  if (!exists("%s", d->cg[k])) {
+    return sf_app_error(1,
+                        "the heap for c_inlet = %.1f did not reach a steady state by t_end, so there is no "
+                        "coarse-grained average (%s); see %s/run.json",
+                        cins[k], d->cg[k], d->hd[k]);
+  }
+  return 0;
+}
 
-  /* 2. fits */
-  char fitd[3200], sld[3200], slfd[3200], cond[3200];
-  snprintf(fitd, sizeof fitd, "%s/fit", out);
-  snprintf(sld, sizeof sld, "%s/sl", out);
-  snprintf(slfd, sizeof slfd, "%s/sl_fit", out);
-  snprintf(cond, sizeof cond, "%s/continuum", out);
-  stage("stage 2/5: segregation-velocity fits (segflux fit) -> %s", fitd);
-  if (call(sf_cmd_fit, "fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], fitd, np, q) != 0) {
+/* Stages 2 and 3: the segregation-velocity fits and the Savage-Lun model, evaluated and fitted
+ * (robust and plain); 0 or the exit status. */
+static int demo_fits(demo_run *d) {
+  snprintf(d->fitd, sizeof d->fitd, "%s/fit", d->out);
+  snprintf(d->sld, sizeof d->sld, "%s/sl", d->out);
+  snprintf(d->slfd, sizeof d->slfd, "%s/sl_fit", d->out);
+  snprintf(d->cond, sizeof d->cond, "%s/continuum", d->out);
+  snprintf(d->fitjson, sizeof d->fitjson, "%s/fit.json", d->fitd);
+  snprintf(d->slfitjson, sizeof d->slfitjson, "%s/sl_fit.json", d->slfd);
+  const char *np = d->np, *q = d->q;
+  char(*cg)[3300] = d->cg;
+  stage("stage 2/5: segregation-velocity fits (segflux fit) -> %s", d->fitd);
+  if (call(sf_cmd_fit, "fit %s %s %s --out %s%s%s", cg[0], cg[1], cg[2], d->fitd, np, q) != 0) {
     return sf_app_error(1, "segflux fit failed");
   }
-  /* 3. Savage-Lun */
-  stage("stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", sld,
-        slfd);
-  if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", sld, np, q) != 0 ||
-      call(sf_cmd_sl, "sl --fit %s %s %s --robust --out %s%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0 ||
-      call(sf_cmd_sl, "sl --fit %s %s %s --out %s_plain%s%s", cg[0], cg[1], cg[2], slfd, np, q) != 0) {
+  stage("stage 3/5: Savage-Lun model evaluated (segflux sl) -> %s, and fitted (segflux sl --fit) -> %s", d->sld,
+        d->slfd);
+  if (call(sf_cmd_sl, "sl --out %s --R-min 1 --R-max 3%s%s", d->sld, np, q) != 0 ||
+      call(sf_cmd_sl, "sl --fit %s %s %s --robust --out %s%s%s", cg[0], cg[1], cg[2], d->slfd, np, q) != 0 ||
+      call(sf_cmd_sl, "sl --fit %s %s %s --out %s_plain%s%s", cg[0], cg[1], cg[2], d->slfd, np, q) != 0) {
     return sf_app_error(1, "segflux sl failed");
   }
+  return 0;
+}
 
-  /* 4. continuum */
-  stage("stage 4/5: continuum model, linear / quadratic / Savage-Lun w_p against the DEM -> %s", cond);
-  sf_ads_params par;
-  sf_ads_params_default(&par);
-  par.d_s = 2e-3;
-  par.d_l = 4.4e-3;
-  sf_ads_profile dem[NCASE];
-  memset(dem, 0, sizeof dem);
+/* The continuum model's parameters: the kinematics as the mean of the three runs' CG (their
+ * DEM deposition profiles in dem), the quadratic and Savage-Lun fits of stages 2 and 3. */
+static sf_status demo_params(demo_run *d, sf_ads_profile dem[NCASE]) {
+  sf_ads_params *par = &d->par;
+  sf_ads_params_default(par);
+  par->d_s = 2e-3;
+  par->d_l = 4.4e-3;
   double Lm = 0, dm = 0, qm = 0, am = 0;
   sf_status st = SF_OK;
   for (int k = 0; k < NCASE && st == SF_OK; k++) {
-    sf_ads_params pk = par;
-    st = sf_ads_from_cg(cg[k], &pk, &dem[k]);
+    sf_ads_params pk = *par;
+    st = sf_ads_from_cg(d->cg[k], &pk, &dem[k]);
     Lm += pk.L / NCASE;
     dm += pk.delta / NCASE;
     qm += pk.q / NCASE;
     am += pk.alpha / NCASE;
   }
-  char fitjson[3300], slfitjson[3300];
-  snprintf(fitjson, sizeof fitjson, "%s/fit.json", fitd);
-  snprintf(slfitjson, sizeof slfitjson, "%s/sl_fit.json", slfd);
   double Ru = NAN;
   if (st == SF_OK) {
-    par.L = Lm;
-    par.delta = dm;
-    par.q = qm;
-    par.alpha = am;
-    st = sf_ads_fit_load(fitjson, &par.A_l, &par.B_l);
+    par->L = Lm;
+    par->delta = dm;
+    par->q = qm;
+    par->alpha = am;
+    st = sf_ads_fit_load(d->fitjson, &par->A_l, &par->B_l);
   }
   if (st == SF_OK) {
-    st = sf_ads_slfit_load(slfitjson, par.d_l / par.d_s, &par.sl, &Ru);
-    par.have_sl = 1;
+    st = sf_ads_slfit_load(d->slfitjson, par->d_l / par->d_s, &par->sl, &Ru);
+    par->have_sl = 1;
   }
-  if (st == SF_OK && !(par.A_l >= 0 && par.A_l + par.B_l >= 0))
-    st = SF_ERROR(SF_EINVAL, "the fitted quadratic (A_l = %g, B_l = %g) lets the small particles rise somewhere", par.A_l,
-                  par.B_l);
-  snprintf(par.source, sizeof par.source, "segflux demo (kinematics from the three runs' CG)");
-  sf_ads_compare_row rows[SF_ADS_COMPARE_MAX];
-  int nrows = 0;
+  if (st == SF_OK && !(par->A_l >= 0 && par->A_l + par->B_l >= 0))
+    st = SF_ERROR(SF_EINVAL, "the fitted quadratic (A_l = %g, B_l = %g) lets the small particles rise somewhere",
+                  par->A_l, par->B_l);
+  snprintf(par->source, sizeof par->source, "segflux demo (kinematics from the three runs' CG)");
+  return st;
+}
+
+static const char *model_name(sf_ads_seg m, const char *sl) {
+  return m == SF_ADS_SEG_LINEAR ? "linear" : m == SF_ADS_SEG_QUADRATIC ? "quadratic" : sl;
+}
+
+/* Stage 4: the continuum model with the three w_p models against the DEM depositions; 0 or the
+ * exit status. */
+static int demo_continuum(demo_run *d) {
+  stage("stage 4/5: continuum model, linear / quadratic / Savage-Lun w_p against the DEM -> %s", d->cond);
+  sf_ads_profile dem[NCASE];
+  memset(dem, 0, sizeof dem);
+  sf_status st = demo_params(d, dem);
+  d->nrows = 0;
   const sf_ads_profile *dp[NCASE] = {&dem[0], &dem[1], &dem[2]};
-  if (st == SF_OK) st = sf_ads_compare(&par, cond, dp, plot, rows, &nrows);
+  if (st == SF_OK) st = sf_ads_compare(&d->par, d->cond, dp, d->plot, d->rows, &d->nrows);
   for (int k = 0; k < NCASE; k++) sf_ads_profile_free(&dem[k]);
   if (st != SF_OK) {
     return sf_app_error(1, "continuum stage failed: %s", sf_error_message());
   }
-  if (!quiet) {
-    printf("segflux demo: continuum kinematics (mean of the three runs): L = %.4g m, delta = %.4g m, q = %.4g m^2/s, "
-           "alpha = %.2f deg\n",
-           par.L, par.delta, par.q, par.alpha * 180 / 3.14159265358979323846);
-    for (int r = 0; r < nrows; r++)
-      printf("  c_inlet %.1f %-10s mean |c_dep - DEM| = %.4f, max %.4f\n", rows[r].c_inlet,
-             rows[r].model == SF_ADS_SEG_LINEAR ? "linear" : rows[r].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "savage-lun",
-             rows[r].l1_vs_dem, rows[r].linf_vs_dem);
+  if (!d->quiet) {
+    const sf_ads_params *par = &d->par;
+    printf(
+        "segflux demo: continuum kinematics (mean of the three runs): L = %.4g m, delta = %.4g m, q = %.4g m^2/s, "
+        "alpha = %.2f deg\n",
+        par->L, par->delta, par->q, par->alpha * 180 / 3.14159265358979323846);
+    for (int r = 0; r < d->nrows; r++)
+      printf("  c_inlet %.1f %-10s mean |c_dep - DEM| = %.4f, max %.4f\n", d->rows[r].c_inlet,
+             model_name(d->rows[r].model, "savage-lun"), d->rows[r].l1_vs_dem, d->rows[r].linf_vs_dem);
   }
+  return 0;
+}
 
-  /* 5. report */
-  stage("stage 5/5: report -> %s/report.md, %s/report.html", out, out);
-  sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL, *slp = NULL;
-  char p[3400];
-  for (int k = 0; k < NCASE; k++) {
-    snprintf(p, sizeof p, "%s/run.json", hd[k]);
-    if (sf_json_load(p, &run[k]) != SF_OK) sf_error_clear();
-  }
-  if (sf_json_load(fitjson, &fit) != SF_OK) sf_error_clear();
-  if (sf_json_load(slfitjson, &slf) != SF_OK) sf_error_clear();
-  snprintf(p, sizeof p, "%s_plain/sl_fit.json", slfd);
-  if (sf_json_load(p, &slp) != SF_OK) sf_error_clear();
-  sf_report r;
-  if (sf_report_open(&r, out, "segflux demo: size segregation in a bounded heap, R = 2.2") != SF_OK) return sf_app_fail();
-  {
-    time_t t = time(NULL);
-    char when[64];
-    strftime(when, sizeof when, "%Y-%m-%d %H:%M %Z", localtime(&t));
-    sf_report_p(&r,
-                "segflux %s, %s, `segflux demo --scale %s` with %d thread(s). Everything below was computed in this "
-                "run, from particles to fluxes to the continuum model; the paper's values are quoted for comparison "
-                "(Jones et al., *Asymmetric concentration dependence of segregation fluxes in granular flows*).",
-                SF_VERSION_STRING, when, sc->name, nth);
-  }
-  sf_report_h2(&r, "1. What was run");
-  sf_report_p(&r,
+/* Report section 1: the three heaps, their run.json figures and pictures. */
+static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCASE]) {
+  const demo_scale *sc = d->sc;
+  sf_report_h2(r, "1. What was run");
+  sf_report_p(r,
               "Three quasi-2D bounded heaps of size-bidisperse glass-like spheres (d_s = 2 mm, d_l = 4.4 mm, R = 2.2, "
               "each size uniform in ±10 %%, rho = 2500 kg/m³, t_c = 1 ms, e = 0.8, mu = 0.4, dt = t_c/40), fed at "
               "q = %g cm²/s with c_s,inlet = 0.2, 0.5 and 0.8 by volume, on a sticking rough base sloped at 20°. "
@@ -512,73 +507,75 @@ int sf_cmd_demo(int argc, char **argv) {
               "instead of about a minute. Coarse-graining ran in situ from the steady state on (every %g s, "
               "bins of 3 d_l × 1.25 d_l following the free surface) for %g s.",
               sc->q_cm2, sc->W_dl, sc->T_dl, 200.0 / sc->W_dl * sc->q_cm2 / 40.0, sc->cg_dt, sc->t_after);
-  {
-    const char *head[] = {"c_s,inlet", "particles", "simulated (s)", "steady at (s)", "CG frames", "v_r (mm/s)",
-                          "alpha (deg)", "wall (s)", "PTPS"};
-    sf_report_table_begin(&r, 9, head);
-    for (int k = 0; k < NCASE; k++) {
-      char c[9][64];
-      snprintf(c[0], 64, "%.1f", cins[k]);
-      fmt(c[1], 64, "%.0f", jnum(run[k], "n"));
-      fmt(c[2], 64, "%.3f", jnum(run[k], "time"));
-      fmt(c[3], 64, "%.2f", jnum(run[k], "surface.t_steady"));
-      fmt(c[4], 64, "%.0f", jnum(run[k], "cg_frames"));
-      fmt(c[5], 64, "%.2f", 1e3 * jnum(run[k], "surface.v_r"));
-      fmt(c[6], 64, "%.1f", jnum(run[k], "surface.alpha_deg"));
-      fmt(c[7], 64, "%.0f", isfinite(wall_heap[k]) ? wall_heap[k] : jnum(run[k], "wall_s"));
-      fmt(c[8], 64, "%.3g", jnum(run[k], "ptps"));
-      const char *cells[9] = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]};
-      sf_report_row(&r, cells);
-    }
-    sf_report_table_end(&r);
+  const char *head[] = {"c_s,inlet",  "particles",   "simulated (s)", "steady at (s)", "CG frames",
+                        "v_r (mm/s)", "alpha (deg)", "wall (s)",      "PTPS"};
+  sf_report_table_begin(r, 9, head);
+  for (int k = 0; k < NCASE; k++) {
+    char c[9][64];
+    snprintf(c[0], 64, "%.1f", cins[k]);
+    fmt(c[1], 64, "%.0f", jnum(run[k], "n"));
+    fmt(c[2], 64, "%.3f", jnum(run[k], "time"));
+    fmt(c[3], 64, "%.2f", jnum(run[k], "surface.t_steady"));
+    fmt(c[4], 64, "%.0f", jnum(run[k], "cg_frames"));
+    fmt(c[5], 64, "%.2f", 1e3 * jnum(run[k], "surface.v_r"));
+    fmt(c[6], 64, "%.1f", jnum(run[k], "surface.alpha_deg"));
+    fmt(c[7], 64, "%.0f", isfinite(d->wall_heap[k]) ? d->wall_heap[k] : jnum(run[k], "wall_s"));
+    fmt(c[8], 64, "%.3g", jnum(run[k], "ptps"));
+    const char *cells[9] = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]};
+    sf_report_row(r, cells);
   }
-  sf_report_p(&r, "v_r is the heap's rise velocity along x (uniform at steady state; q/(phi W) expected), alpha the "
-                  "fitted angle of the free surface. Wall time and PTPS (particle-timesteps per second) are those of "
-                  "the last session of each run.");
+  sf_report_table_end(r);
+  sf_report_p(r,
+              "v_r is the heap's rise velocity along x (uniform at steady state; q/(phi W) expected), alpha the "
+              "fitted angle of the free surface. Wall time and PTPS (particle-timesteps per second) are those of "
+              "the last session of each run.");
   for (int k = 0; k < NCASE; k++) {
     char rel[64], cap[160];
     snprintf(rel, sizeof rel, "heap_cin%.1f/heap.png", cins[k]);
     snprintf(cap, sizeof cap, "Heap with c_s,inlet = %.1f at the end of the run (small blue, large orange).", cins[k]);
-    sf_report_figure(&r, rel, cap);
+    sf_report_figure(r, rel, cap);
   }
+}
 
-  sf_report_h2(&r, "2. Segregation velocity and flux");
-  const double Al = jnum(fit, "quadratic.A_l"), Bl = jnum(fit, "quadratic.B_l"), As = jnum(fit, "quadratic.A_s"),
-               Bs = jnum(fit, "quadratic.B_s"), csp = jnum(fit, "quadratic.cs_peak"),
-               phim = jnum(fit, "quadratic.phi_max"), Sp = jnum(fit, "linear.S_prime"),
-               Cfit = jnum(fit, "linear.C");
-  sf_report_p(&r,
+/* Report section 2, its table: the quadratic and linear fits of fit.json against the paper's. */
+static void report_fit_table(sf_report *r, const sf_json *fit) {
+  const char *head[] = {"quantity", "segflux (this run)", "paper (R = 2.2)"};
+  sf_report_table_begin(r, 3, head);
+  char v[8][96];
+  const char *qs = jstr(fit, "quadratic.status", "unknown"), *ls = jstr(fit, "linear.status", "unknown");
+  mark(v[0], 96, "%.3f", jnum(fit, "quadratic.A_l"), qs);
+  mark(v[1], 96, "%.3f", jnum(fit, "quadratic.B_l"), qs);
+  mark(v[2], 96, "%.3f", jnum(fit, "quadratic.A_s"), qs);
+  mark(v[3], 96, "%.3f", jnum(fit, "quadratic.B_s"), qs);
+  mark(v[4], 96, "%.3f", jnum(fit, "quadratic.cs_peak"), qs);
+  mark(v[5], 96, "%.4f", jnum(fit, "quadratic.phi_max"), qs);
+  mark(v[6], 96, "%.3f", jnum(fit, "linear.S_prime"), ls);
+  mark(v[7], 96, "%.3f", jnum(fit, "linear.C"), ls);
+  const char *rows_q[][3] = {{"A_l", v[0], "0.29"},
+                             {"B_l", v[1], "−0.22"},
+                             {"A_s", v[2], "≈ A_l + B_l = 0.07"},
+                             {"B_s", v[3], "≈ −B_l = 0.22"},
+                             {"c_s,peak (flux maximum)", v[4], "0.35–0.38"},
+                             {"Phi_max/(d_s gammadot)", v[5], "-"},
+                             {"linear S/d_s (c_inlet 0.5)", v[6], "0.26 ln R = 0.205"},
+                             {"linear C = S/(d_s ln R)", v[7], "0.26 (Schlick et al. 2015)"}};
+  for (size_t k = 0; k < sizeof rows_q / sizeof rows_q[0]; k++) sf_report_row(r, rows_q[k]);
+  sf_report_table_end(r);
+  const char *paths[2] = {"quadratic", "linear"}, *names[2] = {"Quadratic fit", "Linear fit"};
+  report_statuses(r, fit, paths, names, 2);
+}
+
+/* Report section 2: segregation velocity and flux, the fits and their figures. */
+static void report_fits(sf_report *r, const sf_json *fit) {
+  sf_report_h2(r, "2. Segregation velocity and flux");
+  const double csp = jnum(fit, "quadratic.cs_peak");
+  sf_report_p(r,
               "Robust (bisquare) quadratic fits of w_p,i/(d_s gammadot) against 1 − c_i on the flowing bins of all "
               "three runs (`segflux fit`, `%s/fit.json`), and the linear fit on the c_s,inlet = 0.5 run.",
               "fit");
-  {
-    const char *head[] = {"quantity", "segflux (this run)", "paper (R = 2.2)"};
-    sf_report_table_begin(&r, 3, head);
-    char v[8][96];
-    const char *qs = jstr(fit, "quadratic.status", "unknown"), *ls = jstr(fit, "linear.status", "unknown");
-    mark(v[0], 96, "%.3f", Al, qs);
-    mark(v[1], 96, "%.3f", Bl, qs);
-    mark(v[2], 96, "%.3f", As, qs);
-    mark(v[3], 96, "%.3f", Bs, qs);
-    mark(v[4], 96, "%.3f", csp, qs);
-    mark(v[5], 96, "%.4f", phim, qs);
-    mark(v[6], 96, "%.3f", Sp, ls);
-    mark(v[7], 96, "%.3f", Cfit, ls);
-    const char *rows_q[][3] = {{"A_l", v[0], "0.29"},
-                               {"B_l", v[1], "−0.22"},
-                               {"A_s", v[2], "≈ A_l + B_l = 0.07"},
-                               {"B_s", v[3], "≈ −B_l = 0.22"},
-                               {"c_s,peak (flux maximum)", v[4], "0.35–0.38"},
-                               {"Phi_max/(d_s gammadot)", v[5], "-"},
-                               {"linear S/d_s (c_inlet 0.5)", v[6], "0.26 ln R = 0.205"},
-                               {"linear C = S/(d_s ln R)", v[7], "0.26 (Schlick et al. 2015)"}};
-    for (size_t k = 0; k < sizeof rows_q / sizeof rows_q[0]; k++) sf_report_row(&r, rows_q[k]);
-    sf_report_table_end(&r);
-    const char *paths[2] = {"quadratic", "linear"}, *names[2] = {"Quadratic fit", "Linear fit"};
-    report_statuses(&r, fit, paths, names, 2);
-  }
+  report_fit_table(r, fit);
   if (isfinite(csp))
-    sf_report_p(&r,
+    sf_report_p(r,
                 "**Flux asymmetry.** The small-particle flux c_s(1 − c_s)(A_l + B_l c_s) peaks at c_s = %.3f, %s 0.5: "
                 "%s The paper finds the peak at c_s ≈ 0.35–0.38 for R = 2.2 — large particles segregate faster "
                 "through a mostly-large mixture than small ones through a mostly-small one.",
@@ -586,75 +583,159 @@ int sf_cmd_demo(int argc, char **argv) {
                 csp < 0.5 ? "the flux is asymmetric in the same sense as in the paper."
                           : "the opposite sense to the paper's; at this reduced scale and averaging time the fit is "
                             "uncertain (see the standard errors in fit.json).");
-  {
-    char cap[512];
-    snprintf(cap, sizeof cap,
-             "Segregation velocity of each species against the complementary concentration: points coloured by "
-             "c_s,inlet, binned means ± standard error, the quadratic fits with their 95 %% band and the linear fit. "
-             "%.0f of %.0f points lie outside the frame (its y range is the 5–95 %% range of the points, widened, "
-             "and the fits).",
-             jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"));
-    sf_report_figure(&r, "fit/wp_vs_complement.png", cap);
-    snprintf(cap, sizeof cap,
-             "(a) Segregation velocity and (b) flux against c_s, with binned means, the fits and their 95 %% bands "
-             "and the measured sum of the fluxes. Outside the frame: %.0f of %.0f points in (a), %.0f in (b).",
-             jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"), jnum(fit, "figures.flux_outside"));
-    sf_report_figure(&r, "fit/wp_flux_vs_c.png", cap);
-  }
+  char cap[512];
+  snprintf(cap, sizeof cap,
+           "Segregation velocity of each species against the complementary concentration: points coloured by "
+           "c_s,inlet, binned means ± standard error, the quadratic fits with their 95 %% band and the linear fit. "
+           "%.0f of %.0f points lie outside the frame (its y range is the 5–95 %% range of the points, widened, "
+           "and the fits).",
+           jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"));
+  sf_report_figure(r, "fit/wp_vs_complement.png", cap);
+  snprintf(cap, sizeof cap,
+           "(a) Segregation velocity and (b) flux against c_s, with binned means, the fits and their 95 %% bands "
+           "and the measured sum of the fluxes. Outside the frame: %.0f of %.0f points in (a), %.0f in (b).",
+           jnum(fit, "figures.wp_outside"), jnum(fit, "figures.wp_points"), jnum(fit, "figures.flux_outside"));
+  sf_report_figure(r, "fit/wp_flux_vs_c.png", cap);
+}
 
-  sf_report_h2(&r, "3. Savage–Lun kinetic sieving model");
-  report_sl(&r, slf, slp, &par.sl);
-  sf_report_figure(&r, "sl_fit/sl_fit.png",
+/* Report section 3: the Savage-Lun fits and figures. */
+static void report_savage_lun(sf_report *r, const sf_json *slf, const sf_json *slp, const sf_sl_params *used) {
+  sf_report_h2(r, "3. Savage–Lun kinetic sieving model");
+  report_sl(r, slf, slp, used);
+  sf_report_figure(r, "sl_fit/sl_fit.png",
                    "Robust Savage–Lun fit against the measured segregation velocities (top) and the large-particle "
                    "flux (bottom), with the binned means ± standard error and the quadratic fit; the number of points "
                    "outside the frame is in each panel's title.");
-  sf_report_figure(&r, "sl/sl_peaks.png",
+  sf_report_figure(r, "sl/sl_peaks.png",
                    "Savage–Lun model with the paper's parameters: c_s,peak and Phi_max against R, with the range over "
                    "the paper's parameter box.");
-  sf_report_figure(&r, "sl/sl_flux_surface.png", "Savage–Lun large-particle flux over (c_s, R).");
+  sf_report_figure(r, "sl/sl_flux_surface.png", "Savage–Lun large-particle flux over (c_s, R).");
+}
 
-  sf_report_h2(&r, "4. Continuum model against the DEM");
-  sf_report_p(&r,
+/* Report section 4: the continuum model against the DEM, with the DEM's fields. */
+static void report_continuum(sf_report *r, demo_run *d) {
+  const sf_ads_params *par = &d->par;
+  sf_report_h2(r, "4. Continuum model against the DEM");
+  sf_report_p(r,
               "Advection–diffusion–segregation model of the bounded heap (`segflux continuum`), with the kinematics "
               "measured from the three runs' coarse-graining (mean L = %.3f m, delta = %.1f mm, q = %.3g m²/s), "
               "D = 0.042 gammadot d̄², and the segregation velocity linear (S = 0.26 d_s ln R), quadratic (the fit "
               "above) or Savage–Lun (the fit above). The numbers are the mean and max absolute difference of the "
               "deposited c_s(x) to the DEM's (c_s in the lowest flowing bin of each column).",
-              par.L, par.delta * 1e3, par.q);
-  {
-    const char *head[] = {"c_s,inlet", "w_p model", "mean |c_dep − DEM|", "max |c_dep − DEM|"};
-    sf_report_table_begin(&r, 4, head);
-    for (int k = 0; k < nrows; k++) {
-      char c[4][64];
-      snprintf(c[0], 64, "%.1f", rows[k].c_inlet);
-      snprintf(c[1], 64, "%s",
-               rows[k].model == SF_ADS_SEG_LINEAR ? "linear" : rows[k].model == SF_ADS_SEG_QUADRATIC ? "quadratic" : "Savage–Lun");
-      fmt(c[2], 64, "%.3f", rows[k].l1_vs_dem);
-      fmt(c[3], 64, "%.3f", rows[k].linf_vs_dem);
-      const char *cells[4] = {c[0], c[1], c[2], c[3]};
-      sf_report_row(&r, cells);
-    }
-    sf_report_table_end(&r);
+              par->L, par->delta * 1e3, par->q);
+  const char *head[] = {"c_s,inlet", "w_p model", "mean |c_dep − DEM|", "max |c_dep − DEM|"};
+  sf_report_table_begin(r, 4, head);
+  for (int k = 0; k < d->nrows; k++) {
+    char c[4][64];
+    snprintf(c[0], 64, "%.1f", d->rows[k].c_inlet);
+    snprintf(c[1], 64, "%s", model_name(d->rows[k].model, "Savage–Lun"));
+    fmt(c[2], 64, "%.3f", d->rows[k].l1_vs_dem);
+    fmt(c[3], 64, "%.3f", d->rows[k].linf_vs_dem);
+    const char *cells[4] = {c[0], c[1], c[2], c[3]};
+    sf_report_row(r, cells);
   }
-  sf_report_figure(&r, "continuum/compare.png",
+  sf_report_table_end(r);
+  sf_report_figure(r, "continuum/compare.png",
                    "Continuum c_s fields (one row per w_p model) and deposition profiles with the DEM (last row).");
-  report_fields(&r, out, cg, &par, plot);
-  sf_report_h2(&r, "5. Files and how to go further");
-  sf_report_p(&r,
-              "Each heap's files are in `heap_cin*/` (heap.ini, thermo.csv, run.json, dumps, ParaView series "
-              "`particles.pvd`, the CG table `cg/cg.csv` and `cg/cg.vtk`); the fits in `fit/`, `sl/`, `sl_fit/`; the "
-              "continuum runs in `continuum/`. The paper-scale study is `segflux sweep examples/paper/size.ini` "
-              "(see docs/sweep.md). Total time of this demo: %.0f s.",
-              sf_time_now() - t0);
+  report_fields(r, d->out, d->cg, par, d->plot);
+}
+
+/* The report's opening paragraph: version, date, command. */
+static void report_intro(sf_report *r, const demo_run *d) {
+  time_t t = time(NULL);
+  char when[64];
+  strftime(when, sizeof when, "%Y-%m-%d %H:%M %Z", localtime(&t));
+  sf_report_p(r,
+              "segflux %s, %s, `segflux demo --scale %s` with %d thread(s). Everything below was computed in this "
+              "run, from particles to fluxes to the continuum model; the paper's values are quoted for comparison "
+              "(Jones et al., *Asymmetric concentration dependence of segregation fluxes in granular flows*).",
+              SF_VERSION_STRING, when, d->sc->name, d->nth);
+}
+
+/* A JSON file of an earlier stage, NULL where it cannot be read (the report shows "-"). */
+static sf_json *load_or_null(const char *path) {
+  sf_json *j = NULL;
+  if (sf_json_load(path, &j) != SF_OK) sf_error_clear();
+  return j;
+}
+
+/* Stage 5: DIR/report.md and report.html from the stages' JSON files; 0 or the exit status. */
+static int demo_report(demo_run *d) {
+  stage("stage 5/5: report -> %s/report.md, %s/report.html", d->out, d->out);
+  sf_json *run[NCASE] = {NULL}, *fit = NULL, *slf = NULL, *slp = NULL;
+  char p[3400];
+  for (int k = 0; k < NCASE; k++) {
+    snprintf(p, sizeof p, "%s/run.json", d->hd[k]);
+    run[k] = load_or_null(p);
+  }
+  fit = load_or_null(d->fitjson);
+  slf = load_or_null(d->slfitjson);
+  snprintf(p, sizeof p, "%s_plain/sl_fit.json", d->slfd);
+  slp = load_or_null(p);
+  const double Al = jnum(fit, "quadratic.A_l"), Bl = jnum(fit, "quadratic.B_l"), csp = jnum(fit, "quadratic.cs_peak");
+  sf_report r;
+  const sf_status st = sf_report_open(&r, d->out, "segflux demo: size segregation in a bounded heap, R = 2.2");
+  if (st == SF_OK) {
+    report_intro(&r, d);
+    report_runs(&r, d, run);
+    report_fits(&r, fit);
+    report_savage_lun(&r, slf, slp, &d->par.sl);
+    report_continuum(&r, d);
+    sf_report_h2(&r, "5. Files and how to go further");
+    sf_report_p(&r,
+                "Each heap's files are in `heap_cin*/` (heap.ini, thermo.csv, run.json, dumps, ParaView series "
+                "`particles.pvd`, the CG table `cg/cg.csv` and `cg/cg.vtk`); the fits in `fit/`, `sl/`, `sl_fit/`; "
+                "the continuum runs in `continuum/`. The paper-scale study is `segflux sweep examples/paper/size.ini` "
+                "(see docs/sweep.md). Total time of this demo: %.0f s.",
+                sf_time_now() - d->t0);
+  }
   for (int k = 0; k < NCASE; k++) sf_json_destroy(&run[k]);
   sf_json_destroy(&fit);
   sf_json_destroy(&slf);
   sf_json_destroy(&slp);
-  if (sf_report_close(&r) != SF_OK) return sf_app_fail();
-  printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n", sf_time_now() - t0, out,
-         out);
+  if (st != SF_OK || sf_report_close(&r) != SF_OK) return sf_app_fail();
+  printf("\nsegflux demo: done in %.0f s. Report: %s/report.html (self-contained) and %s/report.md\n",
+         sf_time_now() - d->t0, d->out, d->out);
   if (isfinite(Al))
     printf("segflux demo: A_l = %.3f (paper 0.29), B_l = %.3f (paper -0.22), c_s,peak = %.3f (paper 0.35-0.38)\n", Al, Bl,
            csp);
   return 0;
+}
+
+int sf_cmd_demo(int argc, char **argv) {
+  const char *out = "out/demo";
+  int threads = 0, plot = 1, quiet = 0, scale = 0;
+  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale);
+  if (arc != SF_OPT_CONTINUE) return arc;
+  const demo_scale *sc = &scales[scale];
+  if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
+  if (threads > 0) sf_threads_set(threads);
+  demo_run d;
+  memset(&d, 0, sizeof d);
+  d.out = out;
+  d.sc = sc;
+  d.nth = sf_threads_get();
+  d.plot = plot;
+  d.quiet = quiet;
+  d.t0 = sf_time_now();
+  d.q = quiet ? " --quiet" : "";
+  d.np = plot ? "" : " --no-plot";
+
+  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, d.nth,
+         out);
+  /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
+  printf(
+      "segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"
+      "scales linearly; %.1f h); the rest about a minute\n",
+      sc->est_min, sc->est_min * 2.0 / d.nth, d.nth, sc->est_min * 2.0 / d.nth / 60.0);
+  for (int k = 0; k < NCASE; k++) {
+    const int rc = demo_heap(&d, k);
+    if (rc != 0) return rc;
+  }
+  for (int k = 0; k < NCASE; k++)
+    if (!exists("%s/heap.png", d.hd[k])) heap_picture(d.hd[k], plot, "heap.png");
+  int rc = demo_fits(&d);
+  if (rc == 0) rc = demo_continuum(&d);
+  if (rc == 0) rc = demo_report(&d);
+  return rc;
 }

@@ -75,7 +75,8 @@ static int run_aggregate(const char *out, const char **dirs, int n, int plot, in
 }
 
 /* The options of `segflux fit` (shared with sf_cmd_sl for --weights); SF_OPT_CONTINUE or the
- * exit status. */
+ * exit status. Longer than the house limit only through its option table (one entry per
+ * option, 16 of them, and the usage text: data, not logic), which the parser and --help share. */
 static int fit_parse(int argc, char **argv, sf_analysis_opts *o, sf_analysis_boot_opts *bo, const char **out,
                      int *plot, int *quiet, int *aggregate, const char **in, int *nin) {
   int weights = -1;

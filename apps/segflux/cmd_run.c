@@ -367,117 +367,154 @@ static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_c
   printf("segflux run: %lld particle(s) left the box, outputs in %s\n", (long long)sim->nlost, rc->outdir);
 }
 
-/* One function for the whole run: the event loop shares its state (end step, timers, the
- * thermo log, CG, VTK, checkpoint sections) with the set-up before it and the summary after it;
- * the heap's run logic, the thermo row, the summary and the checkpoint sections are cut out. */
-int sf_cmd_run(int argc, char **argv) {
-  const char *config = NULL;
-  int threads = -1, quiet = 0, resume = 0, force = 0;
-  long long steps_override = -1;
-  const int arc = run_args(argc, argv, &config, &threads, &quiet, &resume, &force, &steps_override);
-  if (arc != SF_OPT_CONTINUE) return arc;
-  sf_sim *sim = NULL;
-  sf_heap *heap = NULL;
+/* A run's state, shared by the set-up, the event loop and the summary. */
+typedef struct run_ctx {
+  const char *config;
+  int quiet, resume, tty;
+  sf_sim *sim;
+  sf_heap *heap;
   sf_ck_section cks[3];
-  int ncks = 0;
-  run_physics phys = {NULL, NULL, 0, NULL, 0};
-  sf_pvd *pvd = NULL;
-  sf_cg *cg = NULL;
-  int64_t cg_frames = 0;
+  int ncks;
+  run_physics phys;
+  sf_pvd *pvd;
+  sf_cg *cg;
+  int64_t cg_frames;
   sf_run_config rc;
-  run_state rs = {0};
-  FILE *th = NULL;
-  sf_afile thf = {0};
-  int rcode = 1, lockfd = -1;
-  char health[1024] = "";
+  run_state rs;
+  FILE *th; /* the thermo log (thf's stream) while it is open */
+  sf_afile thf;
+  int lockfd;
+  char health[1024]; /* the end-of-run health message, reported after run.json */
   char ckpath[2 * SF_PATH_LEN], thpath[2 * SF_PATH_LEN], cgstate[2 * SF_PATH_LEN];
-  if (sf_sim_create(&sim) != SF_OK) return sf_app_fail();
-  if (sf_config_load(config, sim, &rc) != SF_OK) goto fail;
-  if (steps_override >= 0) rc.steps = steps_override;
-  if (threads > 0) rc.threads = threads;
-  if (rc.threads > 0) sf_threads_set(rc.threads);
-  snprintf(ckpath, sizeof ckpath, "%s/%s", rc.outdir, rc.checkpoint_name);
-  snprintf(thpath, sizeof thpath, "%s/%s", rc.outdir, rc.thermo_name);
-  snprintf(cgstate, sizeof cgstate, "%s/%s.cg", rc.outdir, rc.checkpoint_name);
-  heap = rc.heap;
-  if (sf_config_physics(config, &phys.now) != SF_OK) goto fail;
-  phys.ckpath = ckpath;
-  phys.force = force;
-  ncks = ck_sections(cks, &phys, heap, &rs);
-  if (sf_mkdir_p(rc.outdir) != SF_OK || lock_outdir(&rc, &lockfd) != SF_OK) goto fail;
-  if (rc.cg_every > 0) {
-    sf_cg_params par;
-    sf_cg_params_default(&par);
-    par.d1 = sim->species[0].diameter;
-    par.d2 = sim->nspecies > 1 ? sim->species[1].diameter : sim->species[0].diameter;
-    par.rho1 = sim->species[0].density;
-    par.rho2 = sim->nspecies > 1 ? sim->species[1].density : sim->species[0].density;
-    if (heap) {
-      par.q = heap->cfg.q;
-      par.c_inlet = heap->cfg.c_inlet;
-    }
-    if (sf_cg_create(&cg, &par) != SF_OK) goto fail;
+  int64_t surf_every; /* the heap's surface sampling interval (steps), 0 without a heap */
+  int64_t end;        /* the last step: steps, or for the heap a time and/or steady state plus an averaging time */
+  /* the loop's clocks and counters */
+  double t_start, t_last, t_ck, t_prog, particle_steps;
+  int64_t s_last, s_session;
+  int printed_header;
+} run_ctx;
+
+static const char thermo_header[] =
+    "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,fed_volume_0,requested_volume,ptps\n";
+
+/* The in-situ coarse-graining accumulator ([output] cg_interval), with the species' diameters
+ * and densities and, for a heap, its q and c_inlet. */
+static sf_status run_open_cg(run_ctx *c) {
+  const sf_sim *sim = c->sim;
+  sf_cg_params par;
+  sf_cg_params_default(&par);
+  par.d1 = sim->species[0].diameter;
+  par.d2 = sim->nspecies > 1 ? sim->species[1].diameter : sim->species[0].diameter;
+  par.rho1 = sim->species[0].density;
+  par.rho2 = sim->nspecies > 1 ? sim->species[1].density : sim->species[0].density;
+  if (c->heap) {
+    par.q = c->heap->cfg.q;
+    par.c_inlet = c->heap->cfg.c_inlet;
   }
-  if (rc.vtk_every > 0) {
+  return sf_cg_create(&c->cg, &par);
+}
+
+/* On --resume: the simulation from its checkpoint, the CG average from its saved state (or a
+ * warning that it restarts), the ParaView series up to the checkpoint's time. */
+static sf_status run_restore(run_ctx *c) {
+  sf_sim *sim = c->sim;
+  SF_CHECK(sf_sim_setup_params(sim));
+  SF_CHECK(sf_checkpoint_read(c->ckpath, sim, c->cks, c->ncks));
+  if (c->cg) {
+    if (access(c->cgstate, F_OK) == 0 && sf_cg_state_read(c->cg, c->cgstate, sim->step) == SF_OK) {
+      sf_cg_info ci;
+      sf_cg_info_get(c->cg, &ci);
+      c->cg_frames = ci.frames;
+    } else {
+      sf_log(SF_LOG_WARN,
+             "in-situ coarse-graining restarts at this resume (step %lld)%s%s: for the average over the whole run "
+             "use 'segflux cg' on the dumps",
+             (long long)sim->step, access(c->cgstate, F_OK) == 0 ? ": " : " (no saved state)",
+             access(c->cgstate, F_OK) == 0 ? sf_error_message() : "");
+      sf_error_clear();
+    }
+  }
+  if (c->pvd) {
+    char pvdpath[2 * SF_PATH_LEN];
+    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", c->rc.outdir);
+    if (access(pvdpath, F_OK) == 0) SF_CHECK(sf_pvd_load(c->pvd, pvdpath, sim->time));
+  }
+  return SF_OK;
+}
+
+/* The thermo log, written to a temporary file; on --resume it starts with the old log's lines
+ * up to the checkpoint's step. */
+static sf_status run_open_thermo(run_ctx *c) {
+  SF_CHECK(sf_afile_open(&c->thf, c->thpath, "w+"));
+  c->th = c->thf.fp;
+  if (!c->resume) {
+    fputs(thermo_header, c->th);
+    return SF_OK;
+  }
+  FILE *old = fopen(c->thpath, "r");
+  char line[4096];
+  int first = 1;
+  while (old && fgets(line, sizeof line, old)) {
+    if (!first && atoll(line) > c->sim->step) break;
+    fputs(line, c->th);
+    first = 0;
+  }
+  if (old) fclose(old);
+  if (first) fputs(thermo_header, c->th);
+  return SF_OK;
+}
+
+/* Configuration, output directory (locked), CG and VTK outputs, the simulation set up or
+ * restored, the heap, the thermo log. */
+static sf_status run_setup(run_ctx *c, int threads, long long steps_override, int force) {
+  sf_run_config *rc = &c->rc;
+  SF_CHECK(sf_config_load(c->config, c->sim, rc));
+  if (steps_override >= 0) rc->steps = steps_override;
+  if (threads > 0) rc->threads = threads;
+  if (rc->threads > 0) sf_threads_set(rc->threads);
+  snprintf(c->ckpath, sizeof c->ckpath, "%s/%s", rc->outdir, rc->checkpoint_name);
+  snprintf(c->thpath, sizeof c->thpath, "%s/%s", rc->outdir, rc->thermo_name);
+  snprintf(c->cgstate, sizeof c->cgstate, "%s/%s.cg", rc->outdir, rc->checkpoint_name);
+  c->heap = rc->heap;
+  SF_CHECK(sf_config_physics(c->config, &c->phys.now));
+  c->phys.ckpath = c->ckpath;
+  c->phys.force = force;
+  c->ncks = ck_sections(c->cks, &c->phys, c->heap, &c->rs);
+  SF_CHECK(sf_mkdir_p(rc->outdir));
+  SF_CHECK(lock_outdir(rc, &c->lockfd));
+  if (rc->cg_every > 0) SF_CHECK(run_open_cg(c));
+  if (rc->vtk_every > 0) {
     char vdir[2 * SF_PATH_LEN], pvdpath[2 * SF_PATH_LEN];
-    snprintf(vdir, sizeof vdir, "%s/vtk", rc.outdir);
-    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
-    if (sf_mkdir_p(vdir) != SF_OK || sf_pvd_create(&pvd, pvdpath) != SF_OK) goto fail;
+    snprintf(vdir, sizeof vdir, "%s/vtk", rc->outdir);
+    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc->outdir);
+    SF_CHECK(sf_mkdir_p(vdir));
+    SF_CHECK(sf_pvd_create(&c->pvd, pvdpath));
   }
-  if (resume) {
-    if (sf_sim_setup_params(sim) != SF_OK) goto fail;
-    if (sf_checkpoint_read(ckpath, sim, cks, ncks) != SF_OK) goto fail;
-    if (cg) {
-      if (access(cgstate, F_OK) == 0 && sf_cg_state_read(cg, cgstate, sim->step) == SF_OK) {
-        sf_cg_info ci;
-        sf_cg_info_get(cg, &ci);
-        cg_frames = ci.frames;
-      } else {
-        sf_log(SF_LOG_WARN,
-               "in-situ coarse-graining restarts at this resume (step %lld)%s%s: for the average over the whole run "
-               "use 'segflux cg' on the dumps",
-               (long long)sim->step, access(cgstate, F_OK) == 0 ? ": " : " (no saved state)",
-               access(cgstate, F_OK) == 0 ? sf_error_message() : "");
-        sf_error_clear();
-      }
-    }
-    if (pvd) {
-      char pvdpath[2 * SF_PATH_LEN];
-      snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", rc.outdir);
-      if (access(pvdpath, F_OK) == 0 && sf_pvd_load(pvd, pvdpath, sim->time) != SF_OK) goto fail;
-    }
+  if (c->resume) {
+    SF_CHECK(run_restore(c));
   } else {
-    if (sf_sim_setup(sim) != SF_OK) goto fail;
-    rs.start_step = sim->step;
+    SF_CHECK(sf_sim_setup(c->sim));
+    c->rs.start_step = c->sim->step;
   }
-  if (heap && sf_heap_setup(heap, sim) != SF_OK) goto fail;
-  if (sf_afile_open(&thf, thpath, "w+") != SF_OK) goto fail;
-  th = thf.fp;
-  if (resume) {
-    /* keep the log up to the checkpoint */
-    FILE *old = fopen(thpath, "r");
-    char line[4096];
-    int first = 1;
-    while (old && fgets(line, sizeof line, old)) {
-      if (!first && atoll(line) > sim->step) break;
-      fputs(line, th);
-      first = 0;
-    }
-    if (old) fclose(old);
-    if (first) fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,fed_volume_0,requested_volume,ptps\n");
-  } else {
-    fprintf(th, "step,time,n,ke_trans,ke_rot,contacts,wall_contacts,rebuilds,lost,fed_volume,fed_volume_0,requested_volume,ptps\n");
-  }
-  const int tty = isatty(STDOUT_FILENO);
-  /* the end: steps, or for the heap a time and/or steady state plus an averaging time */
-  int64_t end = rc.steps >= 0 ? rs.start_step + rc.steps : INT64_MAX;
-  if (resume && rc.steps >= 0) end = rs.start_step + rc.steps;
-  if (heap) end = sf_heap_end_step(heap, sim, rc.steps, end);
-  if (!quiet) {
+  if (c->heap) SF_CHECK(sf_heap_setup(c->heap, c->sim));
+  return run_open_thermo(c);
+}
+
+/* The end step, the opening line, the signal handlers and the outputs of step 0. */
+static sf_status run_start(run_ctx *c) {
+  const sf_sim *sim = c->sim;
+  const sf_run_config *rc = &c->rc;
+  c->tty = isatty(STDOUT_FILENO);
+  c->surf_every = c->heap ? c->heap->surf_every : 0;
+  c->end = rc->steps >= 0 ? c->rs.start_step + rc->steps : INT64_MAX;
+  if (c->resume && rc->steps >= 0) c->end = c->rs.start_step + rc->steps;
+  if (c->heap) c->end = sf_heap_end_step(c->heap, sim, rc->steps, c->end);
+  if (!c->quiet) {
     printf("segflux run: %s%zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s)",
-           resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin, sf_threads_get());
-    if (resume) printf(" (step %lld, t = %.4g s)", (long long)sim->step, sim->time);
-    if (end != INT64_MAX) printf(", until step %lld (t = %.4g s)", (long long)end, (double)end * sim->dt);
+           c->resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin,
+           sf_threads_get());
+    if (c->resume) printf(" (step %lld, t = %.4g s)", (long long)sim->step, sim->time);
+    if (c->end != INT64_MAX) printf(", until step %lld (t = %.4g s)", (long long)c->end, (double)c->end * sim->dt);
     printf("\n");
   }
   struct sigaction sa;
@@ -485,146 +522,193 @@ int sf_cmd_run(int argc, char **argv) {
   sa.sa_handler = on_signal;
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
-  const int64_t surf_every = heap ? heap->surf_every : 0;
-  if (!resume && rc.dump_every > 0 && !rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
-  if (!resume && pvd) {
+  if (!c->resume && rc->dump_every > 0 && !rc->dump_start_steady) SF_CHECK(write_dump(sim, rc));
+  if (!c->resume && c->pvd) {
     char wpath[2 * SF_PATH_LEN];
-    snprintf(wpath, sizeof wpath, "%s/walls.vtp", rc.outdir);
-    if (sim->nwalls > 0 && sf_vtk_write_walls(sim, wpath) != SF_OK) goto fail;
-    if (!rc.dump_start_steady && write_vtk(sim, &rc, pvd) != SF_OK) goto fail;
+    snprintf(wpath, sizeof wpath, "%s/walls.vtp", rc->outdir);
+    if (sim->nwalls > 0) SF_CHECK(sf_vtk_write_walls(sim, wpath));
+    if (!rc->dump_start_steady) SF_CHECK(write_vtk(sim, rc, c->pvd));
   }
-  const double t_start = sf_time_now();
-  double t_last = t_start, t_ck = t_start, t_prog = t_start;
-  int64_t s_last = sim->step;
-  const int64_t s_session = sim->step;
-  int printed_header = 0;
-  double particle_steps = 0.0;
-  while (sim->step < end && !stop_requested) {
-    int64_t next = end;
-    const int64_t ev[6] = {rc.thermo_every, rc.dump_every, rc.health_every, surf_every, rc.vtk_every, rc.cg_every};
-    for (int k = 0; k < 6; k++)
-      if (ev[k] > 0) {
-        int64_t t = (sim->step / ev[k] + 1) * ev[k];
-        if (t < next) next = t;
-      }
-    /* keep progress and signals responsive: at most ~0.25 s of work per call */
-    const int64_t chunk = (int64_t)fmax(1.0, 2.5e6 / fmax(1.0, (double)sim->p.n));
-    if (next - sim->step > chunk) next = sim->step + chunk;
-    const double n_before = (double)sim->p.n;
-    const int64_t s_before = sim->step;
-    if (sf_sim_run(sim, next - sim->step) != SF_OK) goto fail;
-    /* particle-steps actually done (the number of particles changes with a feed) */
-    particle_steps += 0.5 * (n_before + (double)sim->p.n) * (double)(sim->step - s_before);
-    if (rc.health_every > 0 && sim->step % rc.health_every == 0 &&
-        (sf_sim_health(sim, rc.max_overlap) != SF_OK || sf_sim_health_run(sim, rc.max_lost) != SF_OK)) {
-      sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step, ckpath);
-      goto fail;
+  c->t_start = sf_time_now();
+  c->t_last = c->t_ck = c->t_prog = c->t_start;
+  c->s_last = c->s_session = sim->step;
+  return SF_OK;
+}
+
+/* Steps up to the next event (at most ~0.25 s of work, to keep progress and signals
+ * responsive), counting the particle-steps done, then the health check when one is due. */
+static sf_status run_advance(run_ctx *c) {
+  sf_sim *sim = c->sim;
+  const sf_run_config *rc = &c->rc;
+  int64_t next = c->end;
+  const int64_t ev[6] = {rc->thermo_every, rc->dump_every, rc->health_every,
+                         c->surf_every,    rc->vtk_every,  rc->cg_every};
+  for (int k = 0; k < 6; k++)
+    if (ev[k] > 0) {
+      int64_t t = (sim->step / ev[k] + 1) * ev[k];
+      if (t < next) next = t;
     }
-    if (heap) {
-      int became_steady = 0;
-      if (sf_heap_sample(heap, sim, &end, &became_steady) != SF_OK) goto fail;
-      if (became_steady) {
-        if (!quiet) {
-          if (tty) printf("\n");
-          sf_heap_print_steady(heap, sim, stdout);
-        }
-        if (rc.dump_every > 0 && rc.dump_start_steady && write_dump(sim, &rc) != SF_OK) goto fail;
-      }
+  const int64_t chunk = (int64_t)fmax(1.0, 2.5e6 / fmax(1.0, (double)sim->p.n));
+  if (next - sim->step > chunk) next = sim->step + chunk;
+  const double n_before = (double)sim->p.n;
+  const int64_t s_before = sim->step;
+  SF_CHECK(sf_sim_run(sim, next - sim->step));
+  /* particle-steps actually done (the number of particles changes with a feed) */
+  c->particle_steps += 0.5 * (n_before + (double)sim->p.n) * (double)(sim->step - s_before);
+  if (rc->health_every > 0 && sim->step % rc->health_every == 0) {
+    sf_status st = sf_sim_health(sim, rc->max_overlap);
+    if (st == SF_OK) st = sf_sim_health_run(sim, rc->max_lost);
+    if (st != SF_OK) {
+      sf_log(SF_LOG_ERROR, "run stopped at step %lld; the last good checkpoint (if any) is %s", (long long)sim->step,
+             c->ckpath);
+      return st;
     }
+  }
+  return SF_OK;
+}
+
+/* The heap's run logic after a chunk of steps: its surface sample (which may move the end
+ * step) and, when it became steady, its message and first dump. */
+static sf_status run_heap_sample(run_ctx *c) {
+  const sf_run_config *rc = &c->rc;
+  int became_steady = 0;
+  SF_CHECK(sf_heap_sample(c->heap, c->sim, &c->end, &became_steady));
+  if (!became_steady) return SF_OK;
+  if (!c->quiet) {
+    if (c->tty) printf("\n");
+    sf_heap_print_steady(c->heap, c->sim, stdout);
+  }
+  if (rc->dump_every > 0 && rc->dump_start_steady) SF_CHECK(write_dump(c->sim, rc));
+  return SF_OK;
+}
+
+/* The step's outputs: the thermo row, dumps, in-situ CG, VTK frames. */
+static sf_status run_outputs(run_ctx *c, double now) {
+  sf_sim *sim = c->sim;
+  const sf_run_config *rc = &c->rc;
+  const sf_heap *heap = c->heap;
+  if (sim->step % rc->thermo_every == 0 || sim->step == c->end) {
+    const double ptps = now > c->t_last ? (double)sim->p.n * (double)(sim->step - c->s_last) / (now - c->t_last) : 0.0;
+    thermo_row(c->th, sim, heap, ptps, !c->quiet && !c->tty, &c->printed_header);
+    c->t_last = now;
+    c->s_last = sim->step;
+  }
+  const int started = !rc->dump_start_steady || (heap && sf_heap_is_steady(heap));
+  if (rc->dump_every > 0 && sim->step % rc->dump_every == 0 && started) SF_CHECK(write_dump(sim, rc));
+  /* in-situ coarse-graining: heaps from steady state on (the paper's averaging), else always */
+  if (c->cg && sim->step % rc->cg_every == 0 && (!heap || sf_heap_is_steady(heap))) {
+    SF_CHECK(cg_add(c->cg, sim));
+    c->cg_frames++;
+  }
+  if (c->pvd && sim->step % rc->vtk_every == 0 && started) SF_CHECK(write_vtk(sim, rc, c->pvd));
+  return SF_OK;
+}
+
+/* One updating line on a terminal: simulated time, % of the end, ETA, N, PTPS. */
+static void run_progress(run_ctx *c, double now) {
+  const sf_sim *sim = c->sim;
+  const double el = now - c->t_start;
+  const double rate = el > 0 ? (double)(sim->step - c->s_session) / el : 0.0;
+  const double frac = c->end != INT64_MAX ? (double)sim->step / (double)c->end : NAN;
+  const double eta = (c->end != INT64_MAX && rate > 0) ? (double)(c->end - sim->step) / rate : NAN;
+  char extra[160] = "";
+  if (c->heap) sf_heap_progress(c->heap, sim, extra, sizeof extra);
+  printf("\r t = %.4f s  %5.1f%%  ETA %6.0f s  N = %zu  %.3g PTPS%s   ", sim->time, 100.0 * frac, eta, sim->p.n,
+         el > 0 ? (double)sim->p.n * rate : 0.0, extra);
+  fflush(stdout);
+  c->t_prog = now;
+}
+
+/* The thermo log published, then the checkpoint and the CG state: a kill before the
+ * checkpoint's rename leaves the log ahead, never behind. */
+static sf_status run_checkpoint(run_ctx *c, int periodic) {
+  SF_CHECK(publish_file(c->th, c->thpath));
+  SF_CHECK(sf_checkpoint_write(c->ckpath, c->sim, c->cks, c->ncks));
+  if (periodic) fault_after_checkpoint();
+  if (c->cg) SF_CHECK(sf_cg_state_write(c->cg, c->cgstate, c->sim->step));
+  return SF_OK;
+}
+
+/* The event loop, until the end step or a signal. */
+static sf_status run_loop(run_ctx *c) {
+  const sf_run_config *rc = &c->rc;
+  while (c->sim->step < c->end && !stop_requested) {
+    SF_CHECK(run_advance(c));
+    if (c->heap) SF_CHECK(run_heap_sample(c));
     const double now = sf_time_now();
-    if (sim->step % rc.thermo_every == 0 || sim->step == end) {
-      const double ptps = now > t_last ? (double)sim->p.n * (double)(sim->step - s_last) / (now - t_last) : 0.0;
-      thermo_row(th, sim, heap, ptps, !quiet && !tty, &printed_header);
-      t_last = now;
-      s_last = sim->step;
-    }
-    if (rc.dump_every > 0 && sim->step % rc.dump_every == 0 &&
-        (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) && write_dump(sim, &rc) != SF_OK)
-      goto fail;
-    /* in-situ coarse-graining: heaps from steady state on (the paper's averaging), else always */
-    if (cg && sim->step % rc.cg_every == 0 && (!heap || sf_heap_is_steady(heap))) {
-      if (cg_add(cg, sim) != SF_OK) goto fail;
-      cg_frames++;
-    }
-    if (pvd && sim->step % rc.vtk_every == 0 && (!rc.dump_start_steady || (heap && sf_heap_is_steady(heap))) &&
-        write_vtk(sim, &rc, pvd) != SF_OK)
-      goto fail;
-    if (!quiet && tty && now - t_prog > 0.5) {
-      /* one updating line: simulated time, % of the end, ETA, N, PTPS */
-      const double el = now - t_start;
-      const double rate = el > 0 ? (double)(sim->step - s_session) / el : 0.0;
-      const double frac = end != INT64_MAX ? (double)sim->step / (double)end : NAN;
-      const double eta = (end != INT64_MAX && rate > 0) ? (double)(end - sim->step) / rate : NAN;
-      char extra[160] = "";
-      if (heap) sf_heap_progress(heap, sim, extra, sizeof extra);
-      printf("\r t = %.4f s  %5.1f%%  ETA %6.0f s  N = %zu  %.3g PTPS%s   ", sim->time, 100.0 * frac, eta, sim->p.n,
-             el > 0 ? (double)sim->p.n * rate : 0.0, extra);
-      fflush(stdout);
-      t_prog = now;
-    }
-    if (rc.checkpoint_every > 0 && now - t_ck > rc.checkpoint_every) {
-      /* the log first: a kill before the checkpoint's rename leaves it ahead, never behind */
-      if (publish_file(th, thpath) != SF_OK) goto fail;
-      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
-      fault_after_checkpoint();
-      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
-      if (cg && cg_frames > 0 && cg_write(cg, &rc) != SF_OK) goto fail;
-      t_ck = now;
+    SF_CHECK(run_outputs(c, now));
+    if (!c->quiet && c->tty && now - c->t_prog > 0.5) run_progress(c, now);
+    if (rc->checkpoint_every > 0 && now - c->t_ck > rc->checkpoint_every) {
+      SF_CHECK(run_checkpoint(c, 1));
+      if (c->cg && c->cg_frames > 0) SF_CHECK(cg_write(c->cg, rc));
+      c->t_ck = now;
     }
   }
-  if (!quiet && tty) printf("\n");
-  if (sf_sim_health_run(sim, rc.max_lost) != SF_OK) { /* reported after run.json is written */
-    snprintf(health, sizeof health, "%s", sf_error_message());
+  if (!c->quiet && c->tty) printf("\n");
+  return SF_OK;
+}
+
+/* After the loop: the final checkpoint and CG table, the summary, the thermo log committed,
+ * run.json; a failed end-of-run health check is reported last. */
+static sf_status run_finish(run_ctx *c) {
+  sf_sim *sim = c->sim;
+  const sf_run_config *rc = &c->rc;
+  if (sf_sim_health_run(sim, rc->max_lost) != SF_OK) { /* reported after run.json is written */
+    snprintf(c->health, sizeof c->health, "%s", sf_error_message());
     sf_error_clear();
   }
-  {
-    const double wall = sf_time_now() - t_start;
-    const double ptps = wall > 0 ? particle_steps / wall : 0.0;
-    if (stop_requested || rc.checkpoint_every >= 0) { /* the final state, for a later --resume with more steps */
-      if (publish_file(th, thpath) != SF_OK) goto fail;
-      if (sf_checkpoint_write(ckpath, sim, cks, ncks) != SF_OK) goto fail;
-      if (cg && sf_cg_state_write(cg, cgstate, sim->step) != SF_OK) goto fail;
-    }
-    if (cg && cg_frames > 0) {
-      if (cg_write(cg, &rc) != SF_OK) goto fail;
-      if (!quiet) printf("segflux run: coarse-grained %lld frames in situ into %s/cg/cg.csv\n", (long long)cg_frames, rc.outdir);
-    }
-    if (stop_requested)
-      fprintf(stderr, "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with --resume\n",
-              (long long)sim->step, sim->time, ckpath);
-    if (!quiet) print_summary(sim, heap, &rc, sim->step - s_session, wall, ptps, particle_steps);
+  double wall = sf_time_now() - c->t_start;
+  const double ptps = wall > 0 ? c->particle_steps / wall : 0.0;
+  /* the final state, for a later --resume with more steps */
+  if (stop_requested || rc->checkpoint_every >= 0) SF_CHECK(run_checkpoint(c, 0));
+  if (c->cg && c->cg_frames > 0) {
+    SF_CHECK(cg_write(c->cg, rc));
+    if (!c->quiet)
+      printf("segflux run: coarse-grained %lld frames in situ into %s/cg/cg.csv\n", (long long)c->cg_frames,
+             rc->outdir);
   }
-  th = NULL;
-  if (sf_afile_commit(&thf) != SF_OK) goto fail;
-  {
-    const double wall = sf_time_now() - t_start;
-    if (write_run_json(sim, heap, &rc, config, !stop_requested, wall, wall > 0 ? particle_steps / wall : 0.0,
-                       particle_steps, (long long)cg_frames, health[0] ? health : NULL) != SF_OK)
-      goto fail;
+  if (stop_requested)
+    fprintf(stderr,
+            "segflux run: stopped by signal at step %lld (t = %.6g s); checkpoint written to %s; continue with "
+            "--resume\n",
+            (long long)sim->step, sim->time, c->ckpath);
+  if (!c->quiet) print_summary(sim, c->heap, rc, sim->step - c->s_session, wall, ptps, c->particle_steps);
+  c->th = NULL;
+  SF_CHECK(sf_afile_commit(&c->thf));
+  wall = sf_time_now() - c->t_start;
+  SF_CHECK(write_run_json(sim, c->heap, rc, c->config, !stop_requested, wall, wall > 0 ? c->particle_steps / wall : 0.0,
+                          c->particle_steps, (long long)c->cg_frames, c->health[0] ? c->health : NULL));
+  if (c->health[0]) return SF_ERROR(SF_EPHYSICS, "%s: %s (run.json says \"completed\": false)", c->config, c->health);
+  return SF_OK;
+}
+
+int sf_cmd_run(int argc, char **argv) {
+  const char *config = NULL;
+  int threads = -1, quiet = 0, resume = 0, force = 0;
+  long long steps_override = -1;
+  const int arc = run_args(argc, argv, &config, &threads, &quiet, &resume, &force, &steps_override);
+  if (arc != SF_OPT_CONTINUE) return arc;
+  run_ctx c; /* its checkpoint sections point into it: it stays here */
+  memset(&c, 0, sizeof c);
+  c.config = config;
+  c.quiet = quiet;
+  c.resume = resume;
+  c.lockfd = -1;
+  if (sf_sim_create(&c.sim) != SF_OK) return sf_app_fail();
+  sf_status st = run_setup(&c, threads, steps_override, force);
+  if (st == SF_OK) st = run_start(&c);
+  if (st == SF_OK) st = run_loop(&c);
+  if (st == SF_OK) st = run_finish(&c);
+  const int rcode = st == SF_OK ? (stop_requested ? 130 : 0) : sf_app_fail();
+  sf_dir_unlock(&c.lockfd);
+  if (st != SF_OK && c.th) {
+    publish_file(c.th, c.thpath);
+    sf_afile_abort(&c.thf);
   }
-  if (health[0]) {
-    SF_ERROR(SF_EPHYSICS, "%s: %s (run.json says \"completed\": false)", config, health);
-    goto fail;
-  }
-  rcode = stop_requested ? 130 : 0;
-  sf_dir_unlock(&lockfd);
-  sf_cg_destroy(&cg);
-  sf_pvd_destroy(&pvd);
-  sf_sim_destroy(&sim);
-  free(phys.now);
-  free(phys.saved);
-  return rcode;
-fail:
-  rcode = sf_app_fail();
-  sf_dir_unlock(&lockfd);
-  if (th) {
-    publish_file(th, thpath);
-    sf_afile_abort(&thf);
-  }
-  sf_cg_destroy(&cg);
-  sf_pvd_destroy(&pvd);
-  sf_sim_destroy(&sim);
-  free(phys.now);
-  free(phys.saved);
+  sf_cg_destroy(&c.cg);
+  sf_pvd_destroy(&c.pvd);
+  sf_sim_destroy(&c.sim);
+  free(c.phys.now);
+  free(c.phys.saved);
   return rcode;
 }

@@ -70,20 +70,10 @@ static double file_dl(const sf_analysis_data *d) {
   return fl->d_s * (d->mode == SF_ANALYSIS_SIZE ? fl->R : 1.0);
 }
 
-static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf_analysis_opts *o,
-                            const sf_analysis_linear *lin, const sf_analysis_quad *q, const sf_an_frame *fw,
-                            const sf_an_frame *fp) {
-  char path[SF_ANALYSIS_PATH_LEN + 64];
-  SF_CHECK(sf_an_path(path, sizeof path, dir, "fit.json"));
-  sf_afile af;
-  SF_CHECK(sf_afile_open(&af, path, "w"));
-  FILE *f = af.fp;
+/* fit.json's opening: mode, the worst status of the two fits and why, the species, the ratio,
+ * diameters and q of the inputs, units and sign convention. */
+static void json_head(FILE *f, const sf_analysis_data *d, const sf_analysis_linear *lin, const sf_analysis_quad *q) {
   const int size = d->mode == SF_ANALYSIS_SIZE;
-  size_t n1 = 0, n2 = 0;
-  for (size_t i = 0; i < d->n; i++) {
-    n1 += d->wt1[i] > 0 && isfinite(d->y1[i]);
-    n2 += d->wt2[i] > 0 && isfinite(d->y2[i]);
-  }
   fprintf(f, "{\n  \"segflux_fit\": 1,\n  \"mode\": \"%s\",\n", size ? "size" : "density");
   {
     const sf_fit_state worst = q->check.state > lin->check.state ? q->check.state : lin->check.state;
@@ -114,6 +104,10 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   fputs("  \"sign_convention\": \"measured w_p: rising species +, sinking -; fitted A, B are magnitudes: "
         "w_p,l = +d_s gammadot [A_l + B_l (1 - c_l)](1 - c_l), w_p,s = -d_s gammadot [A_s + B_s (1 - c_s)](1 - c_s)\",\n",
         f);
+}
+
+/* fit.json's "inputs": each CG table with its metadata and row counts. */
+static void json_inputs(FILE *f, const sf_analysis_data *d) {
   fputs("  \"inputs\": [\n", f);
   for (int k = 0; k < d->nfiles; k++) {
     const sf_analysis_file *fl = &d->files[k];
@@ -135,6 +129,16 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
             fl->frames, fl->rows, fl->flowing, fl->kept, fl->skipped_gammadot, fl->skipped_nan, fl->absent1,
             fl->absent2, k + 1 < d->nfiles ? "," : "");
   }
+}
+
+/* fit.json's "options", "figures" (the frames of the two figures) and "n_points". */
+static void json_options(FILE *f, const sf_analysis_data *d, const sf_analysis_opts *o, const sf_an_frame *fw,
+                         const sf_an_frame *fp) {
+  size_t n1 = 0, n2 = 0;
+  for (size_t i = 0; i < d->n; i++) {
+    n1 += d->wt1[i] > 0 && isfinite(d->y1[i]);
+    n2 += d->wt2[i] > 0 && isfinite(d->y2[i]);
+  }
   fputs("  ],\n  \"options\": {", f);
   JN("gammadot_min", o->gammadot_min);
   fputs(", ", f);
@@ -153,8 +157,10 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
           "\"flux_outside\": %ld, \"flux_range\": [%.6g, %.6g]},\n",
           fw->npts, fw->out, fw->lo, fw->hi, fp->npts, fp->out, fp->lo, fp->hi);
   fprintf(f, "  \"n_points\": {\"sinking\": %zu, \"rising\": %zu, \"bins\": %zu},\n", n1, n2, d->n);
+}
 
-  /* linear */
+/* fit.json's "linear": the linear fit S' (Schlick et al. 2015) and its reference. */
+static void json_linear(FILE *f, const sf_analysis_linear *lin, int size) {
   fprintf(f, "  \"linear\": {\"data\": \"%s\", \"n\": %zu, ", lin->all ? "all inputs" : "c_inlet = 0.5 inputs", lin->n);
   JN("S_prime", lin->S_prime);
   fputs(", ", f);
@@ -189,8 +195,10 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   sf_an_check_json(f, &lin->check);
   fprintf(f, ", \"S_ref_source\": \"%s\"},\n",
           size ? "S = 0.26 d_s ln R (Schlick et al. 2015)" : "S_D = 0.081 d ln R_D (Xiao et al. 2016, recalled)");
+}
 
-  /* quadratic */
+/* fit.json's "quadratic", its first part: coefficients, status, standard errors, flux peak. */
+static void json_quadratic(FILE *f, const sf_analysis_quad *q, int size) {
   fputs("  \"quadratic\": {", f);
   JN("A_l", q->A_l);
   fputs(", ", f);
@@ -237,6 +245,11 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   JN("cs_peak_from_sinking", q->cs_peak_sink);
   fputs(", ", f);
   JN("phi_max_from_sinking", q->phi_max_sink);
+}
+
+/* fit.json's "quadratic", its second part: mass conservation, the sum of the fluxes, the joint
+ * fit, the plain least-squares fits and both regressions, closing the object. */
+static void json_quadratic_checks(FILE *f, const sf_analysis_quad *q) {
   fputs(",\n    \"mass_conservation\": {", f);
   JN("A_s_pred", q->A_s_pred);
   fputs(", ", f);
@@ -288,6 +301,23 @@ static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf
   fputs(",\n", f);
   reg_json(f, "fit_sinking", &q->sink, "A", "B");
   fputs("\n  }\n}\n", f);
+}
+
+static sf_status write_json(const char *dir, const sf_analysis_data *d, const sf_analysis_opts *o,
+                            const sf_analysis_linear *lin, const sf_analysis_quad *q, const sf_an_frame *fw,
+                            const sf_an_frame *fp) {
+  char path[SF_ANALYSIS_PATH_LEN + 64];
+  SF_CHECK(sf_an_path(path, sizeof path, dir, "fit.json"));
+  sf_afile af;
+  SF_CHECK(sf_afile_open(&af, path, "w"));
+  FILE *f = af.fp;
+  const int size = d->mode == SF_ANALYSIS_SIZE;
+  json_head(f, d, lin, q);
+  json_inputs(f, d);
+  json_options(f, d, o, fw, fp);
+  json_linear(f, lin, size);
+  json_quadratic(f, q, size);
+  json_quadratic_checks(f, q);
   return sf_afile_commit(&af);
 }
 

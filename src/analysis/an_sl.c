@@ -268,6 +268,44 @@ static double reweight(sl_rows *r, const gsl_vector *u, double tune, double *tmp
   return change;
 }
 
+/* The fit's rows: both species' w_p of every bin of d with a positive weight; the sum of the
+ * weights. */
+static double sl_rows_fill(const sf_analysis_data *d, sl_rows *r) {
+  double sumw = 0.0;
+  for (size_t i = 0; i < d->n; i++) {
+    const double y[2] = {d->y1[i], d->y2[i]}, w[2] = {d->wt1[i], d->wt2[i]};
+    for (int k = 0; k < 2; k++) {
+      if (!(w[k] > 0) || !isfinite(y[k])) continue;
+      r->c[r->n] = d->c1[i];
+      r->R[r->n] = d->ratio[i];
+      r->y[r->n] = y[k];
+      r->w[r->n] = w[k];
+      r->rw[r->n] = 1.0;
+      r->sp[r->n] = k;
+      sumw += w[k];
+      r->n++;
+    }
+  }
+  return sumw;
+}
+
+/* Covariance and standard errors of the parameters from sigma^2 (J^T J)^-1 of the mapped
+ * parameters u (cov_u) through the logistic map's derivative; a parameter on its bound (the
+ * map saturated) has no standard error. */
+static void sl_fit_errors(sf_sl_fit *fit, size_t n, const gsl_vector *u, const gsl_matrix *cov_u, double chisq) {
+  const double sigma2 = n > 3 ? chisq / (double)(n - 3) : NAN;
+  double D[3];
+  for (int k = 0; k < 3; k++) {
+    const double s = 1.0 / (1.0 + exp(-gsl_vector_get(u, (size_t)k)));
+    D[k] = (hi_b[k] - lo_b[k]) * s * (1.0 - s);
+    fit->at_bound[k] = s < 1e-3 ? -1 : s > 1.0 - 1e-3 ? 1 : 0;
+  }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) fit->cov[i][j] = D[i] * D[j] * sigma2 * gsl_matrix_get(cov_u, (size_t)i, (size_t)j);
+  double *se[3] = {&fit->se_Ebar, &fit->se_MN, &fit->se_kav};
+  for (int k = 0; k < 3; k++) *se[k] = fit->at_bound[k] ? NAN : sqrt(fit->cov[k][k]);
+}
+
 sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, const sf_sl_params *p0, int robust,
                          sf_sl_fit *fit) {
   memset(fit, 0, sizeof *fit);
@@ -292,21 +330,7 @@ sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, c
     st = SF_ERROR(SF_ENOMEM, "out of memory (Savage-Lun fit of %zu points)", d->n);
     goto done;
   }
-  double sumw = 0.0;
-  for (size_t i = 0; i < d->n; i++) {
-    const double y[2] = {d->y1[i], d->y2[i]}, w[2] = {d->wt1[i], d->wt2[i]};
-    for (int k = 0; k < 2; k++) {
-      if (!(w[k] > 0) || !isfinite(y[k])) continue;
-      r.c[r.n] = d->c1[i];
-      r.R[r.n] = d->ratio[i];
-      r.y[r.n] = y[k];
-      r.w[r.n] = w[k];
-      r.rw[r.n] = 1.0;
-      r.sp[r.n] = k;
-      sumw += w[k];
-      r.n++;
-    }
-  }
+  const double sumw = sl_rows_fill(d, &r);
   if (r.n < 2 * SF_ANALYSIS_MIN_POINTS) {
     st = SF_ERROR(SF_EINVAL, "too few points for the Savage-Lun fit: %zu rows, need at least %d", r.n,
                   2 * SF_ANALYSIS_MIN_POINTS);
@@ -364,17 +388,7 @@ sf_status sf_sl_fit_data(const sf_analysis_data *d, const sf_analysis_opts *o, c
     sw = sumw;
   }
   fit->rmse = sw > 0 ? sqrt(best / sw) : NAN;
-  const double sigma2 = r.n > 3 ? best / (double)(r.n - 3) : NAN;
-  double D[3];
-  for (int k = 0; k < 3; k++) {
-    const double s = 1.0 / (1.0 + exp(-gsl_vector_get(ubest, (size_t)k)));
-    D[k] = (hi_b[k] - lo_b[k]) * s * (1.0 - s);
-    fit->at_bound[k] = s < 1e-3 ? -1 : s > 1.0 - 1e-3 ? 1 : 0;
-  }
-  for (int i = 0; i < 3; i++)
-    for (int j = 0; j < 3; j++) fit->cov[i][j] = D[i] * D[j] * sigma2 * gsl_matrix_get(covbest, (size_t)i, (size_t)j);
-  double *se[3] = {&fit->se_Ebar, &fit->se_MN, &fit->se_kav};
-  for (int k = 0; k < 3; k++) *se[k] = fit->at_bound[k] ? NAN : sqrt(fit->cov[k][k]);
+  sl_fit_errors(fit, r.n, ubest, covbest, best);
   sf_an_check_sl(fit);
 done:
   gsl_set_error_handler(old);

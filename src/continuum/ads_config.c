@@ -253,8 +253,9 @@ static sf_status load_sl(const acfg *c, sf_ads_params *p) {
   return SF_OK;
 }
 
-static sf_status load(const acfg *c, sf_ads_params *p) {
-  /* [heap] */
+/* [heap]: the flowing layer's length L, depth delta, flow rate q, angle, profile shape k and
+ * kinematics. */
+static sf_status load_heap(const acfg *c, sf_ads_params *p) {
   SF_CHECK(need_q(c, "heap", "L", Q_LENGTH, R_POS, &p->L));
   SF_CHECK(need_q(c, "heap", "delta", Q_LENGTH, R_POS, &p->delta));
   if (!(p->delta < p->L))
@@ -268,8 +269,11 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   int kin = (int)p->kin;
   SF_CHECK(get_word(c, "heap", "kinematics", kins, &kin));
   p->kin = (sf_ads_kin)kin;
+  return SF_OK;
+}
 
-  /* [species] */
+/* [species]: size (d_s, d_l) or density (d, rho_L, rho_H) bidisperse, and c_inlet. */
+static sf_status load_species(const acfg *c, sf_ads_params *p) {
   static const char *kinds[] = {"size", "density", NULL};
   int kind = 0;
   SF_CHECK(get_word(c, "species", "kind", kinds, &kind));
@@ -294,8 +298,12 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
                   p->rho_H);
   }
   SF_CHECK(need_q(c, "species", "c_inlet", Q_NONE, R_UNIT, &p->c_inlet));
+  return SF_OK;
+}
 
-  /* [segregation] */
+/* [segregation]: the w_p model and its coefficients (C or S; A_l and B_l or a fit.json; the
+ * Savage-Lun parameters). */
+static sf_status load_segregation(const acfg *c, sf_ads_params *p) {
   static const char *models[] = {"none", "linear", "quadratic", "savage-lun", NULL};
   int model = 1;
   SF_CHECK(get_word(c, "segregation", "model", models, &model));
@@ -330,14 +338,20 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   if (p->seg == SF_ADS_SEG_QUADRATIC && !ha)
     return cerr(c, "segregation", "A_l", "required key is missing (model = quadratic needs A_l and B_l, or fit)");
   SF_CHECK(load_sl(c, p));
+  return SF_OK;
+}
 
-  /* [diffusion] */
+/* [diffusion]: C_D or a constant D. */
+static sf_status load_diffusion(const acfg *c, sf_ads_params *p) {
   int hcd = 0, hd = 0;
   SF_CHECK(get_q(c, "diffusion", "C_D", Q_NONE, R_POS, &p->C_D, &hcd));
   SF_CHECK(get_q(c, "diffusion", "D", Q_AREARATE, R_POS, &p->D, &hd));
   if (hcd && hd) return cerr(c, "diffusion", "D", "give either C_D or D, not both");
+  return SF_OK;
+}
 
-  /* [grid] */
+/* [grid]: cells, schemes, steady or transient (dt, t_end), tolerance. */
+static sf_status load_grid(const acfg *c, sf_ads_params *p) {
   SF_CHECK(get_int(c, "grid", "nx", 2, 1000000, &p->nx));
   SF_CHECK(get_int(c, "grid", "nz", 2, 100000, &p->nz));
   if ((double)p->nx * (double)p->nz > 5e7)
@@ -374,6 +388,15 @@ static sf_status load(const acfg *c, sf_ads_params *p) {
   }
   SF_CHECK(get_q(c, "grid", "tol", Q_NONE, R_POS, &p->tol, NULL));
   SF_CHECK(get_int(c, "grid", "max_sweeps", 1, 100000, &p->max_sweeps));
+  return SF_OK;
+}
+
+static sf_status load(const acfg *c, sf_ads_params *p) {
+  SF_CHECK(load_heap(c, p));
+  SF_CHECK(load_species(c, p));
+  SF_CHECK(load_segregation(c, p));
+  SF_CHECK(load_diffusion(c, p));
+  SF_CHECK(load_grid(c, p));
   return SF_OK;
 }
 

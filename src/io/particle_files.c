@@ -64,33 +64,125 @@ typedef struct vrow {
   double v[6];
 } vrow;
 
-sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map, const int *type_fixed,
-                              int ntypes, double box_lo[3], double box_hi[3], int *have_box) {
-  SF_CHECK(sf_input_check(path, "particle file"));
-  FILE *f;
-  SF_CHECK(open_regular(path, &f));
-  char line[4096];
-  int ln = 0, section = 0; /* 0 header, 1 atoms, 2 velocities, 3 other */
-  long natoms = -1, nread = 0;
-  int nbox = 0;
-  sf_status st = SF_OK;
-  vrow *vel = NULL;
-  size_t nvel = 0, vcap = 0;
-  const size_t first = sim->p.n;
-  *have_box = 0;
-  /* the first line is a title */
-  if (!fgets(line, sizeof line, f)) {
-    fclose(f);
-    return SF_ERROR(SF_EFORMAT, "%s:1: empty file (expected a LAMMPS data file)", path);
+/* A LAMMPS data file being read: where, what the header said, what was read. */
+typedef struct lmp_reader {
+  const char *path;
+  int ln, nbox; /* the line; the box bounds found in the header (3: all) */
+  long natoms, nread;
+  vrow *vel;
+  size_t nvel, vcap;
+} lmp_reader;
+
+/* The header's "N atoms" and "lo hi xlo xhi" lines. */
+static void lmp_header_line(lmp_reader *r, char **tok, int nt, double box_lo[3], double box_hi[3]) {
+  if (nt == 2 && !strcmp(tok[1], "atoms")) r->natoms = strtol(tok[0], NULL, 10);
+  if (nt == 4 && tok[2][1] == 'l' && !strncmp(tok[2] + 1, "lo", 2) && tok[3][0] == tok[2][0]) {
+    int d = tok[2][0] - 'x';
+    if (d >= 0 && d < 3 && to_d(tok[0], &box_lo[d]) && to_d(tok[1], &box_hi[d])) r->nbox++;
   }
-  ln = 1;
-  while (fgets(line, sizeof line, f)) {
-    ln++;
-    if (too_long(line, sizeof line, f)) {
-      st = SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes (not a LAMMPS data file?)", path, ln,
-                    sizeof line - 1);
-      goto done;
+}
+
+/* The types of the data file mapped to species and fixed flags (io.h). */
+typedef struct lmp_types {
+  const int *map, *fixed;
+  int n;
+} lmp_types;
+
+/* An Atoms line "id type diameter density x y z [ix iy iz]": the particle added, unwrapped
+ * with its image flags when the box is known. */
+static sf_status lmp_atom_line(lmp_reader *r, sf_sim *sim, char **tok, int nt, const lmp_types *ty,
+                               const double box_lo[3], const double box_hi[3]) {
+  const char *path = r->path;
+  const int ln = r->ln;
+  if (nt != 7 && nt != 10)
+    return SF_ERROR(SF_EFORMAT,
+                    "%s:%d: Atoms line must be 'id type diameter density x y z [ix iy iz]' (7 or 10 columns), got %d",
+                    path, ln, nt);
+  double v[10];
+  for (int k = 0; k < nt; k++)
+    if (!to_d(tok[k], &v[k]))
+      return SF_ERROR(SF_EFORMAT, "%s:%d: column %d is not a number: '%s'", path, ln, k + 1, tok[k]);
+  if (!(v[0] >= 1 && v[0] == floor(v[0]) && v[0] < 9e18))
+    return SF_ERROR(SF_EFORMAT, "%s:%d: atom id must be a positive integer, got '%s'", path, ln, tok[0]);
+  if (!(v[1] >= 1 && v[1] == floor(v[1]) && v[1] < 1e9))
+    return SF_ERROR(SF_EFORMAT, "%s:%d: atom type must be a positive integer, got '%s'", path, ln, tok[1]);
+  const int type = (int)v[1];
+  /* type_map == NULL maps type t to species t - 1 (io.h) */
+  const int a = ty->map ? (type < ty->n ? ty->map[type] : -1) : type - 1;
+  const int fixed = ty->fixed && type < ty->n ? ty->fixed[type] : 0;
+  if (a < 0 || a >= sim->nspecies)
+    return SF_ERROR(SF_EFORMAT, "%s:%d: atom type %d has no species (map it with [particles] type_map)", path, ln,
+                    type);
+  if (!(v[2] > 0) || !(v[3] > 0)) return SF_ERROR(SF_EFORMAT, "%s:%d: diameter and density must be > 0", path, ln);
+  double x[3] = {v[4], v[5], v[6]};
+  if (nt == 10 && r->nbox == 3)
+    for (int d = 0; d < 3; d++) x[d] += v[7 + d] * (box_hi[d] - box_lo[d]);
+  /* the data file's density wins over the species density for this particle's mass */
+  const double rho_sp = sim->species[a].density;
+  sim->species[a].density = v[3];
+  const sf_status st = sf_sim_add_particle(sim, (int64_t)v[0], a, x, NULL, NULL, 0.5 * v[2], fixed);
+  sim->species[a].density = rho_sp;
+  if (st != SF_OK) {
+    sf_error_clear();
+    return SF_ERROR(SF_EFORMAT, "%s:%d: invalid atom", path, ln);
+  }
+  r->nread++;
+  return SF_OK;
+}
+
+/* A Velocities line "id vx vy vz wx wy wz", kept until the Atoms are all read. */
+static sf_status lmp_velocity_line(lmp_reader *r, char **tok, int nt) {
+  if (nt < 7) return SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line must be 'id vx vy vz wx wy wz'", r->path, r->ln);
+  vrow row;
+  double idd;
+  int ok = to_d(tok[0], &idd);
+  for (int k = 0; k < 6; k++) ok = ok && to_d(tok[k + 1], &row.v[k]);
+  if (!ok) return SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line has a non-numeric value", r->path, r->ln);
+  row.id = (int64_t)idd;
+  SF_CHECK(sf_grow((void **)&r->vel, &r->vcap, r->nvel + 1, sizeof(vrow)));
+  r->vel[r->nvel++] = row;
+  return SF_OK;
+}
+
+/* The velocities given to the particles read (from index first on), fixed ones left at rest;
+ * ids are usually 1..N in order, with a search otherwise. */
+static sf_status lmp_apply_velocities(const lmp_reader *r, sf_sim *sim, size_t first) {
+  sf_particles *p = &sim->p;
+  for (size_t k = 0; k < r->nvel; k++) {
+    const vrow *vk = &r->vel[k];
+    size_t i = first + k;
+    if (!(i < p->n && p->id[i] == vk->id)) {
+      long idx = -1;
+      for (size_t q = first; q < p->n; q++)
+        if (p->id[q] == vk->id) {
+          idx = (long)q;
+          break;
+        }
+      if (idx < 0)
+        return SF_ERROR(SF_EFORMAT, "%s: Velocities names atom %lld that is not in Atoms", r->path, (long long)vk->id);
+      i = (size_t)idx;
     }
+    if (p->flags[i] & SF_PFLAG_FIXED) continue;
+    p->vx[i] = vk->v[0];
+    p->vy[i] = vk->v[1];
+    p->vz[i] = vk->v[2];
+    p->wx[i] = vk->v[3];
+    p->wy[i] = vk->v[4];
+    p->wz[i] = vk->v[5];
+  }
+  return SF_OK;
+}
+
+/* The lines after the title, section by section (0 header, 1 Atoms, 2 Velocities, 3 other). */
+static sf_status lmp_read_lines(lmp_reader *r, FILE *f, sf_sim *sim, const lmp_types *ty, double box_lo[3],
+                                double box_hi[3]) {
+  char line[4096];
+  int section = 0;
+  while (fgets(line, sizeof line, f)) {
+    r->ln++;
+    if (too_long(line, sizeof line, f))
+      return SF_ERROR(SF_EFORMAT, "%s:%d: line longer than %zu bytes (not a LAMMPS data file?)", r->path, r->ln,
+                      sizeof line - 1);
     char *hash = strchr(line, '#');
     if (hash) *hash = 0;
     char *s = trim(line);
@@ -102,122 +194,46 @@ sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map
     if (isalpha((unsigned char)s[0])) {
       if (!strcmp(tok[0], "Atoms")) {
         section = 1;
-        if (natoms > 0 && (st = sf_sim_reserve(sim, sim->p.n + (size_t)natoms)) != SF_OK) goto done;
-      }
-      else if (!strcmp(tok[0], "Velocities")) section = 2;
+        if (r->natoms > 0) SF_CHECK(sf_sim_reserve(sim, sim->p.n + (size_t)r->natoms));
+      } else if (!strcmp(tok[0], "Velocities"))
+        section = 2;
       else section = 3;
       continue;
     }
-    if (section == 0) {
-      if (nt == 2 && !strcmp(tok[1], "atoms")) natoms = strtol(tok[0], NULL, 10);
-      if (nt == 4 && tok[2][1] == 'l' && !strncmp(tok[2] + 1, "lo", 2) && tok[3][0] == tok[2][0]) {
-        int d = tok[2][0] - 'x';
-        if (d >= 0 && d < 3 && to_d(tok[0], &box_lo[d]) && to_d(tok[1], &box_hi[d])) nbox++;
-      }
-      continue;
-    }
-    if (section == 1) {
-      if (nt != 7 && nt != 10) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: Atoms line must be 'id type diameter density x y z [ix iy iz]' (7 or 10 columns), got %d",
-                      path, ln, nt);
-        goto done;
-      }
-      double v[10];
-      for (int k = 0; k < nt; k++)
-        if (!to_d(tok[k], &v[k])) {
-          st = SF_ERROR(SF_EFORMAT, "%s:%d: column %d is not a number: '%s'", path, ln, k + 1, tok[k]);
-          goto done;
-        }
-      if (!(v[0] >= 1 && v[0] == floor(v[0]) && v[0] < 9e18)) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom id must be a positive integer, got '%s'", path, ln, tok[0]);
-        goto done;
-      }
-      if (!(v[1] >= 1 && v[1] == floor(v[1]) && v[1] < 1e9)) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom type must be a positive integer, got '%s'", path, ln, tok[1]);
-        goto done;
-      }
-      const int type = (int)v[1];
-      /* type_map == NULL maps type t to species t - 1 (io.h) */
-      const int a = type_map ? (type < ntypes ? type_map[type] : -1) : type - 1;
-      const int fixed = type_fixed && type < ntypes ? type_fixed[type] : 0;
-      if (a < 0 || a >= sim->nspecies) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: atom type %d has no species (map it with [particles] type_map)", path, ln, type);
-        goto done;
-      }
-      if (!(v[2] > 0) || !(v[3] > 0)) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: diameter and density must be > 0", path, ln);
-        goto done;
-      }
-      double x[3] = {v[4], v[5], v[6]};
-      if (nt == 10 && nbox == 3)
-        for (int d = 0; d < 3; d++) x[d] += v[7 + d] * (box_hi[d] - box_lo[d]);
-      /* the data file's density wins over the species density for this particle's mass */
-      const double rho_sp = sim->species[a].density;
-      sim->species[a].density = v[3];
-      st = sf_sim_add_particle(sim, (int64_t)v[0], a, x, NULL, NULL, 0.5 * v[2], fixed);
-      sim->species[a].density = rho_sp;
-      if (st != SF_OK) {
-        sf_error_clear();
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: invalid atom", path, ln);
-        goto done;
-      }
-      nread++;
-    } else if (section == 2) {
-      if (nt < 7) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line must be 'id vx vy vz wx wy wz'", path, ln);
-        goto done;
-      }
-      vrow r;
-      double idd;
-      int ok = to_d(tok[0], &idd);
-      for (int k = 0; k < 6; k++) ok = ok && to_d(tok[k + 1], &r.v[k]);
-      if (!ok) {
-        st = SF_ERROR(SF_EFORMAT, "%s:%d: Velocities line has a non-numeric value", path, ln);
-        goto done;
-      }
-      r.id = (int64_t)idd;
-      if ((st = sf_grow((void **)&vel, &vcap, nvel + 1, sizeof(vrow))) != SF_OK) goto done;
-      vel[nvel++] = r;
-    }
+    if (section == 0)
+      lmp_header_line(r, tok, nt, box_lo, box_hi);
+    else if (section == 1)
+      SF_CHECK(lmp_atom_line(r, sim, tok, nt, ty, box_lo, box_hi));
+    else if (section == 2)
+      SF_CHECK(lmp_velocity_line(r, tok, nt));
   }
-  if (natoms >= 0 && nread != natoms) {
-    st = SF_ERROR(SF_EFORMAT, "%s: header says %ld atoms, the Atoms section has %ld", path, natoms, nread);
-    goto done;
+  return SF_OK;
+}
+
+sf_status sf_read_lammps_data(const char *path, sf_sim *sim, const int *type_map, const int *type_fixed, int ntypes,
+                              double box_lo[3], double box_hi[3], int *have_box) {
+  SF_CHECK(sf_input_check(path, "particle file"));
+  FILE *f;
+  SF_CHECK(open_regular(path, &f));
+  char line[4096];
+  const size_t first = sim->p.n;
+  *have_box = 0;
+  /* the first line is a title */
+  if (!fgets(line, sizeof line, f)) {
+    fclose(f);
+    return SF_ERROR(SF_EFORMAT, "%s:1: empty file (expected a LAMMPS data file)", path);
   }
-  if (nread == 0) {
-    st = SF_ERROR(SF_EFORMAT, "%s: no Atoms section found", path);
-    goto done;
+  lmp_reader r = {.path = path, .ln = 1, .natoms = -1};
+  const lmp_types ty = {type_map, type_fixed, ntypes};
+  sf_status st = lmp_read_lines(&r, f, sim, &ty, box_lo, box_hi);
+  if (st == SF_OK && r.natoms >= 0 && r.nread != r.natoms)
+    st = SF_ERROR(SF_EFORMAT, "%s: header says %ld atoms, the Atoms section has %ld", path, r.natoms, r.nread);
+  if (st == SF_OK && r.nread == 0) st = SF_ERROR(SF_EFORMAT, "%s: no Atoms section found", path);
+  if (st == SF_OK) {
+    *have_box = r.nbox == 3;
+    st = lmp_apply_velocities(&r, sim, first);
   }
-  *have_box = nbox == 3;
-  if (nvel > 0) {
-    /* ids are usually 1..N in order; fall back to a search otherwise */
-    sf_particles *p = &sim->p;
-    for (size_t k = 0; k < nvel; k++) {
-      size_t i = first + k;
-      if (!(i < p->n && p->id[i] == vel[k].id)) {
-        long idx = -1;
-        for (size_t q = first; q < p->n; q++)
-          if (p->id[q] == vel[k].id) {
-            idx = (long)q;
-            break;
-          }
-        if (idx < 0) {
-          st = SF_ERROR(SF_EFORMAT, "%s: Velocities names atom %lld that is not in Atoms", path, (long long)vel[k].id);
-          goto done;
-        }
-        i = (size_t)idx;
-      }
-      if (p->flags[i] & SF_PFLAG_FIXED) continue;
-      p->vx[i] = vel[k].v[0];
-      p->vy[i] = vel[k].v[1];
-      p->vz[i] = vel[k].v[2];
-      p->wx[i] = vel[k].v[3];
-      p->wy[i] = vel[k].v[4];
-      p->wz[i] = vel[k].v[5];
-    }
-  }
-done:
-  sf_free(vel);
+  sf_free(r.vel);
   fclose(f);
   return st;
 }
