@@ -81,6 +81,35 @@ check_logged() {
   fi
 }
 
+# sf_tiny_sweep_base FILE: the base configuration of the tiny-heap sweeps (tests/sweep/sweep.sh,
+# tests/slurm/slurm.sh): a 20 d_l heap with loose steadiness tolerances, steady after one
+# window (about 1.5 s), coarse-grained in situ, a dump every 0.5 s.
+sf_tiny_sweep_base() {
+  cat > "$1" <<'CFG'
+; tiny heap, loose steadiness tolerances: steady after one window (about 1.5 s)
+[heap]
+mode = size
+d_s = 2 mm
+d_l = 4.4 mm
+W = 20 dl
+T = 3 dl
+slope = 20
+q = 20 cm2/s
+c_inlet = 0.5
+t_end = 1.7
+t_after_steady = 0.2
+steady_tol_x = 10
+steady_tol_t = 10
+seed = 2
+[run]
+max_overlap = 0.3
+[output]
+cg_interval = 0.02
+dump_interval = 0.5
+thermo_every = 4000
+CFG
+}
+
 # sf_summary: the counts; succeeds when no check failed.
 sf_summary() {
   echo "$pass passed, $fail failed"

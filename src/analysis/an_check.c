@@ -68,17 +68,15 @@ static int cmp_abs(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-sf_status sf_analysis_residuals(const sf_analysis_data *d, const sf_analysis_quad *q, const sf_analysis_linear *lin,
-                                double *rms, double *mad) {
+sf_status sf_an_residuals(const sf_analysis_data *d, sf_an_model model, const void *ctx, double *rms, double *mad) {
   double *a = malloc((2 * d->n + 1) * sizeof *a);
   if (!a) return SF_ERROR(SF_ENOMEM, "out of memory");
   size_t m = 0;
   double ss = 0.0, sw = 0.0;
   for (size_t i = 0; i < d->n; i++) {
-    const double c = d->c1[i], x1 = 1.0 - c;
-    const double m1 = lin ? -lin->S_prime * x1 : -(q->A_s * x1 + q->B_s * x1 * x1);
-    const double m2 = lin ? lin->S_prime * c : q->A_l * c + q->B_l * c * c;
-    const double y[2] = {d->y1[i], d->y2[i]}, w[2] = {d->wt1[i], d->wt2[i]}, mm[2] = {m1, m2};
+    double mm[2];
+    model(d, i, ctx, mm);
+    const double y[2] = {d->y1[i], d->y2[i]}, w[2] = {d->wt1[i], d->wt2[i]};
     for (int k = 0; k < 2; k++) {
       if (!(w[k] > 0) || !isfinite(y[k])) continue;
       const double r = y[k] - mm[k];
@@ -92,6 +90,27 @@ sf_status sf_analysis_residuals(const sf_analysis_data *d, const sf_analysis_qua
   *mad = m ? (m % 2 ? a[m / 2] : 0.5 * (a[m / 2 - 1] + a[m / 2])) : NAN;
   free(a);
   return SF_OK;
+}
+
+/* The quadratic fit's w_p (q != NULL), else the linear fit's, at row i. */
+typedef struct fit_models {
+  const sf_analysis_quad *q;
+  const sf_analysis_linear *lin;
+} fit_models;
+
+static void fit_model(const sf_analysis_data *d, size_t i, const void *ctx, double m[2]) {
+  const fit_models *fm = ctx;
+  const sf_analysis_quad *q = fm->q;
+  const sf_analysis_linear *lin = fm->lin;
+  const double c = d->c1[i], x1 = 1.0 - c;
+  m[0] = lin ? -lin->S_prime * x1 : -(q->A_s * x1 + q->B_s * x1 * x1);
+  m[1] = lin ? lin->S_prime * c : q->A_l * c + q->B_l * c * c;
+}
+
+sf_status sf_analysis_residuals(const sf_analysis_data *d, const sf_analysis_quad *q, const sf_analysis_linear *lin,
+                                double *rms, double *mad) {
+  const fit_models fm = {q, lin};
+  return sf_an_residuals(d, fit_model, &fm, rms, mad);
 }
 
 /* Convergence and sign of the quadratic fits (called at the end of sf_analysis_fit_quadratic). */

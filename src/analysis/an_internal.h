@@ -53,4 +53,10 @@ void sf_an_check_quadratic(const sf_analysis_data *d, sf_analysis_quad *q);
 void sf_an_check_sl(sf_sl_fit *f);
 void sf_an_check_json(FILE *f, const sf_fit_check *c);
 
+/* Weighted rms and median absolute residual over both species' rows of d (rows with a positive
+ * weight and a finite w_p) of the model that fills m[0], m[1] (species 1 and 2) at row i of d
+ * (an_check.c); sf_analysis_residuals is this for the linear and quadratic fits. */
+typedef void (*sf_an_model)(const sf_analysis_data *d, size_t i, const void *ctx, double m[2]);
+sf_status sf_an_residuals(const sf_analysis_data *d, sf_an_model model, const void *ctx, double *rms, double *mad);
+
 #endif

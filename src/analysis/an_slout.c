@@ -224,45 +224,19 @@ typedef struct ratio_res {
   sf_an_frame fy, fphi; /* y ranges of the velocity and flux panels of this ratio */
 } ratio_res;
 
-static int cmp_dbl(const void *a, const void *b) {
-  const double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
+static void sl_model(const sf_analysis_data *d, size_t i, const void *ctx, double m[2]) {
+  sf_sl_point pt;
+  sf_sl_eval(ctx, d->c1[i], d->ratio[i], &pt);
+  m[0] = pt.wp_s;
+  m[1] = pt.wp_l;
 }
 
 /* Weighted rms and median absolute residual of a model over the rows of d. model: 0 quadratic
  * (q), 1 Savage-Lun (p). */
 static sf_status residuals(const sf_analysis_data *d, int model, const sf_analysis_quad *q, const sf_sl_params *p,
                            double *rms, double *mad) {
-  double *a = malloc((2 * d->n + 1) * sizeof *a);
-  if (!a) return SF_ERROR(SF_ENOMEM, "out of memory");
-  size_t m = 0;
-  double ss = 0.0, sw = 0.0;
-  for (size_t i = 0; i < d->n; i++) {
-    const double c = d->c1[i];
-    double m1, m2;
-    if (model == 0) {
-      m1 = -(q->A_s * (1 - c) + q->B_s * (1 - c) * (1 - c));
-      m2 = q->A_l * c + q->B_l * c * c;
-    } else {
-      sf_sl_point pt;
-      sf_sl_eval(p, c, d->ratio[i], &pt);
-      m1 = pt.wp_s;
-      m2 = pt.wp_l;
-    }
-    const double y[2] = {d->y1[i], d->y2[i]}, w[2] = {d->wt1[i], d->wt2[i]}, mm[2] = {m1, m2};
-    for (int k = 0; k < 2; k++) {
-      if (!(w[k] > 0) || !isfinite(y[k])) continue;
-      const double r = y[k] - mm[k];
-      ss += w[k] * r * r;
-      sw += w[k];
-      a[m++] = fabs(r);
-    }
-  }
-  qsort(a, m, sizeof *a, cmp_dbl);
-  *rms = sw > 0 ? sqrt(ss / sw) : NAN;
-  *mad = m ? (m % 2 ? a[m / 2] : 0.5 * (a[m / 2 - 1] + a[m / 2])) : NAN;
-  free(a);
-  return SF_OK;
+  if (model == 0) return sf_analysis_residuals(d, q, NULL, rms, mad);
+  return sf_an_residuals(d, sl_model, p, rms, mad);
 }
 
 /* Frames of one ratio's panels: the points (both species' w_p; the large species' flux), the

@@ -50,37 +50,45 @@ const char *sf_ini_skip_bom(const char *line, int lineno) {
   return lineno == 1 && !memcmp(line, bom, 3) ? line + 3 : line;
 }
 
-/* iniparser reports through a callback; the messages are collected per call to sf_ini_load
- * (segflux loads configurations from one thread). */
-static char ini_msgs[1024];
-static int ini_collect(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  const size_t n = strlen(ini_msgs);
-  if (n < sizeof ini_msgs - 1) vsnprintf(ini_msgs + n, sizeof ini_msgs - n, fmt, ap);
-  va_end(ap);
-  return 0;
-}
+/* iniparser reports through one process-wide callback that takes no context. The messages of
+ * one sf_ini_load go into that call's own buffer, which the callback reaches through a
+ * thread-local pointer (set for the duration of the call, so loads on different threads, or a
+ * load inside another's error path, do not mix their messages); outside sf_ini_load the
+ * callback prints them on stderr as iniparser does, but with the quoted line escaped (for a
+ * reader that calls iniparser_load itself). */
+#define INI_MSGS_LEN 1024
+typedef struct ini_sink {
+  char msgs[INI_MSGS_LEN];
+} ini_sink;
+static _Thread_local ini_sink *ini_current = NULL;
 
-/* iniparser's own messages when nobody collects them (a reader that calls iniparser_load
- * itself): on stderr as iniparser prints them, but with the quoted line escaped. */
-static int ini_print_escaped(const char *fmt, ...) {
+static void ini_vprint_escaped(const char *fmt, va_list ap) {
   char raw[2048], esc[2048];
-  va_list ap;
-  va_start(ap, fmt);
   vsnprintf(raw, sizeof raw, fmt, ap);
-  va_end(ap);
   size_t n = strlen(raw);
   while (n > 0 && raw[n - 1] == '\n') raw[--n] = 0;
   for (char *q = raw; *q; q++)
     if (*q == '\n') *q = ' ';
   sf_str_escape(esc, sizeof esc, raw);
   fprintf(stderr, "%s\n", esc);
+}
+
+static int ini_callback(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  ini_sink *sink = ini_current;
+  if (sink) {
+    const size_t n = strlen(sink->msgs);
+    if (n < sizeof sink->msgs - 1) vsnprintf(sink->msgs + n, sizeof sink->msgs - n, fmt, ap);
+  } else {
+    ini_vprint_escaped(fmt, ap);
+  }
+  va_end(ap);
   return 0;
 }
 
 void sf_ini_install_error_printer(void) {
-  iniparser_set_error_callback(ini_print_escaped);
+  iniparser_set_error_callback(ini_callback);
 }
 
 /* A copy of path without its first three bytes (the BOM), as an unlinked temporary file. */
@@ -106,7 +114,7 @@ static FILE *copy_without_bom(const char *path) {
 
 /* Replace every occurrence of from in s (capacity n) by to. */
 static void replace_all(char *s, size_t n, const char *from, const char *to) {
-  char out[sizeof ini_msgs * 2];
+  char out[INI_MSGS_LEN * 2];
   size_t o = 0;
   const size_t fl = strlen(from), tl = strlen(to);
   for (const char *p = s; *p && o + 1 < sizeof out;) {
@@ -135,14 +143,17 @@ sf_status sf_ini_load(const char *path, dictionary **d) {
     snprintf(name, sizeof name, "/proc/self/fd/%d", fileno(copy));
     load = name;
   }
-  ini_msgs[0] = 0;
-  iniparser_set_error_callback(ini_collect);
+  ini_sink sink;
+  sink.msgs[0] = 0;
+  ini_sink *outer = ini_current;
+  ini_current = &sink;
+  iniparser_set_error_callback(ini_callback);
   *d = iniparser_load(load);
-  sf_ini_install_error_printer();
+  ini_current = outer;
   if (copy) fclose(copy);
   if (*d) return SF_OK;
-  char msg[sizeof ini_msgs * 2];
-  snprintf(msg, sizeof msg, "%s", ini_msgs);
+  char msg[INI_MSGS_LEN * 2];
+  snprintf(msg, sizeof msg, "%s", sink.msgs);
   if (copy) replace_all(msg, sizeof msg, name, path);
   size_t n = strlen(msg);
   while (n > 0 && (msg[n - 1] == '\n' || msg[n - 1] == ' ')) msg[--n] = 0;

@@ -8,29 +8,7 @@
 sf_init "$@"
 sf_scratch segflux-sweep-sweep
 sf_at_exit 'kill $(jobs -p) 2>/dev/null'
-cat > "$tmp/base.ini" <<CFG
-; tiny heap, loose steadiness tolerances: steady after one window (about 1.5 s)
-[heap]
-mode = size
-d_s = 2 mm
-d_l = 4.4 mm
-W = 20 dl
-T = 3 dl
-slope = 20
-q = 20 cm2/s
-c_inlet = 0.5
-t_end = 1.7
-t_after_steady = 0.2
-steady_tol_x = 10
-steady_tol_t = 10
-seed = 2
-[run]
-max_overlap = 0.3
-[output]
-cg_interval = 0.02
-dump_interval = 0.5
-thermo_every = 4000
-CFG
+sf_tiny_sweep_base "$tmp/base.ini"
 cat > "$tmp/sw.ini" <<CFG
 [sweep]
 name = tiny
