@@ -370,7 +370,8 @@ typedef struct demo_run {
 static int demo_heap(demo_run *d, int k) {
   const demo_scale *sc = d->sc;
   snprintf(d->hd[k], sizeof d->hd[k], "%s/heap_cin%.1f", d->out, cins[k]);
-  snprintf(d->cg[k], sizeof d->cg[k], "%s/cg/cg.csv", d->hd[k]);
+  /* from DIR, not from hd[k]: both are in *d, and snprintf must not read what it writes */
+  snprintf(d->cg[k], sizeof d->cg[k], "%s/heap_cin%.1f/cg/cg.csv", d->out, cins[k]);
   d->wall_heap[k] = NAN;
   if (heap_done(d->hd[k])) {
     stage("stage 1/5, heap %d/3 (c_inlet = %.1f): done earlier, kept (%s)", k + 1, cins[k], d->hd[k]);
@@ -409,8 +410,8 @@ static int demo_fits(demo_run *d) {
   snprintf(d->sld, sizeof d->sld, "%s/sl", d->out);
   snprintf(d->slfd, sizeof d->slfd, "%s/sl_fit", d->out);
   snprintf(d->cond, sizeof d->cond, "%s/continuum", d->out);
-  snprintf(d->fitjson, sizeof d->fitjson, "%s/fit.json", d->fitd);
-  snprintf(d->slfitjson, sizeof d->slfitjson, "%s/sl_fit.json", d->slfd);
+  snprintf(d->fitjson, sizeof d->fitjson, "%s/fit/fit.json", d->out);
+  snprintf(d->slfitjson, sizeof d->slfitjson, "%s/sl_fit/sl_fit.json", d->out);
   const char *np = d->np, *q = d->q;
   char(*cg)[3300] = d->cg;
   stage("stage 2/5: segregation-velocity fits (segflux fit) -> %s", d->fitd);

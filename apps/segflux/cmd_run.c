@@ -379,7 +379,7 @@ typedef struct run_ctx {
   sf_pvd *pvd;
   sf_cg *cg;
   int64_t cg_frames;
-  sf_run_config rc;
+  sf_run_config *rc; /* apart from the paths built from it (snprintf must not read what it writes) */
   run_state rs;
   FILE *th; /* the thermo log (thf's stream) while it is open */
   sf_afile thf;
@@ -436,7 +436,7 @@ static sf_status run_restore(run_ctx *c) {
   }
   if (c->pvd) {
     char pvdpath[2 * SF_PATH_LEN];
-    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", c->rc.outdir);
+    snprintf(pvdpath, sizeof pvdpath, "%s/particles.pvd", c->rc->outdir);
     if (access(pvdpath, F_OK) == 0) SF_CHECK(sf_pvd_load(c->pvd, pvdpath, sim->time));
   }
   return SF_OK;
@@ -467,7 +467,7 @@ static sf_status run_open_thermo(run_ctx *c) {
 /* Configuration, output directory (locked), CG and VTK outputs, the simulation set up or
  * restored, the heap, the thermo log. */
 static sf_status run_setup(run_ctx *c, int threads, long long steps_override, int force) {
-  sf_run_config *rc = &c->rc;
+  sf_run_config *rc = c->rc;
   SF_CHECK(sf_config_load(c->config, c->sim, rc));
   if (steps_override >= 0) rc->steps = steps_override;
   if (threads > 0) rc->threads = threads;
@@ -503,7 +503,7 @@ static sf_status run_setup(run_ctx *c, int threads, long long steps_override, in
 /* The end step, the opening line, the signal handlers and the outputs of step 0. */
 static sf_status run_start(run_ctx *c) {
   const sf_sim *sim = c->sim;
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   c->tty = isatty(STDOUT_FILENO);
   c->surf_every = c->heap ? c->heap->surf_every : 0;
   c->end = rc->steps >= 0 ? c->rs.start_step + rc->steps : INT64_MAX;
@@ -539,7 +539,7 @@ static sf_status run_start(run_ctx *c) {
  * responsive), counting the particle-steps done, then the health check when one is due. */
 static sf_status run_advance(run_ctx *c) {
   sf_sim *sim = c->sim;
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   int64_t next = c->end;
   const int64_t ev[6] = {rc->thermo_every, rc->dump_every, rc->health_every,
                          c->surf_every,    rc->vtk_every,  rc->cg_every};
@@ -570,7 +570,7 @@ static sf_status run_advance(run_ctx *c) {
 /* The heap's run logic after a chunk of steps: its surface sample (which may move the end
  * step) and, when it became steady, its message and first dump. */
 static sf_status run_heap_sample(run_ctx *c) {
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   int became_steady = 0;
   SF_CHECK(sf_heap_sample(c->heap, c->sim, &c->end, &became_steady));
   if (!became_steady) return SF_OK;
@@ -585,7 +585,7 @@ static sf_status run_heap_sample(run_ctx *c) {
 /* The step's outputs: the thermo row, dumps, in-situ CG, VTK frames. */
 static sf_status run_outputs(run_ctx *c, double now) {
   sf_sim *sim = c->sim;
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   const sf_heap *heap = c->heap;
   if (sim->step % rc->thermo_every == 0 || sim->step == c->end) {
     const double ptps = now > c->t_last ? (double)sim->p.n * (double)(sim->step - c->s_last) / (now - c->t_last) : 0.0;
@@ -631,7 +631,7 @@ static sf_status run_checkpoint(run_ctx *c, int periodic) {
 
 /* The event loop, until the end step or a signal. */
 static sf_status run_loop(run_ctx *c) {
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   while (c->sim->step < c->end && !stop_requested) {
     SF_CHECK(run_advance(c));
     if (c->heap) SF_CHECK(run_heap_sample(c));
@@ -652,7 +652,7 @@ static sf_status run_loop(run_ctx *c) {
  * run.json; a failed end-of-run health check is reported last. */
 static sf_status run_finish(run_ctx *c) {
   sf_sim *sim = c->sim;
-  const sf_run_config *rc = &c->rc;
+  const sf_run_config *rc = c->rc;
   if (sf_sim_health_run(sim, rc->max_lost) != SF_OK) { /* reported after run.json is written */
     snprintf(c->health, sizeof c->health, "%s", sf_error_message());
     sf_error_clear();
@@ -690,6 +690,9 @@ int sf_cmd_run(int argc, char **argv) {
   if (arc != SF_OPT_CONTINUE) return arc;
   run_ctx c; /* its checkpoint sections point into it: it stays here */
   memset(&c, 0, sizeof c);
+  sf_run_config rcfg;
+  memset(&rcfg, 0, sizeof rcfg);
+  c.rc = &rcfg;
   c.config = config;
   c.quiet = quiet;
   c.resume = resume;
