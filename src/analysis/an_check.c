@@ -176,7 +176,7 @@ sf_status sf_analysis_fit_assess(const sf_analysis_data *d, sf_analysis_linear *
     sf_fit_check_add(c, SF_FIT_NOT_CONVERGED, "the bisquare iteration stopped at its limit (%d)", lin->reg.iterations);
   if (!(lin->S_prime > 0))
     sf_fit_check_add(c, SF_FIT_UNPHYSICAL, "S' = %.3g: no segregation or the wrong way", lin->S_prime);
-  double rms, mad;
+  double rms = NAN, mad = NAN;
   SF_CHECK(sf_analysis_residuals(d, NULL, lin, &rms, &mad));
   sf_fit_check_residuals(c, rms, mad, q->check.rms_quad, q->check.mad_quad);
   if (q->check.state != SF_FIT_OK)
