@@ -17,7 +17,7 @@
  * until then the DEM checks every step whether it touches anything, and rebuilds first if it
  * does (sf_nbr_added_touch), so no contact is missed. The small clearance only makes such a
  * forced rebuild rare; LIGGGHTS' insert/rate/region asks for no overlap alone. A blocked attempt is
- * retried elsewhere (up to 64 tries per step); what could not be placed is placed on the
+ * retried elsewhere (up to SF_FEED_TRIES tries per step); what could not be placed is placed on the
  * following steps and counted in `blocked`. */
 #include <math.h>
 #include <stdlib.h>
@@ -26,6 +26,10 @@
 
 #include "heap_internal.h"
 #include "segflux/heap.h"
+
+/* Placement attempts per step. A dense stream over a narrow feed zone (bench/heap.ini: 3 d_l)
+ * blocks most random points; with 64 per step the feed there fell 6 % behind q. */
+#define SF_FEED_TRIES 512
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
   sf_feed *f = calloc(1, sizeof *f);
@@ -84,7 +88,7 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
   const double target = sf_feed_target(f, t_next);
   const double clearance = 0.25 * sim->skin; /* fewer rebuilds forced by sf_nbr_added_touch */
   int tries = 0;
-  while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < 64) {
+  while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < SF_FEED_TRIES) {
     const double r = 0.5 * f->next_d;
     const double xa = f->x0 + r + clearance, xb = f->x1 - r - clearance;
     const double ya = f->y0 + r + clearance, yb = f->y1 - r - clearance;
