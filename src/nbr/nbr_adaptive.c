@@ -62,8 +62,7 @@ sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p) {
     return SF_OK;
   }
   const sf_grid *g = &nb->g;
-  double rmax = 0.0;
-  for (int b = 0; b < g->nspec; b++) rmax = fmax(rmax, nb->rmax[b]);
+  const double rmax = sf_nbr_rmax_all(nb);
   for (int d = 0; d < 3; d++)
     if (g->per[d] && g->L[d] <= 2.0 * (2.0 * rmax + sf_nbr_fast_reach(nb)))
       return SF_ERROR(SF_EINVAL,
@@ -94,8 +93,7 @@ sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p) {
 static void fast_grid_geometry(sf_nbr *nb) {
   const sf_grid *g = &nb->g;
   sf_sgrid *fg = &nb->fg;
-  double rmax = 0.0;
-  for (int b = 0; b < g->nspec; b++) rmax = fmax(rmax, nb->rmax[b]);
+  const double rmax = sf_nbr_rmax_all(nb);
   /* half the largest fast-fast cutoff: the searches take the box of cells within their reach,
    * which smaller cells fit more tightly (a dense feed stream has tens of particles per cell
    * of the full cutoff) */
@@ -281,8 +279,7 @@ static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_b
   for (size_t j = nb0; j < p->n; j++)
     if (j != self && within(p, box, L, x, j, cut)) return 0;
   if (nb0 == 0) return 1; /* every particle was checked above */
-  double rmax = 0.0;
-  for (int b = 0; b < nb->nspec; b++) rmax = fmax(rmax, nb->rmax[b]);
+  const double rmax = sf_nbr_rmax_all(nb);
   /* grid particles are within h0 of their place at the build, fast ones within h_max */
   for (int b = 0; b <= nb->nspec; b++) {
     const sf_sgrid *sg = b < nb->nspec ? &nb->sg[b] : &nb->fg;

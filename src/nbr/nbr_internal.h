@@ -119,6 +119,13 @@ struct sf_nbr {
   double max_excess; /* largest |x - x0|^2 - h(q)^2 since the build (updated by integrate); > 0: rebuild */
 };
 
+/* The largest particle radius over all species, m. */
+static inline double sf_nbr_rmax_all(const sf_nbr *nb) {
+  double r = 0.0;
+  for (int b = 0; b < nb->nspec; b++) r = fmax(r, nb->rmax[b]);
+  return r;
+}
+
 /* Half-skin of particle i of the last build (particles added since have q = 0). */
 static inline double sf_nbr_half_skin(const sf_nbr *nb, size_t i) {
   return 0.5 * nb->skin * (1.0 + (i < nb->nq ? nb->q[i] : 0) / 16.0);

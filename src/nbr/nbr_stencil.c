@@ -113,8 +113,7 @@ sf_status sf_nbr_stencils(sf_nbr *nb, const size_t spcount[SF_MAX_SPECIES]) {
     }
   /* slab width in sort-grid cells: at least the largest pair cutoff, a fast particle's included
    * (two fast particles: r_i + r_j + h_i + h_j, nbr_adaptive.c) */
-  double rmax = 0.0;
-  for (int a = 0; a < ns; a++) rmax = fmax(rmax, nb->rmax[a]);
+  const double rmax = sf_nbr_rmax_all(nb);
   if (nb->qmax > 0) cutmax = fmax(cutmax, 2.0 * rmax + sf_nbr_fast_reach(nb) + nb->fmargin);
   nb->reachx = (int)ceil(cutmax / g->h[0]);
   if (nb->reachx < 1) nb->reachx = 1;
