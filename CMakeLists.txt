@@ -78,6 +78,8 @@ segflux_warnings(segflux_lib)
 file(GLOB SEGFLUX_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/segflux/*.c)
 add_executable(segflux ${SEGFLUX_APP_SOURCES})
 target_include_directories(segflux PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# the demo report finds the committed scale-study table in the source tree (apps/segflux/report_scale.c)
+target_compile_definitions(segflux PRIVATE SEGFLUX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(segflux PRIVATE segflux_lib)
 segflux_warnings(segflux)
 

@@ -302,7 +302,8 @@ static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, cons
 }
 
 /* The options of `segflux demo`; SF_OPT_CONTINUE or the exit status. */
-static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale) {
+static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale,
+                      const char **study) {
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (default out/demo)"},
       {.name = "--threads",
@@ -320,6 +321,12 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min), "
                "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 9.4 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
                "d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
+      {.name = "--study",
+       .kind = SF_OPT_STR,
+       .target = study,
+       .arg = "FILE",
+       .help = "the scale study's table.csv that the report compares with (default\nresults/scale-R2.2/table.csv here, "
+               "else in the source tree)"},
       {.name = "--no-plot",
        .kind = SF_OPT_CLEAR,
        .target = plot,
@@ -329,7 +336,7 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
   const sf_opt_cmd cmd = {
       .name = "demo",
       .synopsis = "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
-                  "                    [--quiet]\n",
+                  "                    [--study FILE] [--quiet]\n",
       .description =
           "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
           "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
@@ -356,6 +363,7 @@ typedef struct demo_run {
   const demo_scale *sc;
   int nth, plot, quiet;
   const char *q, *np; /* " --quiet" and " --no-plot", or "" */
+  const char *study;  /* --study FILE or NULL */
   double t0;
   char hd[NCASE][3200], cg[NCASE][3300];
   double wall_heap[NCASE];
@@ -682,7 +690,12 @@ static int demo_report(demo_run *d) {
     report_fits(&r, fit);
     report_savage_lun(&r, slf, slp, &d->par.sl);
     report_continuum(&r, d);
-    sf_report_h2(&r, "5. Files and how to go further");
+    const double v[4] = {jnum(fit, "linear.S_prime"), Al, Bl, csp};
+    const double se[4] = {jnum(fit, "linear.S_prime_se"), jnum(fit, "quadratic.se.A_l"), jnum(fit, "quadratic.se.B_l"),
+                          jnum(fit, "quadratic.se.cs_peak")};
+    char sbuf[4200];
+    sf_report_scale_study(&r, sf_report_scale_path(d->study, sbuf, sizeof sbuf), d->sc->W_dl, v, se);
+    sf_report_h2(&r, "6. Files and how to go further");
     sf_report_p(&r,
                 "Each heap's files are in `heap_cin*/` (heap.ini, thermo.csv, run.json, dumps, ParaView series "
                 "`particles.pvd`, the CG table `cg/cg.csv` and `cg/cg.vtk`); the fits in `fit/`, `sl/`, `sl_fit/`; "
@@ -705,8 +718,9 @@ static int demo_report(demo_run *d) {
 
 int sf_cmd_demo(int argc, char **argv) {
   const char *out = "out/demo";
+  const char *study = NULL;
   int threads = 0, plot = 1, quiet = 0, scale = 0;
-  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale);
+  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale, &study);
   if (arc != SF_OPT_CONTINUE) return arc;
   const demo_scale *sc = &scales[scale];
   if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
@@ -718,6 +732,7 @@ int sf_cmd_demo(int argc, char **argv) {
   d.nth = sf_threads_get();
   d.plot = plot;
   d.quiet = quiet;
+  d.study = study;
   d.t0 = sf_time_now();
   d.q = quiet ? " --quiet" : "";
   d.np = plot ? "" : " --no-plot";

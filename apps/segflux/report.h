@@ -2,6 +2,8 @@
 #ifndef SEGFLUX_APP_REPORT_H
 #define SEGFLUX_APP_REPORT_H
 
+#include <stddef.h>
+
 #include "segflux/core.h"
 
 typedef struct sf_report {
@@ -30,5 +32,14 @@ void sf_report_abort(sf_report *r);
  * read from DIR/continuum/cinC_quadratic/field.csv; L_model, delta_model set the frame. */
 sf_status sf_report_fields(const char *out, const char *const cg[3], const double cins[3], double L_model,
                            double delta_model, int plot, int *ran);
+
+/* Report section "what the scale study says" (apps/segflux/report_scale.c): this run's S', A_l,
+ * B_l, c_s,peak (v, se in sf_analysis_scale_q order) against the scale study's table at PATH at
+ * heap length W_dl; a paragraph instead where the table cannot be read. Also prints one line per
+ * quantity on stdout. */
+void sf_report_scale_study(sf_report *r, const char *path, double W_dl, const double v[4], const double se[4]);
+/* The scale study's table: GIVEN when not NULL, else results/scale-R2.2/table.csv in the working
+ * directory when it exists, else the same path in the source tree (BUF of size N). */
+const char *sf_report_scale_path(const char *given, char *buf, size_t n);
 
 #endif

@@ -409,4 +409,45 @@ sf_status sf_sl_write_fit(const char *dir, const sf_analysis_data *d, const sf_a
  * a warning (*ran = 0), never an error. */
 sf_status sf_analysis_gnuplot(const char *dir, const char *script, int *ran);
 
+/* ---- A scale study's table (src/analysis/an_scale.c, issue 14 item 5) ----
+ * results/scale-R2.2/table.csv (written by results/scale-R2.2/analyse): one row per heap length
+ * W with the trio's fitted values and standard errors. sf_analysis_scale_offset fits each
+ * quantity over the complete rows (all three c_inlet) as v = a + b/W, weighted by 1/se^2 with
+ * the covariance scaled by max(1, chi^2/dof), the extrapolation of the analyse script, and says
+ * how far the value at a heap length W is expected to lie from the value at W_ref (the paper's
+ * 200 d_l): b (1/W - 1/W_ref) with its standard error. */
+#define SF_ANALYSIS_SCALE_MAX_ROWS 64
+#define SF_ANALYSIS_SCALE_MIN_W 3 /* complete heap lengths needed for the extrapolation */
+typedef enum sf_analysis_scale_q {
+  SF_SCALE_S_PRIME = 0,
+  SF_SCALE_A_L,
+  SF_SCALE_B_L,
+  SF_SCALE_CS_PEAK,
+  SF_SCALE_NQ
+} sf_analysis_scale_q;
+extern const char *const sf_analysis_scale_names[SF_SCALE_NQ]; /* the CSV column names */
+
+typedef struct sf_analysis_scale {
+  int n;
+  double W[SF_ANALYSIS_SCALE_MAX_ROWS]; /* heap length in d_l */
+  int cases[SF_ANALYSIS_SCALE_MAX_ROWS];
+  double v[SF_ANALYSIS_SCALE_MAX_ROWS][SF_SCALE_NQ], se[SF_ANALYSIS_SCALE_MAX_ROWS][SF_SCALE_NQ];
+} sf_analysis_scale;
+
+typedef struct sf_analysis_scale_est {
+  int row;            /* the row at W (within 1e-6), -1 when the study has none */
+  double at_W, at_W_se; /* the study's value there (NaN without a row) */
+  int nW;             /* complete heap lengths with a finite value */
+  int ok;             /* 1 when the extrapolation was possible (nW >= SF_ANALYSIS_SCALE_MIN_W) */
+  double at_ref, at_ref_se;  /* a + b/W_ref and its standard error */
+  double offset, offset_se;  /* b (1/W - 1/W_ref): expected value at W minus value at W_ref */
+} sf_analysis_scale_est;
+
+/* Reads a scale study's table.csv: the columns W_dl, cases and, for each quantity, NAME and
+ * NAME_se (nan allowed); rows whose W_dl is not a number (the "200 (extrapolated)" row) are
+ * skipped. Errors name the file and line. */
+sf_status sf_analysis_scale_read(const char *path, sf_analysis_scale *t);
+sf_status sf_analysis_scale_offset(const sf_analysis_scale *t, sf_analysis_scale_q q, double W, double W_ref,
+                                   sf_analysis_scale_est *e);
+
 #endif

@@ -22,6 +22,11 @@ check "continuum compared three models with the DEM" \
 check "report.md states the scale" grep -q "W = 20 d_l long and T = 4 d_l wide" "$tmp/d/report.md"
 check "report.md quotes the paper's A_l and c_s,peak" bash -c "grep -q '| A_l | [0-9.-]* | 0.29 |' '$tmp/d/report.md' && grep -q '0.35–0.38' '$tmp/d/report.md'"
 check "report.md has the continuum-vs-DEM table" grep -q "| 0.5 | Savage–Lun |" "$tmp/d/report.md"
+# the scale-study section reads the committed results/scale-R2.2/table.csv: a row per quantity,
+# each with an offset or the reason there is none
+check "report.md says what the scale study says of A_l" \
+  bash -c "grep -q '## 5. What the scale study says' '$tmp/d/report.md' && grep -Eq '^\| A_l \| .*\| (offset|not extrapolated)' '$tmp/d/report.md'"
+check "the demo prints the scale-study verdicts" bash -c "[ \$(grep -c 'segflux demo: scale study, ' '$tmp/run1.log') -eq 4 ]"
 if command -v gnuplot > /dev/null; then
   check "report.html embeds its figures" bash -c "[ \$(grep -o 'data:image/png;base64,' '$tmp/d/report.html' | wc -l) -ge 8 ]"
 fi
@@ -36,11 +41,13 @@ bash "$2/tests/browser/check_report.bash" "$tmp/d/report.html" demo-report-shots
 brc=$?
 [ $brc -eq 77 ] || check "demo report checked in headless Chromium" test $brc -eq 0
 t0=$(date +%s)
-"$bin" demo --scale tiny --threads 1 --out "$tmp/d" --quiet > "$tmp/run2.log" 2>&1
+"$bin" demo --scale tiny --threads 1 --out "$tmp/d" --quiet --study "$tmp/no/table.csv" > "$tmp/run2.log" 2>&1
 rc=$?
 t1=$(date +%s)
 check "second run exits 0" test $rc -eq 0
 check "second run keeps the three finished heaps" bash -c "[ \$(grep -c 'done earlier, kept' '$tmp/run2.log') -eq 3 ]"
+check "a missing --study table: the report says so" \
+  bash -c "grep -q 'could not be read (cannot open scale-study table' '$tmp/d/report.md'"
 echo "  second run: $((t1 - t0)) s"
 "$bin" demo --scale huge > /dev/null 2> "$tmp/bad.err"
 check "bad --scale refused (exit 2)" bash -c "[ $? -eq 2 ] && grep -q 'expects demo, reduced, paper or tiny' '$tmp/bad.err'"
