@@ -22,6 +22,11 @@ typedef struct sf_cbatch {
   double *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
 } sf_cbatch;
 
+/* The contact law for every contact of the batch: force, torque per unit radius and spring
+ * into the batch's arrays (forces_eval_scalar.c, forces_eval_avx2.c or forces_eval_avx512.c,
+ * chosen by CMake; all give the same bits). */
+void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
+
 /* Evaluate the batch's contacts and scatter forces, torques and springs in batch order;
  * empties the batch. */
 void sf_forces_flush(sf_sim *sim, sf_cbatch *b);

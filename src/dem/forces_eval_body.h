@@ -1,0 +1,76 @@
+/* The contact law over a batch, entries c0 .. n - 1, as one straight-line loop (included by
+ * the sf_forces_eval backends: forces_eval_scalar.c, forces_eval_avx512.c, and
+ * forces_eval_avx2.c for what its 4-wide loop leaves). */
+#ifndef SEGFLUX_FORCES_EVAL_BODY_H
+#define SEGFLUX_FORCES_EVAL_BODY_H
+
+#include <math.h>
+
+#include "contact_kernel.h"
+#include "forces_internal.h"
+
+/* The contact law over a batch: every lane gathers its pair's kinematics straight from the
+ * particle arrays (vector gathers), runs sf_contact_eval and stores force, torque per unit
+ * radius and spring into the batch. */
+/* uniform (a constant): the parameters are the same for every pair, read once instead of
+ * gathered per lane (the same values, so the same bits). */
+static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_sim *restrict sim,
+                                                                      const sf_pairtab *restrict pt,
+                                                                      sf_cbatch *restrict b, const int c0,
+                                                                      const int uniform) {
+  const sf_particles *p = &sim->p;
+  const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
+  const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
+  const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
+  const double *restrict r = p->r, *restrict invm = p->invm;
+  const double *restrict hist = b->hist;
+  const double dt = sim->dt;
+  const int n = b->n;
+  /* read before the loop: GCC 12 does not vectorise it when they are loaded inside */
+  const double kfac0 = pt->kfac[0], gfac0 = pt->gfac[0], kt0 = pt->kt[0], gt0 = pt->gt[0];
+  const double mu0 = pt->mu[0], ikt0 = pt->ikt[0];
+  for (int c = c0; c < n; c++) {
+    const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = uniform ? 0 : b->pp[c];
+    const double im = invm[i] + invm[j];
+    /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
+    const int ok = im > 0.0;
+    const double ri = r[i], rj = r[j];
+    sf_kin kin;
+    kin.dx = b->dx[c];
+    kin.dy = b->dy[c];
+    kin.dz = b->dz[c];
+    kin.vx = vx[i] - vx[j];
+    kin.vy = vy[i] - vy[j];
+    kin.vz = vz[i] - vz[j];
+    kin.px = px[i] - px[j];
+    kin.py = py[i] - py[j];
+    kin.pz = pz[i] - pz[j];
+    kin.sx = ri * wx[i] + rj * wx[j];
+    kin.sy = ri * wy[i] + rj * wy[j];
+    kin.sz = ri * wz[i] + rj * wz[j];
+    kin.rsum = ri + rj;
+    kin.invm = ok ? im : 1.0;
+    sf_pairp pp;
+    pp.kfac = ok ? (uniform ? kfac0 : pt->kfac[q]) : 0.0;
+    pp.gfac = ok ? (uniform ? gfac0 : pt->gfac[q]) : 0.0;
+    pp.kt = uniform ? kt0 : pt->kt[q];
+    pp.gt = uniform ? gt0 : pt->gt[q];
+    pp.mu = ok ? (uniform ? mu0 : pt->mu[q]) : 0.0;
+    pp.ikt = uniform ? ikt0 : pt->ikt[q];
+    const double rinv = 1.0 / sqrt(b->r2[c]);
+    const double rr = b->r2[c] * rinv;
+    double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
+    sf_contact_eval(&kin, kin.dx * rinv, kin.dy * rinv, kin.dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
+    b->hx[c] = h[0];
+    b->hy[c] = h[1];
+    b->hz[c] = h[2];
+    b->fx[c] = f[0];
+    b->fy[c] = f[1];
+    b->fz[c] = f[2];
+    b->qx[c] = tq[0];
+    b->qy[c] = tq[1];
+    b->qz[c] = tq[2];
+  }
+}
+
+#endif
