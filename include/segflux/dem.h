@@ -153,6 +153,11 @@ struct sf_sim {
 sf_status sf_sim_create(sf_sim **out);
 void sf_sim_destroy(sf_sim **sim);
 
+/* Fix particle i where it is (the sticking base, the heap's deposit freeze): flag
+ * SF_PFLAG_FIXED, infinite mass and inertia, zero velocity, spin and predictor. The caller
+ * asks for a list rebuild (sim->need_rebuild) so that its pairs with fixed particles go. */
+void sf_particle_set_fixed(sf_particles *p, size_t i);
+
 /* Install the pre-step hook (replacing and freeing any earlier one). */
 void sf_sim_set_prestep(sf_sim *sim, sf_sim_prestep_fn fn, void *ctx, void (*free_ctx)(void *ctx));
 /* Add a species; returns its index in *idx. */

@@ -104,6 +104,8 @@ typedef struct sf_heap_config {
   double surface_interval;                              /* s */
   double surface_bin;                                   /* m */
   double steady_tol_x, steady_tol_t;
+  double freeze_depth;  /* m below the surface from which slow particles are fixed; 0: off */
+  double freeze_speed;  /* m/s: only particles slower than this are fixed */
   uint64_t seed;        /* feed random seed */
   double skin;          /* default neighbour skin for a heap, m ([run] skin overrides) */
   double fast_skin;     /* default adaptive skin factor for a heap ([run] fast_skin overrides) */
@@ -124,6 +126,7 @@ typedef struct sf_heap {
   int64_t surf_every; /* steps between surface samples (set by sf_heap_setup) */
   int64_t end_steady; /* the step t_after_steady after the steady state (INT64_MAX until then);
                          checkpointed, so that a run resumed after its steady state ends there */
+  int64_t frozen;     /* particles fixed by the deposit freeze (src/heap/freeze.c) so far */
 } sf_heap;
 
 /* Build the heap into a created simulation: its two species, box, five walls and feed. The
@@ -141,6 +144,11 @@ int64_t sf_heap_end_step(const sf_heap *h, const sf_sim *sim, int64_t steps, int
  * t_after_steady later. */
 sf_status sf_heap_sample(sf_heap *h, const sf_sim *sim, int64_t *end, int *became_steady);
 int sf_heap_is_steady(const sf_heap *h);
+/* The deposit freeze (opt-in, [heap] freeze_depth; src/heap/freeze.c): at a multiple of
+ * surf_every after the first surface sample, fix every free particle whose top lies more than
+ * freeze_depth below the sampled surface at its x and whose speed is below freeze_speed; asks
+ * for a list rebuild when any was fixed. */
+sf_status sf_heap_freeze(sf_heap *h, sf_sim *sim);
 /* Fed and requested volumes (m^3) for the thermo log. */
 void sf_heap_volumes(const sf_heap *h, double t, double *fed, double *fed0, double *requested);
 /* run.json members ("feed", "heap", "surface"), each preceded by ",\n". */

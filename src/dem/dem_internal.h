@@ -13,7 +13,6 @@ sf_status sf_particles_reserve(sf_particles *p, size_t n);
 sf_status sf_particles_reserve_exact(sf_particles *p, size_t cap);
 void sf_particles_free(sf_particles *p);
 size_t sf_particles_bytes_per(void);
-void sf_particle_set_fixed(sf_particles *p, size_t i);
 /* Wrap positions on periodic axes into [lo, hi). */
 void sf_particles_wrap(sf_particles *p, const double lo[3], const double hi[3], const int periodic[3]);
 /* Reorder the particles by perm (new -> old, nnew kept; the others are dropped); force and

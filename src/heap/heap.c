@@ -15,6 +15,7 @@
 
 static sf_status heap_prestep(sf_sim *sim, void *ctx, double t_next) {
   sf_heap *h = ctx;
+  SF_CHECK(sf_heap_freeze(h, sim));
   return sf_feed_step(sim, h->feed, t_next);
 }
 
@@ -190,6 +191,9 @@ void sf_heap_write_json(const sf_heap *h, const sf_sim *sim, FILE *f) {
           fd->vol_fed > 0 ? fd->vol_sp[0] / fd->vol_fed : 0.0, (long long)fd->n_fed);
   fprintf(f, ",\n  \"heap\": {\"W\": %.10g, \"T\": %.10g, \"slope_deg\": %.10g, \"d_ref\": %.10g}", hc->W, hc->T,
           hc->slope * 180.0 / M_PI, hc->d_ref);
+  if (hc->freeze_depth > 0)
+    fprintf(f, ",\n  \"freeze\": {\"depth\": %.10g, \"speed\": %.10g, \"frozen\": %lld}", hc->freeze_depth,
+            hc->freeze_speed, (long long)h->frozen);
   fprintf(f, ",\n  \"surface\": {\"steady\": %s, \"t_steady\": ", surf->steady ? "true" : "false");
   if (surf->steady)
     fprintf(f, "%.10g", surf->t_steady);
@@ -210,6 +214,9 @@ void sf_heap_print_summary(const sf_heap *h, const sf_sim *sim, FILE *out) {
           (long long)f->n_fed, f->vol_fed, req,
           (f->vol_fed - req) / (M_PI / 6 * pow(fmax(sim->species[0].diameter, sim->species[1].diameter), 3)),
           f->vol_fed > 0 ? f->vol_sp[0] / f->vol_fed : 0.0, f->c_inlet, (long long)f->blocked);
+  if (h->cfg.freeze_depth > 0)
+    fprintf(out, "segflux run: deposit freeze: %lld particle(s) fixed deeper than %.3g m below the surface\n",
+            (long long)h->frozen, h->cfg.freeze_depth);
   fprintf(out, "segflux run: surface: v_r = %.4g m/s (CV along x %.3f), alpha = %.2f deg, %s\n", surf->vr_mean,
           surf->vr_cv, surf->alpha * 180.0 / M_PI, surf->steady ? "steady" : "not steady");
 }

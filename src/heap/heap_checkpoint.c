@@ -8,12 +8,14 @@
  * run resumed after it ends where the uninterrupted one does); feed: f64 vol_fed, vol_sp[0], vol_sp[1], next_d,
  * z_surface, i64 n_fed, n_sp[0], n_sp[1], blocked, next_sp, block rng state, i64 zs_n, f64 zs_x0, zs_dx, zs[zs_n];
  * surface: i64 nbins, nsamp, head, steady, nsteady_ok, f64 t_steady, vr_mean, vr_cv, vr_prev_mean, alpha, t[window],
- * vr_means[window], vr[nbins], h[window][nbins]. */
+ * vr_means[window], vr[nbins], h[window][nbins]; version 3 adds i64 frozen at the end (the deposit
+ * freeze's count), written only when the freeze is on, so that runs without it write the
+ * version 2 bytes they always did (a version 2 file reads frozen = 0). */
 #include <gsl/gsl_rng.h>
 
 #include "heap_internal.h"
 
-#define HEAP_CK_VERSION 2u
+#define HEAP_CK_VERSION 3u
 
 static void write_feed(sf_ckw *w, const sf_feed *f) {
   const double fd[5] = {f->vol_fed, f->vol_sp[0], f->vol_sp[1], f->next_d, f->z_surface};
@@ -89,10 +91,12 @@ static void read_surface(sf_ckr *r, sf_surface *s) {
 
 sf_status sf_heap_checkpoint_write(sf_ckw *w, const void *heap) {
   const sf_heap *h = heap;
-  sf_ckw_u64(w, HEAP_CK_VERSION);
+  const int v3 = h->cfg.freeze_depth > 0; /* without the freeze, the version 2 bytes of earlier runs */
+  sf_ckw_u64(w, v3 ? HEAP_CK_VERSION : 2u);
   sf_ckw_i64(w, h->end_steady);
   write_feed(w, h->feed);
   write_surface(w, h->surf);
+  if (v3) sf_ckw_i64(w, h->frozen);
   return SF_OK;
 }
 
@@ -100,12 +104,13 @@ sf_status sf_heap_checkpoint_read(sf_ckr *r, void *heap) {
   sf_heap *h = heap;
   const uint64_t ver = sf_ckr_u64(r);
   if (sf_ckr_bad(r)) return SF_OK;
-  if (ver != HEAP_CK_VERSION)
-    return SF_ERROR(SF_EFORMAT, "checkpoint: heap section version %llu, this segflux reads %u: refused",
+  if (ver != HEAP_CK_VERSION && ver != 2u)
+    return SF_ERROR(SF_EFORMAT, "checkpoint: heap section version %llu, this segflux reads 2 and %u: refused",
                     (unsigned long long)ver, HEAP_CK_VERSION);
   h->end_steady = sf_ckr_i64(r);
   if (h->end_steady < 0) sf_ckr_fail(r);
   read_feed(r, h->feed);
   read_surface(r, h->surf);
+  h->frozen = ver >= 3u ? sf_ckr_i64(r) : 0;
   return SF_OK;
 }

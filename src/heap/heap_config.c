@@ -50,6 +50,10 @@ static const sf_ini_key heap_keys[] = {
     K("surface_bin", SF_INI_T_LEN, "dl", "2 dl", "> 0", 2.0, "resolves h(x) with enough particles per bin"),
     K("steady_tol_x", SF_INI_T_NUM, "—", "0.2", "> 0", 0.2, "CV of v_r along x: a uniform rise"),
     K("steady_tol_t", SF_INI_T_NUM, "—", "0.1", "> 0", 0.1, "relative change of the mean v_r: a constant rise"),
+    K("freeze_depth", SF_INI_T_LEN, "dl", "— (off)", "> 0", NAN,
+      "opt-in: particles this far below the surface and slower than freeze_speed are fixed (src/heap/freeze.c)"),
+    K("freeze_speed", SF_INI_T_NUM, "m/s", "0.005", "> 0", 0.005,
+      "the deposit's creep well below the flowing layer is slower (u decays as 10^(-z/delta))"),
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", 1.0, "reproducible runs ([run] seed is not used by the feed)"),
     {NULL, 0, NULL, NULL, NULL, NULL, 0}};
 #undef K
@@ -159,6 +163,10 @@ static sf_status read_geometry_feed(const sf_ini *ci, sf_heap_config *hc) {
                        "feed_x = %g m) must fit in W = %g m: lower q, or give feed_width",
                        hc->feed_width, hc->feed_x, hc->W);
   }
+  hc->freeze_depth = 0.0; /* off */
+  SF_CHECK(sf_ini_len(c, sec, "freeze_depth", 0, &hc->freeze_depth));
+  hc->freeze_speed = def("freeze_speed", dref);
+  SF_CHECK(sf_ini_num(c, sec, "freeze_speed", SF_INI_POS, &hc->freeze_speed));
   double seed = def("seed", dref);
   SF_CHECK(sf_ini_num(c, sec, "seed", SF_INI_INT_NONNEG, &seed));
   hc->seed = (uint64_t)seed;
