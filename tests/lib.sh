@@ -81,6 +81,42 @@ check_logged() {
   fi
 }
 
+# sf_fast_heap FILE DIR [HEAP_LINES] [OUTPUT_LINES] [W] [q] [T_END]: the fast bounded heap of
+# tests/heap/restart.sh and freeze.sh: soft contacts (t_c = 5 ms, so dt = 0.125 ms), a slow
+# feed, a 4-sample surface window (every 0.25 s) and loose steadiness tolerances (steady after
+# about 1.25 s of feed). HEAP_LINES end the [heap] section (from line 17 on), OUTPUT_LINES the
+# [output] one; W, q and t_end default to 16 dl, 10 cm2/s and 3 (s).
+sf_fast_heap() {
+  cat > "$1" <<CFG
+[heap]
+d_s = 2 mm
+d_l = 4.4 mm
+W = ${5:-16 dl}
+T = 3 dl
+slope = 20
+q = ${6:-10 cm2/s}
+c_inlet = 0.3
+feed_width = 4 dl
+feed_velocity = 0.1
+drop = 2 mm
+t_end = ${7:-3}
+surface_interval = 0.25
+steady_tol_x = 100
+steady_tol_t = 100
+seed = 5
+$3
+[contact]
+tc = 0.005
+[run]
+max_overlap = 0.6
+[output]
+dir = $2
+thermo_every = 200
+cg_interval = 0.05
+$4
+CFG
+}
+
 # sf_tiny_sweep_base FILE: the base configuration of the tiny-heap sweeps (tests/sweep/sweep.sh,
 # tests/slurm/slurm.sh): a 20 d_l heap with loose steadiness tolerances, steady after one
 # window (about 1.5 s), coarse-grained in situ, a dump every 0.5 s.

@@ -78,6 +78,18 @@ SF_TEST_FN void sf_test_note(const char *fmt, ...) {
     }                                                 \
   } while (0)
 
+/* Write TEXT to DIR/NAME (a set-up failure aborts the test); the path, in a static buffer that
+ * the next call reuses. */
+SF_TEST_FN const char *sf_test_write_file(const char *dir, const char *name, const char *text) {
+  static char path[1024];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "w");
+  SF_TEST_REQUIRE(f != NULL, "cannot write %s", path);
+  fputs(text, f);
+  fclose(f);
+  return path;
+}
+
 SF_TEST_FN int sf_test_summary(void) {
   printf("%d passed, %d failed\n", sf_test_npass, sf_test_nfail);
   fflush(stdout);

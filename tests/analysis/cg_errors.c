@@ -19,13 +19,7 @@ static const char *META = "# segflux-cg 1\n# mode = size\n# species1 = small\n# 
 static const char *HEAD = "x,z,c1,c2,u1,u2,w1,w2,u,w,phi,gammadot,wp1,wp2,flowing,samples,n1,n2\n";
 
 static const char *write_file(const char *name, const char *text) {
-  static char path[512];
-  snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-  FILE *f = fopen(path, "w");
-  SF_TEST_REQUIRE(f != NULL, "open %s", path);
-  fputs(text, f);
-  fclose(f);
-  return path;
+  return sf_test_write_file(tmpdir, name, text);
 }
 
 /* A row: c1, gammadot, wp1, wp2 as text (so NaN and garbage can be written), flowing. */

@@ -22,13 +22,7 @@
 static char tmpdir[256];
 
 static const char *write_file(const char *name, const char *text) {
-  static char path[512];
-  snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-  FILE *f = fopen(path, "w");
-  SF_TEST_REQUIRE(f != NULL, "open %s", path);
-  fputs(text, f);
-  fclose(f);
-  return path;
+  return sf_test_write_file(tmpdir, name, text);
 }
 
 static const char *HEAD = "W_dl,cases,c_inlets,S_prime,S_prime_se,A_l,A_l_se,B_l,B_l_se,cs_peak,cs_peak_se\n";

@@ -10,40 +10,13 @@
 #  - the run is bitwise independent of the thread count (1 and 2) and of a stop and resume
 #    (thermo log, in-situ CG table);
 #  - freeze_depth and freeze_speed out of range are refused naming file, line and key.
-# The heap is restart.sh's fast one (soft contacts, t_c = 5 ms; steady after about 1.25 s).
+# The heap is restart.sh's fast one (tests/lib.sh sf_fast_heap: t_c = 5 ms), run to t = 2 s.
 # Usage: freeze.sh SEGFLUX_BIN SOURCE_DIR
 . "$(dirname "$0")/../lib.sh"
 sf_init "$@"
 sf_scratch segflux-heap-freeze
 mkcfg() { # name, extra [heap] lines
-  cat > "$tmp/$1.ini" <<CFG
-[heap]
-d_s = 2 mm
-d_l = 4.4 mm
-W = 16 dl
-T = 3 dl
-slope = 20
-q = 10 cm2/s
-c_inlet = 0.3
-feed_width = 4 dl
-feed_velocity = 0.1
-drop = 2 mm
-t_end = 2.5
-surface_interval = 0.25
-steady_tol_x = 100
-steady_tol_t = 100
-seed = 5
-$2
-[contact]
-tc = 0.005
-[run]
-max_overlap = 0.6
-[output]
-dir = $tmp/$1
-thermo_every = 200
-dump_every = 4000
-cg_interval = 0.05
-CFG
+  sf_fast_heap "$tmp/$1.ini" "$tmp/$1" "$2" "dump_every = 4000" "16 dl" "10 cm2/s" 2
 }
 thermo() { cut -d, -f1-12 "$1"; }
 fz="freeze_depth = 3 dl"
@@ -54,11 +27,11 @@ check "heap with the freeze exits 0" test $? -eq 0
 n=$(sed -n 's/.*"frozen": \([0-9]*\).*/\1/p' "$tmp/a/run.json")
 check "run.json counts the frozen particles (got '$n', > 0)" test "${n:-0}" -gt 0
 
-# positions: an early dump (t = 1 s) against the last one (t = 2.5 s), matched by id (columns:
+# positions: an early dump (t = 1.5 s) against the last one (t = 2 s), matched by id (columns:
 # id type x y z vx vy vz ...)
-first=$(ls "$tmp"/a/dump.8000.lammpstrj* 2> /dev/null | head -1)
-last=$(ls "$tmp"/a/dump.20000.lammpstrj* 2> /dev/null | head -1)
-check "dumps at t = 1 s and t = 2.5 s written" test -s "$first" -a -s "$last"
+first=$(ls "$tmp"/a/dump.12000.lammpstrj* 2> /dev/null | head -1)
+last=$(ls "$tmp"/a/dump.16000.lammpstrj* 2> /dev/null | head -1)
+check "dumps at t = 1.5 s and t = 2 s written" test -s "$first" -a -s "$last"
 # depth 3 d_l = 0.0132 m below the highest particle top of that dump
 atrest() { # dump -> "id x y z" of particles at rest whose top is deeper than 0.0132 m below the heap's top
   awk 'NR > 9 { id[NR] = $1; x[NR] = $3; y[NR] = $4; z[NR] = $5; r[NR] = $12; v[NR] = ($6 == 0 && $7 == 0 && $8 == 0);
@@ -68,12 +41,12 @@ atrest() { # dump -> "id x y z" of particles at rest whose top is deeper than 0.
 atrest "$first" > "$tmp/rest1"
 atrest "$last" > "$tmp/rest2"
 awk 'NR > 9 { print $1, $3, $4, $5 }' "$last" | LC_ALL=C sort -k1,1 > "$tmp/all2"
-check "particles at rest deep in the heap at t = 1 s: some ($(wc -l < "$tmp/rest1"))" test -s "$tmp/rest1"
+check "particles at rest deep in the heap at t = 1.5 s: some ($(wc -l < "$tmp/rest1"))" test -s "$tmp/rest1"
 LC_ALL=C join <(cut -d' ' -f1-4 "$tmp/rest1") "$tmp/all2" > "$tmp/joined"
 check "each of them is found by id in the last dump ($(wc -l < "$tmp/joined") of $(wc -l < "$tmp/rest1"))" \
   test "$(wc -l < "$tmp/joined")" -eq "$(wc -l < "$tmp/rest1")"
 moved=$(awk '$2 != $5 || $3 != $6 || $4 != $7 { bad++ } END { print bad + 0 }' "$tmp/joined")
-check "each of them is at the same place, bit for bit, at t = 2.5 s ($moved moved)" test "$moved" -eq 0
+check "each of them is at the same place, bit for bit, at t = 2 s ($moved moved)" test "$moved" -eq 0
 # every particle at rest at the end is deeper than the freeze depth below the top, or in the
 # base layer (within 1.5 d_s of the sloped base z = (W - x) tan 20 deg, W = 16 d_l)
 top=$(awk 'NR > 9 && $8 > -0.05 && $5 + $12 > t { t = $5 + $12 } END { print t }' "$last")

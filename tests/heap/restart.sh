@@ -9,41 +9,15 @@
 #     anything is restored; a changed run length (t_end) is not; --resume-force resumes anyway
 #     (with a changed q: a changed W no longer fits the saved state and is refused regardless);
 #  7. two identical runs, checkpointing at every chance, write byte-identical checkpoints.
-# The heap is made fast: soft contacts (t_c = 5 ms, so dt = 0.125 ms), a slow feed, a 4-sample
-# surface window and loose steadiness tolerances (steady after about 1.25 s of feed).
+# The heap is made fast (tests/lib.sh sf_fast_heap): soft contacts (t_c = 5 ms, so dt = 0.125 ms),
+# a slow feed, a 4-sample surface window and loose steadiness tolerances (steady after about
+# 1.25 s of feed).
 # Usage: restart.sh SEGFLUX_BIN SOURCE_DIR
 . "$(dirname "$0")/../lib.sh"
 sf_init "$@"
 sf_scratch segflux-heap-restart
 mkcfg() { # name, extra [output] lines, W, q
-  cat > "$tmp/$1.ini" <<CFG
-[heap]
-d_s = 2 mm
-d_l = 4.4 mm
-W = ${3:-16 dl}
-T = 3 dl
-slope = 20
-q = ${4:-10 cm2/s}
-c_inlet = 0.3
-feed_width = 4 dl
-feed_velocity = 0.1
-drop = 2 mm
-t_end = 3
-t_after_steady = 0.25
-surface_interval = 0.25
-steady_tol_x = 100
-steady_tol_t = 100
-seed = 5
-[contact]
-tc = 0.005
-[run]
-max_overlap = 0.6
-[output]
-dir = $tmp/$1
-thermo_every = 200
-cg_interval = 0.05
-$2
-CFG
+  sf_fast_heap "$tmp/$1.ini" "$tmp/$1" "t_after_steady = 0.25" "$2" "${3:-16 dl}" "${4:-10 cm2/s}"
 }
 thermo() { cut -d, -f1-12 "$1"; }
 
