@@ -124,6 +124,16 @@ int main(void) {
   refused("badcases.csv", bad, "badcases.csv:2: 'cases' must be a non-negative integer");
   refused("empty.csv", "", "empty file");
   sf_analysis_scale t;
+  /* the committed study's table, as the demo report reads it */
+  const char *srcdir = getenv("SEGFLUX_SOURCE_DIR");
+  if (srcdir) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/results/scale-R2.2/table.csv", srcdir);
+    sf_error_clear();
+    const sf_status st = sf_analysis_scale_read(path, &t);
+    sf_test(st == SF_OK && t.n >= 2, "results/scale-R2.2/table.csv reads, with at least two heap lengths", "%s, n %d",
+            st == SF_OK ? "ok" : sf_error_message(), t.n);
+  }
   sf_test(sf_analysis_scale_read("/nonexistent/table.csv", &t) == SF_EIO, "a missing file is SF_EIO", "%s",
           sf_error_message());
   char cmd[300];
