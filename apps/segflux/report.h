@@ -4,6 +4,7 @@
 
 #include <stddef.h>
 
+#include "segflux/analysis.h"
 #include "segflux/core.h"
 
 typedef struct sf_report {
@@ -37,7 +38,8 @@ sf_status sf_report_fields(const char *out, const char *const cg[3], const doubl
  * B_l, c_s,peak (v, se in sf_analysis_scale_q order) against the scale study's table at PATH at
  * heap length W_dl; a paragraph instead where the table cannot be read. Also prints one line per
  * quantity on stdout. */
-void sf_report_scale_study(sf_report *r, const char *path, double W_dl, const double v[4], const double se[4]);
+void sf_report_scale_study(sf_report *r, const char *path, double W_dl, const double v[SF_SCALE_NQ],
+                           const double se[SF_SCALE_NQ]);
 /* The scale study's table: GIVEN when not NULL, else results/scale-R2.2/table.csv in the working
  * directory when it exists, else the same path in the source tree (BUF of size N). */
 const char *sf_report_scale_path(const char *given, char *buf, size_t n);
