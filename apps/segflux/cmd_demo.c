@@ -691,8 +691,8 @@ static int demo_report(demo_run *d) {
     report_savage_lun(&r, slf, slp, &d->par.sl);
     report_continuum(&r, d);
     const double v[SF_SCALE_NQ] = {jnum(fit, "linear.S_prime"), Al, Bl, csp};
-    const double se[SF_SCALE_NQ] = {jnum(fit, "linear.S_prime_se"), jnum(fit, "quadratic.se.A_l"), jnum(fit, "quadratic.se.B_l"),
-                          jnum(fit, "quadratic.se.cs_peak")};
+    const double se[SF_SCALE_NQ] = {jnum(fit, "linear.S_prime_se"), jnum(fit, "quadratic.se.A_l"),
+                                    jnum(fit, "quadratic.se.B_l"), jnum(fit, "quadratic.se.cs_peak")};
     char sbuf[4200];
     sf_report_scale_study(&r, sf_report_scale_path(d->study, sbuf, sizeof sbuf), d->sc->W_dl, v, se);
     sf_report_h2(&r, "6. Files and how to go further");
