@@ -280,8 +280,10 @@ static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_b
     if (j != self && within(p, box, L, x, j, cut)) return 0;
   if (nb0 == 0) return 1; /* every particle was checked above */
   const double rmax = sf_nbr_rmax_all(nb);
-  /* grid particles are within h0 of their place at the build, fast ones within h_max */
-  for (int b = 0; b <= nb->nspec; b++) {
+  /* grid particles are within h0 of their place at the build, fast ones within h_max; the
+   * fast grid first: in a heap's feed zone the falling stream is what blocks most tries */
+  for (int a = 0; a <= nb->nspec; a++) {
+    const int b = a == 0 ? nb->nspec : a - 1;
     const sf_sgrid *sg = b < nb->nspec ? &nb->sg[b] : &nb->fg;
     if (b < nb->nspec ? nb->rmax[b] <= 0.0 : nb->nfast == 0) continue;
     const double reach = b < nb->nspec ? cut + nb->rmax[b] + 0.5 * nb->skin + nb->fmargin
