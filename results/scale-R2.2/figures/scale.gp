@@ -11,7 +11,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:3:4 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):3:5:6 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', 0.29 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 0.36617 0.148184
+0.005 0.365419 0.0397214
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'B_l'
@@ -19,7 +19,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:7:8 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):7:9:10 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', -0.22 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 -0.227391 0.232599
+0.005 -0.235135 0.0539028
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'A_s'
@@ -27,7 +27,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:11:12 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):11:13:14 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', 0.07 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 -0.0276946 0.110393
+0.005 -0.0151389 0.043465
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'B_s'
@@ -35,7 +35,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:15:16 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):15:17:18 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', 0.22 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 0.574997 0.146024
+0.005 0.509656 0.0555052
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'c_{s,peak}'
@@ -43,7 +43,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:19:20 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):19:21:22 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', 0.376 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 0.381953 0.0400422
+0.005 0.389984 0.0108604
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'Φ_{max}/(d_s γ̇)'
@@ -51,7 +51,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:23:24 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):23:25:26 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 0.0655623 0.0151587
+0.005 0.064916 0.00496426
 e
 set xlabel '1/W (1/d_l), top axis W'
 set ylabel 'S''
@@ -59,7 +59,7 @@ set xrange [0:0.045]
 set x2range [0:0.045]
 set x2tics ('200' 0.005, '100' 0.01, '75' 0.01333, '50' 0.02, '40' 0.025, '25' 0.04)
 plot 'scale.dat' u 2:27:28 w yerrorbars pt 7 lc 'black' t 'segflux ± se', '' u ($2*1.02):27:29:30 w yerrorbars pt 6 lc 'blue' t '90 % bootstrap', 0.204999 w l dt 2 lc 'red' t 'paper (W = 200 d_l)', '-' u 1:2:3 w yerrorbars pt 5 ps 1.3 lc 'dark-green' t 'extrapolated to W = 200 d_l'
-0.005 0.271255 0.0265569
+0.005 0.251396 0.00900821
 e
 unset multiplot
 set output
