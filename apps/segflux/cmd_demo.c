@@ -42,18 +42,22 @@ static const double cins[NCASE] = {0.2, 0.5, 0.8};
 typedef struct demo_scale {
   const char *name;
   double W_dl, T_dl, q_cm2, t_after, t_end, cg_dt;
-  double est_min; /* estimated minutes for the three heaps on 2 cores */
+  double est_min; /* estimated minutes for the three heaps on 2 cores (the AMD EPYC machine) */
   double tol;     /* steady_tol_x and _t (0: the defaults) */
 } demo_scale;
 
 static const demo_scale scales[] = {
-    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 17, 0},
-    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 35, 0},
+    /* measured 2026-12-17 on the 2-vCPU AMD EPYC machine, quiet, 2 threads: the three heaps 1825 s
+     * (1.27e10 particle-steps, 6.97e6 per second), the whole demo 1836 s (17 min on the Intel Xeon
+     * machine, which ran 1.21e7 per second) */
+    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 31, 0},
+    /* 35 min measured on the Intel machine, scaled by the demo's 1836 / 1001 s: an estimate */
+    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 64, 0},
     /* the paper's heap (W = 200 d_l) as examples/paper/base-size.ini: 10 s of averaging, CG every 0.05 s.
      * Estimate: `segflux sweep examples/paper/size.ini --dry-run` gives 6.85e10 + 1.36e11 + 2.04e11 =
-     * 4.09e11 particle-steps for R2.2_ds2q40; the demo scale measured 12.1e9 particle-steps in 1001 s on
-     * 2 cores (1.21e7 per second), so 4.09e11 / 1.21e7 = 3.4e4 s = 564 min. */
-    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 564, 0},
+     * 4.09e11 particle-steps for R2.2_ds2q40; at the demo's 6.97e6 per second on the AMD machine that is
+     * 5.9e4 s = 978 min (564 min at the Intel machine's 1.21e7). */
+    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 978, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
@@ -318,8 +322,8 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .target = scale,
        .arg = "S",
        .choices = "demo|reduced|paper|tiny",
-       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 17 min on 2 cores), reduced\n(W = 50 d_l, about 35 min), "
-               "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 9.4 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
+       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 31 min on 2 cores), reduced\n(W = 50 d_l, about 1 h), "
+               "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 16 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
                "d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
       {.name = "--study",
        .kind = SF_OPT_STR,
