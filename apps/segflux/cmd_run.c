@@ -511,7 +511,7 @@ static sf_status run_start(run_ctx *c) {
   if (c->heap) c->end = sf_heap_end_step(c->heap, sim, rc->steps, c->end);
   if (!c->quiet) {
     printf("segflux run: %s%zu particles, %d species, %d walls, dt = %.4g s, skin = %.4g m, %d thread(s)",
-           c->resume ? "resumed at step " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin,
+           c->resume ? "resumed with " : "", sim->p.n, sim->nspecies, sim->nwalls, sim->dt, sim->skin,
            sf_threads_get());
     if (c->resume) printf(" (step %lld, t = %.4g s)", (long long)sim->step, sim->time);
     if (c->end != INT64_MAX) printf(", until step %lld (t = %.4g s)", (long long)c->end, (double)c->end * sim->dt);
