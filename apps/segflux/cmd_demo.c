@@ -211,6 +211,18 @@ static void mark(char *b, size_t n, const char *f, double v, const char *st) {
   }
 }
 
+/* "v ± se" with the fit's status mark; "v" alone when se is not finite */
+static void mark_pm(char *b, size_t n, int digits, double v, double se, const char *st) {
+  if (isfinite(v) && isfinite(se))
+    snprintf(b, n, "%.*f ± %.*f", digits, v, digits, se);
+  else
+    fmt(b, n, digits == 4 ? "%.4f" : "%.3f", v);
+  if (strcmp(st, "ok") != 0) {
+    const size_t l = strlen(b);
+    snprintf(b + l, n - l, " ⚠ %s", st);
+  }
+}
+
 /* One sentence per fit whose status is not ok, with its reason and what it means. */
 static void report_statuses(sf_report *r, const sf_json *j, const char *const *paths, const char *const *names, int n) {
   for (int k = 0; k < n; k++) {
@@ -550,19 +562,40 @@ static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCAS
   }
 }
 
+/* The flux balance sum_i c_i w_p,i = 0 ties the species' laws: A_s = A_l + B_l, B_s = -B_l. The
+ * sinking species is fitted on its own; its difference from that prediction, in standard errors. */
+static void report_balance(sf_report *r, const sf_json *fit) {
+  const double dA = jnum(fit, "quadratic.mass_conservation.dA"), dAs = jnum(fit, "quadratic.mass_conservation.dA_se");
+  const double dB = jnum(fit, "quadratic.mass_conservation.dB"), dBs = jnum(fit, "quadratic.mass_conservation.dB_se");
+  if (!isfinite(dA) || !isfinite(dB) || !(dAs > 0) || !(dBs > 0)) return;
+  const double zA = dA / dAs, zB = dB / dBs;
+  const int ok = fabs(zA) <= 2.0 && fabs(zB) <= 2.0;
+  sf_report_p(
+      r,
+      "**Flux balance.** Σ c_i w_p,i = 0 makes the small particles' law follow from the large ones': "
+      "A_s = A_l + B_l, B_s = −B_l. The separate fit of the small particles differs from that by "
+      "%+.3f ± %.3f in A_s (%+.1f σ) and %+.3f ± %.3f in B_s (%+.1f σ): %s (fit.json, "
+      "`quadratic.mass_conservation`; the joint fit with the balance imposed is `quadratic.joint`).",
+      dA, dAs, zA, dB, dBs, zB,
+      ok ? "consistent within 2 σ"
+         : "**inconsistent beyond 2 σ**, so one pair of quadratic coefficients does not describe both "
+           "species here; the table's A_l, B_l are the large particles' own fit (docs/validation.md, finding 6)");
+}
+
 /* Report section 2, its table: the quadratic and linear fits of fit.json against the paper's. */
 static void report_fit_table(sf_report *r, const sf_json *fit) {
   const char *head[] = {"quantity", "segflux (this run)", "paper (R = 2.2)"};
   sf_report_table_begin(r, 3, head);
   char v[8][96];
   const char *qs = jstr(fit, "quadratic.status", "unknown"), *ls = jstr(fit, "linear.status", "unknown");
-  mark(v[0], 96, "%.3f", jnum(fit, "quadratic.A_l"), qs);
-  mark(v[1], 96, "%.3f", jnum(fit, "quadratic.B_l"), qs);
-  mark(v[2], 96, "%.3f", jnum(fit, "quadratic.A_s"), qs);
-  mark(v[3], 96, "%.3f", jnum(fit, "quadratic.B_s"), qs);
-  mark(v[4], 96, "%.3f", jnum(fit, "quadratic.cs_peak"), qs);
-  mark(v[5], 96, "%.4f", jnum(fit, "quadratic.phi_max"), qs);
-  mark(v[6], 96, "%.3f", jnum(fit, "linear.S_prime"), ls);
+  const char *qk[] = {"A_l", "B_l", "A_s", "B_s", "cs_peak", "phi_max"};
+  for (int k = 0; k < 6; k++) {
+    char a[48], e[48];
+    snprintf(a, sizeof a, "quadratic.%s", qk[k]);
+    snprintf(e, sizeof e, "quadratic.se.%s", qk[k]);
+    mark_pm(v[k], 96, k == 5 ? 4 : 3, jnum(fit, a), jnum(fit, e), qs);
+  }
+  mark_pm(v[6], 96, 3, jnum(fit, "linear.S_prime"), jnum(fit, "linear.S_prime_se"), ls);
   mark(v[7], 96, "%.3f", jnum(fit, "linear.C"), ls);
   const char *rows_q[][3] = {{"A_l", v[0], "0.29"},
                              {"B_l", v[1], "−0.22"},
@@ -574,6 +607,7 @@ static void report_fit_table(sf_report *r, const sf_json *fit) {
                              {"linear C = S/(d_s ln R)", v[7], "0.26 (Schlick et al. 2015)"}};
   for (size_t k = 0; k < sizeof rows_q / sizeof rows_q[0]; k++) sf_report_row(r, rows_q[k]);
   sf_report_table_end(r);
+  report_balance(r, fit);
   const char *paths[2] = {"quadratic", "linear"}, *names[2] = {"Quadratic fit", "Linear fit"};
   report_statuses(r, fit, paths, names, 2);
 }
