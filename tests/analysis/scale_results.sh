@@ -7,7 +7,10 @@
 #    (cases/R2.2_W<W>_cin<c>/run.json with "completed": true and a cg.csv);
 #  - each committed finished case's c_inlet and W in its case.ini are those of its name;
 #  - no row claims an extrapolation (finite S_prime at W = 200) with fewer than three complete
-#    heap lengths.
+#    heap lengths;
+#  - sensitivity.csv (results/scale-R2.2/sensitivity) covers exactly the complete heap lengths,
+#    and its baseline row of each W (the study's own choices) has the table's A_l, B_l, S' and
+#    c_s,peak, so neither file is stale against the other.
 # Usage: scale_results.sh SEGFLUX_BIN SOURCE_DIR
 . "$(dirname "$0")/../lib.sh"
 sf_init "$@"
@@ -55,4 +58,28 @@ PY
 check "the table's rows are the committed finished cases ($(tail -1 "$tmp/out"))" \
   bash -c "grep -q 'bad 0$' '$tmp/out' && ! grep -q MISMATCH '$tmp/out'"
 grep -E 'ROW|MISMATCH|EXTRAP' "$tmp/out" | sed 's/^/    /'
+python3 - "$dir" > "$tmp/sens" 2>&1 <<'PY'
+import csv, os, sys
+d = sys.argv[1]
+table = {r["W_dl"]: r for r in csv.DictReader(open(os.path.join(d, "table.csv")))
+         if r["W_dl"].isdigit() and int(r["cases"]) >= 3}
+sens = list(csv.DictReader(open(os.path.join(d, "sensitivity.csv"))))
+bad = 0
+ws = sorted(set(r["W"] for r in sens), key=int)
+if ws != sorted(table, key=int):
+    print("W MISMATCH: sensitivity.csv has %s, table.csv's complete trios %s" % (ws, sorted(table, key=int)))
+    bad += 1
+for w in ws:
+    base = next(r for r in sens if r["W"] == w)
+    if not base["variant"].startswith("study choices") or w not in table:
+        continue
+    for k in ("A_l", "B_l", "S_prime", "cs_peak"):
+        a, b = float(base[k]), float(table[w][k])
+        if abs(a - b) > 1e-4 * max(1.0, abs(b)):
+            print("VALUE W = %s %s: sensitivity baseline %g, table %g" % (w, k, a, b))
+            bad += 1
+print("heap lengths %d, bad %d" % (len(ws), bad))
+PY
+check "sensitivity.csv matches the table's complete trios ($(tail -1 "$tmp/sens"))" grep -q 'bad 0$' "$tmp/sens"
+grep -E 'MISMATCH|VALUE' "$tmp/sens" | sed 's/^/    /'
 sf_summary
