@@ -532,8 +532,8 @@ static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCAS
               "instead of about a minute. Coarse-graining ran in situ from the steady state on (every %g s, "
               "bins of 3 d_l × 1.25 d_l following the free surface) for %g s.",
               sc->q_cm2, sc->W_dl, sc->T_dl, 200.0 / sc->W_dl * sc->q_cm2 / 40.0, sc->cg_dt, sc->t_after);
-  const char *head[] = {"c_s,inlet",  "particles",   "simulated (s)", "steady at (s)", "CG frames",
-                        "v_r (mm/s)", "alpha (deg)", "wall (s)",      "PTPS"};
+  const char *head[] = {"c_s,inlet",  "particles",   "simulated (s)",     "steady at (s)", "CG frames",
+                        "v_r (mm/s)", "alpha (deg)", "wall (s), threads", "PTPS"};
   sf_report_table_begin(r, 9, head);
   for (int k = 0; k < NCASE; k++) {
     char c[9][64];
@@ -544,7 +544,12 @@ static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCAS
     fmt(c[4], 64, "%.0f", jnum(run[k], "cg_frames"));
     fmt(c[5], 64, "%.2f", 1e3 * jnum(run[k], "surface.v_r"));
     fmt(c[6], 64, "%.1f", jnum(run[k], "surface.alpha_deg"));
-    fmt(c[7], 64, "%.0f", isfinite(d->wall_heap[k]) ? d->wall_heap[k] : jnum(run[k], "wall_s"));
+    const double wall = isfinite(d->wall_heap[k]) ? d->wall_heap[k] : jnum(run[k], "wall_s");
+    const double nth = jnum(run[k], "threads");
+    if (isfinite(wall) && isfinite(nth))
+      snprintf(c[7], 64, "%.0f, %.0f", wall, nth);
+    else
+      fmt(c[7], 64, "%.0f", wall);
     fmt(c[8], 64, "%.3g", jnum(run[k], "ptps"));
     const char *cells[9] = {c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8]};
     sf_report_row(r, cells);
@@ -693,7 +698,8 @@ static void report_intro(sf_report *r, const demo_run *d) {
   char when[64];
   strftime(when, sizeof when, "%Y-%m-%d %H:%M %Z", localtime(&t));
   sf_report_p(r,
-              "segflux %s, %s, `segflux demo --scale %s` with %d thread(s). Everything below was computed in this "
+              "segflux %s, %s, `segflux demo --scale %s` with %d thread(s) (each heap's own thread count is in "
+              "section 1). Everything below was computed in this "
               "run, from particles to fluxes to the continuum model; the paper's values are quoted for comparison "
               "(Jones et al., *Asymmetric concentration dependence of segregation fluxes in granular flows*).",
               SF_VERSION_STRING, when, d->sc->name, d->nth);
