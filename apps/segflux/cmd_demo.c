@@ -203,24 +203,27 @@ static const char *status_meaning(const char *st) {
 }
 
 /* A value cell marked when its fit is not ok: "0.136 (at_bound)". */
-static void mark(char *b, size_t n, const char *f, double v, const char *st) {
-  fmt(b, n, f, v);
+static void append_status(char *b, size_t n, const char *st) {
   if (strcmp(st, "ok") != 0) {
     const size_t l = strlen(b);
     snprintf(b + l, n - l, " ⚠ %s", st);
   }
 }
 
-/* "v ± se" with the fit's status mark; "v" alone when se is not finite */
+static void mark(char *b, size_t n, const char *f, double v, const char *st) {
+  fmt(b, n, f, v);
+  append_status(b, n, st);
+}
+
+/* "v ± se" to `digits` decimals with the fit's status mark; v alone when se is not finite */
 static void mark_pm(char *b, size_t n, int digits, double v, double se, const char *st) {
-  if (isfinite(v) && isfinite(se))
+  if (!isfinite(v))
+    snprintf(b, n, "-");
+  else if (isfinite(se))
     snprintf(b, n, "%.*f ± %.*f", digits, v, digits, se);
   else
-    fmt(b, n, digits == 4 ? "%.4f" : "%.3f", v);
-  if (strcmp(st, "ok") != 0) {
-    const size_t l = strlen(b);
-    snprintf(b + l, n - l, " ⚠ %s", st);
-  }
+    snprintf(b, n, "%.*f", digits, v);
+  append_status(b, n, st);
 }
 
 /* One sentence per fit whose status is not ok, with its reason and what it means. */
