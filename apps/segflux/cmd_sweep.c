@@ -72,8 +72,11 @@ typedef struct sw_case {
   double t_start;
 } sw_case;
 
-enum { SW_NEW, SW_INTERRUPTED, SW_FAILED, SW_DONE, SW_RUNNING };
-static const char *state_name[] = {"new", "interrupted", "failed", "done", "running"};
+/* SW_BUSY: another process (a second sweep, an array task, a user's run) holds the case's
+ * lock; this sweep leaves it alone instead of starting it, failing on the lock and marking it
+ * failed under the run that is writing it. */
+enum { SW_NEW, SW_INTERRUPTED, SW_FAILED, SW_DONE, SW_RUNNING, SW_BUSY };
+static const char *state_name[] = {"new", "interrupted", "failed", "done", "running", "busy"};
 
 typedef struct sw_study {
   char path[SW_PATH], name[128], base[SW_PATH], out[SW_PATH];
@@ -399,6 +402,7 @@ static int sw_state(const sw_case *c) {
     if (done) return SW_DONE;
   }
   sf_error_clear();
+  if (sf_dir_lock_held(c->dir, NULL)) return SW_BUSY;
   if (file_exists(c->dir, "FAILED")) return SW_FAILED;
   if (file_exists(c->dir, "checkpoint.sfck")) return SW_INTERRUPTED;
   return SW_NEW;
@@ -517,6 +521,13 @@ static int sw_run_all(sw_study *s, int jobs, int threads) {
     while (!sw_stop && nrun < jobs && next < s->ncase) {
       sw_case *c = &s->cases[next++];
       if (c->state == SW_DONE) continue;
+      if (c->state == SW_BUSY) {
+        long pid = 0;
+        sf_dir_lock_held(c->dir, &pid);
+        stamp("skip   %-28s (busy: another process, pid %ld, is running it; rerun the sweep after it ends)", c->name,
+              pid);
+        continue;
+      }
       const int resume = c->state == SW_INTERRUPTED;
       if (c->state == SW_FAILED) clear_failed(c);
       if (!resume) {
@@ -681,6 +692,12 @@ static int sw_one(sw_study *s, int idx, int threads) {
   if (c->state == SW_DONE) {
     printf("segflux sweep: case %d (%s) is done\n", idx, c->name);
     return 0;
+  }
+  if (c->state == SW_BUSY) {
+    long pid = 0;
+    sf_dir_lock_held(c->dir, &pid);
+    return sf_app_error(1, "case %d (%s) is busy: another process (pid %ld) is running it in %s; nothing done", idx,
+                        c->name, pid, c->dir);
   }
   const int resume = c->state == SW_INTERRUPTED;
   clear_failed(c);

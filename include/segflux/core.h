@@ -90,6 +90,9 @@ sf_status sf_shell_quote(const char *s, char *out, size_t n);
  * when another process holds it. *fd holds it until sf_dir_unlock or the process ends. */
 sf_status sf_dir_lock(const char *dir, int *fd);
 void sf_dir_unlock(int *fd);
+/* 1 when another process holds DIR/.segflux.lock (a run is writing DIR now); *pid (may be
+ * NULL) is then the pid it recorded, 0 if unknown. 0 when DIR has no lock file or it is free. */
+int sf_dir_lock_held(const char *dir, long *pid);
 /* Remove the temporaries NAME.tmp.PID.SEQ in DIR (not below) whose PID is no live process:
  * the leftovers of a killed run. *nremoved (may be NULL) counts them. */
 sf_status sf_afile_clean_dir(const char *dir, int *nremoved);

@@ -89,6 +89,24 @@ sf_status sf_dir_lock(const char *dir, int *fd_out) {
   return SF_OK;
 }
 
+int sf_dir_lock_held(const char *dir, long *pid) {
+  char path[4200];
+  if (pid) *pid = 0;
+  if (snprintf(path, sizeof path, "%s/.segflux.lock", dir) >= (int)sizeof path) return 0;
+  const int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return 0;
+  /* a shared lock is granted unless a run holds the exclusive one; closing releases it */
+  const int held = flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  if (held && pid) {
+    char buf[32] = "";
+    const ssize_t r = pread(fd, buf, sizeof buf - 1, 0);
+    buf[r > 0 ? r : 0] = 0;
+    *pid = strtol(buf, NULL, 10);
+  }
+  close(fd);
+  return held;
+}
+
 void sf_dir_unlock(int *fd) {
   if (*fd >= 0) close(*fd);
   *fd = -1;

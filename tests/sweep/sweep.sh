@@ -47,6 +47,26 @@ check "running cases wrote checkpoints" test -s "$out/cases/R1.5_cin0.5/checkpoi
 # (the corrupt one counts as interrupted too: it has a checkpoint)
 check "status file marks them interrupted" bash -c "grep -c ',interrupted,' '$out/sweep_status.csv' | grep -qx 3"
 
+# a case whose directory another process holds (its lock) is busy: listed so, skipped by a
+# sweep (no FAILED marker under the run that holds it), refused by --case
+if command -v flock > /dev/null && command -v pkill > /dev/null; then
+  flock "$out/cases/R1.5_cin0.5/.segflux.lock" sleep 60 &
+  holder=$!
+  for _ in $(seq 1 100); do "$bin" sweep status "$tmp/sw.ini" 2>&1 | grep -q 'R1.5_cin0.5 *busy' && break; sleep 0.05; done
+  "$bin" sweep status "$tmp/sw.ini" > "$tmp/busy.log" 2>&1
+  check "a locked case is listed busy" grep -q 'R1.5_cin0.5 *busy' "$tmp/busy.log"
+  "$bin" sweep "$tmp/sw.ini" --case 0 > /dev/null 2> "$tmp/busy.err"
+  check "--case on a busy case exits 1 and names it" bash -c "[ $? -eq 1 ] && grep -q 'R1.5_cin0.5) is busy' '$tmp/busy.err'"
+  check "--case on a busy case leaves no FAILED marker" test ! -e "$out/cases/R1.5_cin0.5/FAILED"
+  pkill -P "$holder" 2>/dev/null # the sleep holds the lock too (flock(1) forks it)
+  kill "$holder" 2>/dev/null
+  wait "$holder" 2>/dev/null
+  "$bin" sweep status "$tmp/sw.ini" > "$tmp/busy2.log" 2>&1
+  check "released, it is interrupted again" grep -q 'R1.5_cin0.5 *interrupted' "$tmp/busy2.log"
+else
+  echo "SKIP: flock(1) or pkill(1) not found (util-linux, procps): busy-case checks"
+fi
+
 # resume: the two finish, the corrupt one fails and is reported, the sweep exits 1
 "$bin" sweep "$tmp/sw.ini" > "$tmp/run2.log" 2> "$tmp/run2.err"
 rc=$?
