@@ -6,8 +6,10 @@
  * single-quoted, a ' inside written as '\'' (POSIX sh, bash), so nothing in a path is ever
  * expanded. The lock is flock(2) on OUTDIR/.segflux.lock, held until the process ends (the
  * kernel releases it when the process dies, even by SIGKILL), so two runs never share one
- * output directory. Temporaries are sf_afile's NAME.tmp.PID.SEQ (util.c); those whose PID is
- * no running process are removed at the start of the next run in the same directory. */
+ * output directory; `segflux sweep` asks whether a case's directory is locked by taking and
+ * dropping a shared lock (sf_dir_lock_held). Temporaries are sf_afile's NAME.tmp.PID.SEQ
+ * (util.c); those whose PID is no running process are removed at the start of the next run in
+ * the same directory. */
 #define _POSIX_C_SOURCE 200809L
 #include <ctype.h>
 #include <dirent.h>
@@ -18,6 +20,7 @@
 #include <string.h>
 #include <sys/file.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "segflux/core.h"
@@ -63,7 +66,14 @@ sf_status sf_dir_lock(const char *dir, int *fd_out) {
     return SF_ERROR(SF_EINVAL, "output directory path too long: %.80s...", dir);
   const int fd = open(path, O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) return SF_ERROR(SF_EIO, "cannot open the lock file '%s': %s", path, strerror(errno));
-  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+  /* a few tries: sf_dir_lock_held (segflux sweep status) takes a shared lock for a moment */
+  int locked = flock(fd, LOCK_EX | LOCK_NB) == 0;
+  for (int k = 0; k < 10 && !locked && errno == EWOULDBLOCK; k++) {
+    const struct timespec ts = {0, 20000000L};
+    nanosleep(&ts, NULL);
+    locked = flock(fd, LOCK_EX | LOCK_NB) == 0;
+  }
+  if (!locked) {
     const int err = errno;
     char buf[32] = "";
     const ssize_t r = pread(fd, buf, sizeof buf - 1, 0);
@@ -89,6 +99,8 @@ sf_status sf_dir_lock(const char *dir, int *fd_out) {
   return SF_OK;
 }
 
+/* The probe takes and drops a shared lock: flock(2) has no test-only operation. A run that
+ * tries its exclusive lock in that moment retries (sf_dir_lock). */
 int sf_dir_lock_held(const char *dir, long *pid) {
   char path[4200];
   if (pid) *pid = 0;
