@@ -69,6 +69,7 @@ typedef struct sw_case {
   int exit_code;
   double wall;
   pid_t pid;
+  long holder; /* SW_BUSY: the pid in the lock of the process running it (0: unknown) */
   double t_start;
 } sw_case;
 
@@ -391,7 +392,7 @@ static int file_exists(const char *dir, const char *name) {
   return access(p, F_OK) == 0;
 }
 
-static int sw_state(const sw_case *c) {
+static int sw_state(sw_case *c) {
   char p[SW_PATH + 64];
   snprintf(p, sizeof p, "%s/run.json", c->dir);
   sf_json *j = NULL;
@@ -402,7 +403,7 @@ static int sw_state(const sw_case *c) {
     if (done) return SW_DONE;
   }
   sf_error_clear();
-  if (sf_dir_lock_held(c->dir, NULL)) return SW_BUSY;
+  if (sf_dir_lock_held(c->dir, &c->holder)) return SW_BUSY;
   if (file_exists(c->dir, "FAILED")) return SW_FAILED;
   if (file_exists(c->dir, "checkpoint.sfck")) return SW_INTERRUPTED;
   return SW_NEW;
@@ -522,10 +523,8 @@ static int sw_run_all(sw_study *s, int jobs, int threads) {
       sw_case *c = &s->cases[next++];
       if (c->state == SW_DONE) continue;
       if (c->state == SW_BUSY) {
-        long pid = 0;
-        sf_dir_lock_held(c->dir, &pid);
         stamp("skip   %-28s (busy: another process, pid %ld, is running it; rerun the sweep after it ends)", c->name,
-              pid);
+              c->holder);
         continue;
       }
       const int resume = c->state == SW_INTERRUPTED;
@@ -693,12 +692,9 @@ static int sw_one(sw_study *s, int idx, int threads) {
     printf("segflux sweep: case %d (%s) is done\n", idx, c->name);
     return 0;
   }
-  if (c->state == SW_BUSY) {
-    long pid = 0;
-    sf_dir_lock_held(c->dir, &pid);
+  if (c->state == SW_BUSY)
     return sf_app_error(1, "case %d (%s) is busy: another process (pid %ld) is running it in %s; nothing done", idx,
-                        c->name, pid, c->dir);
-  }
+                        c->name, c->holder, c->dir);
   const int resume = c->state == SW_INTERRUPTED;
   clear_failed(c);
   if (!resume && sw_prepare(s, c) != SF_OK) {

@@ -59,11 +59,23 @@ sf_status sf_shell_quote(const char *s, char *out, size_t n) {
   return SF_OK;
 }
 
+/* DIR/.segflux.lock into path (n bytes); 0 when it does not fit. */
+static int lock_path(char *path, size_t n, const char *dir) {
+  return snprintf(path, n, "%s/.segflux.lock", dir) < (int)n;
+}
+
+/* The pid a run wrote into its lock file, 0 if none can be read. */
+static long lock_pid(int fd) {
+  char buf[32] = "";
+  const ssize_t r = pread(fd, buf, sizeof buf - 1, 0);
+  buf[r > 0 ? r : 0] = 0;
+  return strtol(buf, NULL, 10);
+}
+
 sf_status sf_dir_lock(const char *dir, int *fd_out) {
   char path[4200];
   *fd_out = -1;
-  if (snprintf(path, sizeof path, "%s/.segflux.lock", dir) >= (int)sizeof path)
-    return SF_ERROR(SF_EINVAL, "output directory path too long: %.80s...", dir);
+  if (!lock_path(path, sizeof path, dir)) return SF_ERROR(SF_EINVAL, "output directory path too long: %.80s...", dir);
   const int fd = open(path, O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0644);
   if (fd < 0) return SF_ERROR(SF_EIO, "cannot open the lock file '%s': %s", path, strerror(errno));
   /* a few tries: sf_dir_lock_held (segflux sweep status) takes a shared lock for a moment */
@@ -75,12 +87,9 @@ sf_status sf_dir_lock(const char *dir, int *fd_out) {
   }
   if (!locked) {
     const int err = errno;
-    char buf[32] = "";
-    const ssize_t r = pread(fd, buf, sizeof buf - 1, 0);
+    const long pid = err == EWOULDBLOCK ? lock_pid(fd) : 0;
     close(fd);
     if (err == EWOULDBLOCK) {
-      buf[r > 0 ? r : 0] = 0;
-      const long pid = strtol(buf, NULL, 10);
       char who[48] = "";
       if (pid > 0) snprintf(who, sizeof who, " (pid %ld)", pid);
       return SF_ERROR(SF_EIO,
@@ -104,17 +113,12 @@ sf_status sf_dir_lock(const char *dir, int *fd_out) {
 int sf_dir_lock_held(const char *dir, long *pid) {
   char path[4200];
   if (pid) *pid = 0;
-  if (snprintf(path, sizeof path, "%s/.segflux.lock", dir) >= (int)sizeof path) return 0;
+  if (!lock_path(path, sizeof path, dir)) return 0;
   const int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
   if (fd < 0) return 0;
   /* a shared lock is granted unless a run holds the exclusive one; closing releases it */
   const int held = flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
-  if (held && pid) {
-    char buf[32] = "";
-    const ssize_t r = pread(fd, buf, sizeof buf - 1, 0);
-    buf[r > 0 ? r : 0] = 0;
-    *pid = strtol(buf, NULL, 10);
-  }
+  if (held && pid) *pid = lock_pid(fd);
   close(fd);
   return held;
 }
