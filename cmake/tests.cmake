@@ -1,6 +1,9 @@
 # Every tests/<label>/*.c is one test program, labelled by its directory. Programs print one
 # PASS/FAIL line per check and exit non-zero on any failure. Shell tests (*.sh) in the same
 # directories are run with bash and get the segflux binary and source dir as arguments.
+# The physics tests that also run with the mixed-precision contact law ([run] precision =
+# mixed, docs/precision.md), as <name>_mixed with "--precision mixed".
+set(SEGFLUX_MIXED_TESTS physics_collisions physics_settled_bed physics_gas_energy physics_threads)
 file(GLOB SEGFLUX_TEST_DIRS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
 foreach(dir ${SEGFLUX_TEST_DIRS})
   if(NOT IS_DIRECTORY ${dir})
@@ -18,6 +21,10 @@ foreach(dir ${SEGFLUX_TEST_DIRS})
     # Exit code 77 means "skipped" here too (tests/browser: no Chromium installed).
     set_tests_properties(${label}_${name} PROPERTIES LABELS ${label} SKIP_RETURN_CODE 77
       ENVIRONMENT "SEGFLUX_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEGFLUX_BIN=$<TARGET_FILE:segflux>")
+    if(${label}_${name} IN_LIST SEGFLUX_MIXED_TESTS)
+      add_test(NAME ${label}_${name}_mixed COMMAND ${label}_${name} --precision mixed)
+      set_tests_properties(${label}_${name}_mixed PROPERTIES LABELS ${label})
+    endif()
   endforeach()
   file(GLOB shs CONFIGURE_DEPENDS ${dir}/*.sh)
   foreach(sh ${shs})

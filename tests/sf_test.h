@@ -90,6 +90,26 @@ SF_TEST_FN const char *sf_test_write_file(const char *dir, const char *name, con
   return path;
 }
 
+/* The contact-law precision a physics test runs with: "--precision mixed" on its command line
+ * (cmake/tests.cmake registers a _mixed variant of the tests listed there), else double.
+ * Returned as the value of sf_sim's precision field (0 double, 1 mixed). */
+SF_TEST_FN int sf_test_precision = 0;
+SF_TEST_FN void sf_test_args(int argc, char **argv) {
+  for (int k = 1; k < argc; k++) {
+    if (strcmp(argv[k], "--precision") == 0 && k + 1 < argc && strcmp(argv[k + 1], "mixed") == 0) {
+      sf_test_precision = 1;
+      k++;
+    } else if (strcmp(argv[k], "--precision") == 0 && k + 1 < argc && strcmp(argv[k + 1], "double") == 0) {
+      sf_test_precision = 0;
+      k++;
+    } else {
+      fprintf(stderr, "usage: %s [--precision double|mixed]\n", argv[0]);
+      exit(2);
+    }
+  }
+  printf("contact law precision: %s\n", sf_test_precision ? "mixed" : "double");
+}
+
 SF_TEST_FN int sf_test_summary(void) {
   printf("%d passed, %d failed\n", sf_test_npass, sf_test_nfail);
   fflush(stdout);

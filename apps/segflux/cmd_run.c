@@ -255,7 +255,8 @@ static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf
   sf_json_put_number(f, 6, ptps);
   fputs(",\n  \"particle_steps\": ", f);
   sf_json_put_number(f, 6, particle_steps);
-  fprintf(f, ",\n  \"threads\": %d,\n  \"lost\": %lld,\n", sf_threads_get(), (long long)sim->nlost);
+  fprintf(f, ",\n  \"threads\": %d,\n  \"precision\": \"%s\",\n  \"lost\": %lld,\n", sf_threads_get(),
+          sim->precision == SF_PRECISION_MIXED ? "mixed" : "double", (long long)sim->nlost);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
   if (heap) sf_heap_write_json(heap, sim, f);
   fputs("\n}\n", f);
@@ -359,6 +360,8 @@ static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_c
       "rebuild %.2f s, %lld rebuilds)\n",
       (long long)steps, wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
       (long long)sim->nrebuild);
+  if (sim->precision == SF_PRECISION_MIXED)
+    printf("segflux run: particle-particle contact law in mixed precision ([run] precision = mixed)\n");
   printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",
          sim->p.n ? (double)sf_nbr_entries(sim->nbr) / (double)sim->p.n : 0.0,
          sim->p.n ? (double)sim->contacts / (double)sim->p.n : 0.0,

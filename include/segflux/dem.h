@@ -77,8 +77,31 @@ typedef struct sf_pairtab {
   double kfac[SF_MAX_SPECIES * SF_MAX_SPECIES], gfac[SF_MAX_SPECIES * SF_MAX_SPECIES];
   double kt[SF_MAX_SPECIES * SF_MAX_SPECIES], gt[SF_MAX_SPECIES * SF_MAX_SPECIES];
   double mu[SF_MAX_SPECIES * SF_MAX_SPECIES], ikt[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  /* the same in single precision, for the mixed-precision contact law */
+  float kfac_f[SF_MAX_SPECIES * SF_MAX_SPECIES], gfac_f[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  float kt_f[SF_MAX_SPECIES * SF_MAX_SPECIES], gt_f[SF_MAX_SPECIES * SF_MAX_SPECIES];
+  float mu_f[SF_MAX_SPECIES * SF_MAX_SPECIES], ikt_f[SF_MAX_SPECIES * SF_MAX_SPECIES];
   int uniform; /* every pair of the species present has the parameters of entry 0 */
 } sf_pairtab;
+
+/* Arithmetic of the particle-particle contact law (docs/precision.md). */
+typedef enum sf_precision {
+  SF_PRECISION_DOUBLE = 0, /* everything in double precision (the default) */
+  SF_PRECISION_MIXED = 1   /* pair geometry found in double; the law in single precision over
+                              single-precision copies of the kinematics; sums, positions,
+                              velocities and springs stored in double */
+} sf_precision;
+
+/* The single-precision copies of the per-particle kinematics that the mixed-precision law
+ * reads, refilled from the double arrays before every force pass: one 32-byte row
+ * (v_x, v_y, v_z, v_x + p_x, v_y + p_y, v_z + p_z, r, 1/m) and one 16-byte row
+ * (r w_x, r w_y, r w_z, 0) per particle, so that a vector load brings a particle's operands. */
+typedef struct sf_kin32 {
+  float *a; /* 8 per particle, 32-byte aligned */
+  float *b; /* 4 per particle, 16-byte aligned */
+  size_t cap;
+  int fresh; /* written by the drift since the last rebuild; else the force pass refills them */
+} sf_kin32;
 
 /* A plane wall. Particles on the side the normal points to are pushed out; a bounded wall
  * acts only where the contact point lies inside the rectangle |s.u| <= hu, |s.v| <= hv with
@@ -134,6 +157,8 @@ struct sf_sim {
   double fast_skin;    /* adaptive skin: largest per-particle skin / skin (0 or 1: off) */
   double fast_steps;   /* a particle is fast when it would cross skin/2 in fewer steps (0: 40) */
   double max_initial_overlap; /* refuse initial overlaps above this fraction of the smaller diameter */
+  sf_precision precision;     /* of the particle-particle contact law */
+  sf_kin32 kin32;             /* its operands (SF_PRECISION_MIXED only) */
   double time;
   int64_t step;
   int64_t next_id;     /* id given to the next added particle without one */

@@ -89,6 +89,65 @@ static inline double sf_contact_eval(const sf_kin *restrict k, double nx, double
   return kn * delta;
 }
 
+/* The mixed-precision law (sim->precision = SF_PRECISION_MIXED, docs/precision.md): the same
+ * operations as sf_contact_eval in the same order, in single precision, except that the
+ * predicted normal velocity reads u = (v + p)_i - (v + p)_j, formed per particle before the
+ * difference. n and delta come from the pair geometry found in double precision. */
+typedef struct sf_kin_f {
+  float vx, vy, vz; /* v_i - v_j */
+  float ux, uy, uz; /* (v + p)_i - (v + p)_j */
+  float sx, sy, sz; /* r_i w_i + r_j w_j */
+  float rsum;       /* r_i + r_j */
+  float invm;       /* 1/m_i + 1/m_j */
+} sf_kin_f;
+
+typedef struct sf_pairp_f {
+  float kfac, gfac, kt, gt, mu, ikt;
+} sf_pairp_f;
+
+static inline void sf_contact_eval_f(const sf_kin_f *restrict k, float nx, float ny, float nz, float delta,
+                                     const sf_pairp_f *restrict pp, float dt, float *restrict h, float *restrict f,
+                                     float *restrict tq) {
+  const float meff = 1.0f / k->invm;
+  const float kn = meff * pp->kfac;
+  const float gn = meff * pp->gfac;
+  const float vnp = k->ux * nx + k->uy * ny + k->uz * nz;
+  const float fn = kn * delta - gn * vnp;
+  const float vrx = k->vx - (k->sy * nz - k->sz * ny);
+  const float vry = k->vy - (k->sz * nx - k->sx * nz);
+  const float vrz = k->vz - (k->sx * ny - k->sy * nx);
+  const float vrn = vrx * nx + vry * ny + vrz * nz;
+  const float vtx = vrx - vrn * nx, vty = vry - vrn * ny, vtz = vrz - vrn * nz;
+  const float hn = h[0] * nx + h[1] * ny + h[2] * nz;
+  float hx = h[0] - hn * nx + vtx * dt;
+  float hy = h[1] - hn * ny + vty * dt;
+  float hz = h[2] - hn * nz + vtz * dt;
+  const float kt = pp->kt * kn, gt = pp->gt * gn;
+  float ftx = -kt * hx - gt * vtx;
+  float fty = -kt * hy - gt * vty;
+  float ftz = -kt * hz - gt * vtz;
+  const float ft2 = ftx * ftx + fty * fty + ftz * ftz;
+  const float fmax = pp->mu * (fn > 0.0f ? fn : 0.0f);
+  const int slide = ft2 > fmax * fmax;
+  const float scale = slide ? fmax / sqrtf(ft2 + FLT_MIN) : 1.0f; /* FLT_MIN: no 0/0 in unused lanes */
+  ftx *= scale;
+  fty *= scale;
+  ftz *= scale;
+  const float ikt = k->invm * pp->ikt;
+  hx = slide ? -(ftx + gt * vtx) * ikt : hx;
+  hy = slide ? -(fty + gt * vty) * ikt : hy;
+  hz = slide ? -(ftz + gt * vtz) * ikt : hz;
+  h[0] = hx;
+  h[1] = hy;
+  h[2] = hz;
+  f[0] = fn * nx + ftx;
+  f[1] = fn * ny + fty;
+  f[2] = fn * nz + ftz;
+  tq[0] = -(ny * ftz - nz * fty);
+  tq[1] = -(nz * ftx - nx * ftz);
+  tq[2] = -(nx * fty - ny * ftx);
+}
+
 /* Particle-particle contact. Returns 1 when touching (f, tq written), 0 otherwise (history
  * cleared). */
 static inline int sf_contact_pair(const sf_kin *restrict k, const sf_pairp *restrict pp, double dt,

@@ -19,10 +19,35 @@ void sf_particles_wrap(sf_particles *p, const double lo[3], const double hi[3], 
  * torque accumulators are zeroed. */
 sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew);
 
-/* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out;
+/* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out (fails
+ * only when the mixed-precision operand rows cannot be allocated);
  * sf_forces_setup packs the resolved pair parameters (sim->pairp) into sim->pairtab. */
 void sf_forces_setup(sf_sim *sim);
-void sf_forces_compute(sf_sim *sim);
+sf_status sf_forces_compute(sf_sim *sim);
+/* frees what sf_forces_compute allocated (the mixed-precision operand rows) */
+void sf_forces_release(sf_sim *sim);
+/* One particle's operand rows of the mixed-precision law (sf_kin32), each value rounded once;
+ * written by the drift (integrate.c) and after a rebuild by sf_forces_compute. */
+static inline void sf_kin32_row(float *restrict a, float *restrict b, double vx, double vy, double vz, double px,
+                                double py, double pz, double wx, double wy, double wz, double r, double invm) {
+  a[0] = (float)vx;
+  a[1] = (float)vy;
+  a[2] = (float)vz;
+  a[3] = (float)(vx + px);
+  a[4] = (float)(vy + py);
+  a[5] = (float)(vz + pz);
+  a[6] = (float)r;
+  a[7] = (float)invm;
+  b[0] = (float)(r * wx);
+  b[1] = (float)(r * wy);
+  b[2] = (float)(r * wz);
+  b[3] = 0.0f;
+}
+
+/* forces.c: room for the mixed-precision operand rows of every particle (sf_sim_run calls it
+ * before the drift writes them). */
+sf_status sf_forces_reserve(sf_sim *sim);
+
 /* integrate.c: velocity Verlet pieces: a half-kick (two when the previous step's closing
  * half-kick is fused in) plus the drift, and a closing half-kick. */
 void sf_integrate_kick_drift(sf_sim *sim, int two_halves);

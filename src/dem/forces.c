@@ -9,7 +9,9 @@
  * for any number of threads: results are bitwise independent of the thread count.
  *
  * The contact law itself is sf_contact_eval in contact_kernel.h (shared by all backends). */
+#define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "contact_kernel.h"
@@ -28,7 +30,7 @@
  * The per-species-pair parameters are packed once at setup (sf_forces_setup) into flat
  * tables that the batch loop gathers like the particle data. */
 
-void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
+static void flush_double(sf_sim *sim, sf_cbatch *restrict b) {
   const sf_pairtab *pt = &sim->pairtab;
   sf_particles *p = &sim->p;
   const double *restrict r = p->r;
@@ -58,6 +60,86 @@ void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
     h[2] = b->hz[c];
   }
   b->n = 0;
+}
+
+/* The same scatter for the mixed-precision law: its single-precision results are widened to
+ * double as they are added (or stored, for the springs). */
+static void flush_mixed(sf_sim *sim, sf_cbatch *restrict b) {
+  sf_particles *p = &sim->p;
+  const double *restrict r = p->r;
+  double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+  double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+  double *restrict hist = b->hist;
+  const int m = b->n;
+  sf_forces_eval_mixed(sim, &sim->pairtab, b);
+  for (int c = 0; c < m; c++) {
+    const int32_t i = b->i[c], j = b->j[c];
+    const double ri = r[i], rj = r[j];
+    const double gx = b->fxf[c], gy = b->fyf[c], gz = b->fzf[c];
+    const double qx = b->qxf[c], qy = b->qyf[c], qz = b->qzf[c];
+    fx[i] += gx;
+    fy[i] += gy;
+    fz[i] += gz;
+    fx[j] -= gx;
+    fy[j] -= gy;
+    fz[j] -= gz;
+    tx[i] += ri * qx;
+    ty[i] += ri * qy;
+    tz[i] += ri * qz;
+    tx[j] += rj * qx;
+    ty[j] += rj * qy;
+    tz[j] += rj * qz;
+    double *h = hist + 3 * (size_t)b->k[c];
+    h[0] = b->hxf[c];
+    h[1] = b->hyf[c];
+    h[2] = b->hzf[c];
+  }
+  b->n = 0;
+}
+
+void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
+  if (sim->precision == SF_PRECISION_MIXED)
+    flush_mixed(sim, b);
+  else
+    flush_double(sim, b);
+}
+
+/* The operand rows of the mixed-precision law (sf_kin32), grown with the particle store. */
+sf_status sf_forces_reserve(sf_sim *sim) {
+  sf_kin32 *k = &sim->kin32;
+  const size_t n = sim->p.n > 0 ? sim->p.n : 1;
+  if (k->a && k->cap >= n) return SF_OK;
+  const size_t cap = n + n / 2;
+  float *a = NULL, *b = NULL;
+  if (posix_memalign((void **)&a, 64, cap * 8 * sizeof(float)) != 0 ||
+      posix_memalign((void **)&b, 64, cap * 4 * sizeof(float)) != 0) {
+    free(a);
+    return SF_ERROR(SF_ENOMEM, "out of memory for the single-precision kinematics of %zu particles", cap);
+  }
+  free(k->a);
+  free(k->b);
+  k->a = a;
+  k->b = b;
+  k->cap = cap;
+  return SF_OK;
+}
+
+void sf_forces_release(sf_sim *sim) {
+  free(sim->kin32.a);
+  free(sim->kin32.b);
+  memset(&sim->kin32, 0, sizeof sim->kin32);
+}
+
+/* Fill the operand rows from the double-precision state (when the drift has not: at set-up
+ * and after a rebuild, which reorders the particles). */
+static void kin32_fill(sf_sim *sim) {
+  const sf_particles *p = &sim->p;
+  const size_t n = p->n;
+  float *restrict a = sim->kin32.a, *restrict b = sim->kin32.b;
+#pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
+  for (size_t i = 0; i < n; i++)
+    sf_kin32_row(a + 8 * i, b + 4 * i, p->vx[i], p->vy[i], p->vz[i], p->px[i], p->py[i], p->pz[i], p->wx[i], p->wy[i],
+                 p->wz[i], p->r[i], p->invm[i]);
 }
 
 /* The wall contacts of slab s: its particles' wall candidates, in particle order. */
@@ -140,6 +222,12 @@ void sf_forces_setup(sf_sim *sim) {
       pt->gt[k] = q->gt;
       pt->mu[k] = q->mu;
       pt->ikt[k] = q->ikt;
+      pt->kfac_f[k] = (float)q->kfac;
+      pt->gfac_f[k] = (float)q->gfac;
+      pt->kt_f[k] = (float)q->kt;
+      pt->gt_f[k] = (float)q->gt;
+      pt->mu_f[k] = (float)q->mu;
+      pt->ikt_f[k] = (float)q->ikt;
     }
   pt->uniform = 1;
   for (int a = 0; a < sim->nspecies; a++)
@@ -151,7 +239,12 @@ void sf_forces_setup(sf_sim *sim) {
     }
 }
 
-void sf_forces_compute(sf_sim *sim) {
+sf_status sf_forces_compute(sf_sim *sim) {
+  if (sim->precision == SF_PRECISION_MIXED) {
+    SF_CHECK(sf_forces_reserve(sim));
+    if (!sim->kin32.fresh) kin32_fill(sim);
+    sim->kin32.fresh = 0;
+  }
   const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
   const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
@@ -171,4 +264,5 @@ void sf_forces_compute(sf_sim *sim) {
   }
   sim->contacts = nc;
   sim->wall_contacts = nwc;
+  return SF_OK;
 }

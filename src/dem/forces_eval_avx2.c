@@ -154,3 +154,184 @@ void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
   else
     eval_all(sim, pt, b, 0);
 }
+
+/* ---- the mixed-precision law, 8 contacts at a time (sf_forces_eval_mixed) ----
+ * Each lane's two operand rows of sim->kin32 come in by one vector load each (32 and 16 bytes)
+ * and are transposed into 8-lane vectors; the pair geometry and the spring, stored in double,
+ * are converted (cvtpd2ps rounds as the scalar casts do); then sf_contact_eval_f operation by
+ * operation, as eval4 does for sf_contact_eval. The scalar loop does the last n mod 8. */
+
+#define ADDF _mm256_add_ps
+#define SUBF _mm256_sub_ps
+#define MULF _mm256_mul_ps
+
+/* rows a + 8 idx[l] (l = 0 .. 7) transposed: out[e] holds element e of the 8 rows */
+static inline void rows8(const float *restrict a, const int32_t *restrict idx, __m256 out[8]) {
+  __m256 r[8];
+  for (int l = 0; l < 8; l++) r[l] = _mm256_load_ps(a + 8 * (size_t)idx[l]);
+  const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+  const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+  const __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+  const __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+  const __m256 u0 = _mm256_shuffle_ps(t0, t2, 0x44), u1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+  const __m256 u2 = _mm256_shuffle_ps(t1, t3, 0x44), u3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+  const __m256 u4 = _mm256_shuffle_ps(t4, t6, 0x44), u5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+  const __m256 u6 = _mm256_shuffle_ps(t5, t7, 0x44), u7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+  out[0] = _mm256_permute2f128_ps(u0, u4, 0x20);
+  out[1] = _mm256_permute2f128_ps(u1, u5, 0x20);
+  out[2] = _mm256_permute2f128_ps(u2, u6, 0x20);
+  out[3] = _mm256_permute2f128_ps(u3, u7, 0x20);
+  out[4] = _mm256_permute2f128_ps(u0, u4, 0x31);
+  out[5] = _mm256_permute2f128_ps(u1, u5, 0x31);
+  out[6] = _mm256_permute2f128_ps(u2, u6, 0x31);
+  out[7] = _mm256_permute2f128_ps(u3, u7, 0x31);
+}
+
+/* 8 rows of 4 floats (m[l] for lane l) transposed: out[e] holds element e (e < 3) */
+static inline void rows4(const __m128 m[8], __m256 out[3]) {
+  const __m256 r0 = _mm256_set_m128(m[4], m[0]), r1 = _mm256_set_m128(m[5], m[1]);
+  const __m256 r2 = _mm256_set_m128(m[6], m[2]), r3 = _mm256_set_m128(m[7], m[3]);
+  const __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+  const __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+  out[0] = _mm256_shuffle_ps(t0, t2, 0x44);
+  out[1] = _mm256_shuffle_ps(t0, t2, 0xEE);
+  out[2] = _mm256_shuffle_ps(t1, t3, 0x44);
+}
+
+/* the spin rows r w of sim->kin32.b for the 8 lanes */
+static inline void spin8(const float *restrict kb, const int32_t *restrict idx, __m256 out[3]) {
+  __m128 m[8];
+  for (int l = 0; l < 8; l++) m[l] = _mm_load_ps(kb + 4 * (size_t)idx[l]);
+  rows4(m, out);
+}
+
+/* the springs hist[3 k .. 3 k + 2] of the 8 lanes, converted to single precision */
+static inline void springs8(const double *restrict hist, const int32_t *restrict k, __m256 out[3]) {
+  __m128 m[8];
+  for (int l = 0; l < 8; l++) {
+    const double *h = hist + 3 * (size_t)k[l];
+    m[l] = _mm256_cvtpd_ps(_mm256_set_m128d(_mm_load_sd(h + 2), _mm_loadu_pd(h)));
+  }
+  rows4(m, out);
+}
+
+/* a[0 .. 7] converted to single precision */
+static inline __m256 cvt8(const double *restrict a) {
+  return _mm256_set_m128(_mm256_cvtpd_ps(_mm256_loadu_pd(a + 4)), _mm256_cvtpd_ps(_mm256_loadu_pd(a)));
+}
+
+static inline __m256 dot3f(__m256 a, __m256 x, __m256 b, __m256 y, __m256 c, __m256 z) {
+  return ADDF(ADDF(MULF(a, x), MULF(b, y)), MULF(c, z));
+}
+
+/* a[q[0 .. 7]] by scalar loads */
+static inline __m256 ld8f(const float *restrict a, const int32_t *restrict q) {
+  return _mm256_setr_ps(a[q[0]], a[q[1]], a[q[2]], a[q[3]], a[q[4]], a[q[5]], a[q[6]], a[q[7]]);
+}
+
+typedef struct pp8 {
+  __m256 kfac, gfac, kt, gt, mu, ikt;
+} pp8;
+
+static inline pp8 params8(const sf_pairtab *restrict pt, const int32_t *restrict q, int uniform) {
+  pp8 p;
+  if (uniform) {
+    p.kfac = _mm256_set1_ps(pt->kfac_f[0]);
+    p.gfac = _mm256_set1_ps(pt->gfac_f[0]);
+    p.kt = _mm256_set1_ps(pt->kt_f[0]);
+    p.gt = _mm256_set1_ps(pt->gt_f[0]);
+    p.mu = _mm256_set1_ps(pt->mu_f[0]);
+    p.ikt = _mm256_set1_ps(pt->ikt_f[0]);
+  } else {
+    p.kfac = ld8f(pt->kfac_f, q);
+    p.gfac = ld8f(pt->gfac_f, q);
+    p.kt = ld8f(pt->kt_f, q);
+    p.gt = ld8f(pt->gt_f, q);
+    p.mu = ld8f(pt->mu_f, q);
+    p.ikt = ld8f(pt->ikt_f, q);
+  }
+  return p;
+}
+
+/* Contacts c .. c + 7: sf_forces_eval_body_f's lane code and sf_contact_eval_f, operation by
+ * operation. */
+static inline __attribute__((always_inline)) void eval8(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
+                                                        sf_cbatch *restrict b, int c, int uniform) {
+  const int32_t *restrict i = b->i + c, *restrict j = b->j + c;
+  __m256 ai[8], aj[8], si[3], sj[3], hh[3];
+  rows8(sim->kin32.a, i, ai);
+  rows8(sim->kin32.a, j, aj);
+  spin8(sim->kin32.b, i, si);
+  spin8(sim->kin32.b, j, sj);
+  springs8(b->hist, b->k + c, hh);
+  const __m256 zero = _mm256_setzero_ps(), one = _mm256_set1_ps(1.0f), sign = _mm256_set1_ps(-0.0f);
+  const __m256 im = ADDF(ai[7], aj[7]);
+  const __m256 ok = _mm256_cmp_ps(im, zero, _CMP_GT_OQ);
+  const __m256 vx = SUBF(ai[0], aj[0]), vy = SUBF(ai[1], aj[1]), vz = SUBF(ai[2], aj[2]);
+  const __m256 ux = SUBF(ai[3], aj[3]), uy = SUBF(ai[4], aj[4]), uz = SUBF(ai[5], aj[5]);
+  const __m256 sx = ADDF(si[0], sj[0]), sy = ADDF(si[1], sj[1]), sz = ADDF(si[2], sj[2]);
+  const __m256 rsum = ADDF(ai[6], aj[6]);
+  const __m256 invm = _mm256_blendv_ps(one, im, ok);
+  const pp8 pp = params8(pt, b->pp + c, uniform);
+  const __m256 kfac = _mm256_and_ps(pp.kfac, ok), gfac = _mm256_and_ps(pp.gfac, ok), mu = _mm256_and_ps(pp.mu, ok);
+  const __m256 r2 = cvt8(b->r2 + c);
+  const __m256 rinv = _mm256_div_ps(one, _mm256_sqrt_ps(r2));
+  const __m256 rr = MULF(r2, rinv);
+  const __m256 nx = MULF(cvt8(b->dx + c), rinv), ny = MULF(cvt8(b->dy + c), rinv), nz = MULF(cvt8(b->dz + c), rinv);
+  const __m256 delta = SUBF(rsum, rr);
+  /* sf_contact_eval_f */
+  const __m256 meff = _mm256_div_ps(one, invm);
+  const __m256 kn = MULF(meff, kfac), gn = MULF(meff, gfac);
+  const __m256 vnp = dot3f(ux, nx, uy, ny, uz, nz);
+  const __m256 fn = SUBF(MULF(kn, delta), MULF(gn, vnp));
+  const __m256 vrx = SUBF(vx, SUBF(MULF(sy, nz), MULF(sz, ny)));
+  const __m256 vry = SUBF(vy, SUBF(MULF(sz, nx), MULF(sx, nz)));
+  const __m256 vrz = SUBF(vz, SUBF(MULF(sx, ny), MULF(sy, nx)));
+  const __m256 vrn = dot3f(vrx, nx, vry, ny, vrz, nz);
+  const __m256 vtx = SUBF(vrx, MULF(vrn, nx)), vty = SUBF(vry, MULF(vrn, ny)), vtz = SUBF(vrz, MULF(vrn, nz));
+  const __m256 hn = dot3f(hh[0], nx, hh[1], ny, hh[2], nz);
+  const __m256 dt = _mm256_set1_ps((float)sim->dt);
+  __m256 hx = ADDF(SUBF(hh[0], MULF(hn, nx)), MULF(vtx, dt));
+  __m256 hy = ADDF(SUBF(hh[1], MULF(hn, ny)), MULF(vty, dt));
+  __m256 hz = ADDF(SUBF(hh[2], MULF(hn, nz)), MULF(vtz, dt));
+  const __m256 kt = MULF(pp.kt, kn), gt = MULF(pp.gt, gn);
+  const __m256 mkt = _mm256_xor_ps(kt, sign);
+  __m256 ftx = SUBF(MULF(mkt, hx), MULF(gt, vtx));
+  __m256 fty = SUBF(MULF(mkt, hy), MULF(gt, vty));
+  __m256 ftz = SUBF(MULF(mkt, hz), MULF(gt, vtz));
+  const __m256 ft2 = dot3f(ftx, ftx, fty, fty, ftz, ftz);
+  const __m256 fmax = MULF(mu, _mm256_blendv_ps(zero, fn, _mm256_cmp_ps(fn, zero, _CMP_GT_OQ)));
+  const __m256 slide = _mm256_cmp_ps(ft2, MULF(fmax, fmax), _CMP_GT_OQ);
+  const __m256 scale =
+      _mm256_blendv_ps(one, _mm256_div_ps(fmax, _mm256_sqrt_ps(ADDF(ft2, _mm256_set1_ps(FLT_MIN)))), slide);
+  ftx = MULF(ftx, scale);
+  fty = MULF(fty, scale);
+  ftz = MULF(ftz, scale);
+  const __m256 ikt = MULF(invm, pp.ikt);
+  hx = _mm256_blendv_ps(hx, MULF(_mm256_xor_ps(ADDF(ftx, MULF(gt, vtx)), sign), ikt), slide);
+  hy = _mm256_blendv_ps(hy, MULF(_mm256_xor_ps(ADDF(fty, MULF(gt, vty)), sign), ikt), slide);
+  hz = _mm256_blendv_ps(hz, MULF(_mm256_xor_ps(ADDF(ftz, MULF(gt, vtz)), sign), ikt), slide);
+  _mm256_storeu_ps(b->hxf + c, hx);
+  _mm256_storeu_ps(b->hyf + c, hy);
+  _mm256_storeu_ps(b->hzf + c, hz);
+  _mm256_storeu_ps(b->fxf + c, ADDF(MULF(fn, nx), ftx));
+  _mm256_storeu_ps(b->fyf + c, ADDF(MULF(fn, ny), fty));
+  _mm256_storeu_ps(b->fzf + c, ADDF(MULF(fn, nz), ftz));
+  _mm256_storeu_ps(b->qxf + c, _mm256_xor_ps(SUBF(MULF(ny, ftz), MULF(nz, fty)), sign));
+  _mm256_storeu_ps(b->qyf + c, _mm256_xor_ps(SUBF(MULF(nz, ftx), MULF(nx, ftz)), sign));
+  _mm256_storeu_ps(b->qzf + c, _mm256_xor_ps(SUBF(MULF(nx, fty), MULF(ny, ftx)), sign));
+}
+
+static inline __attribute__((always_inline)) void eval_all_f(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
+                                                             sf_cbatch *restrict b, int uniform) {
+  const int n8 = b->n & ~7;
+  for (int c = 0; c < n8; c += 8) eval8(sim, pt, b, c, uniform);
+  sf_forces_eval_body_f(sim, pt, b, n8, uniform);
+}
+
+void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
+  if (pt->uniform)
+    eval_all_f(sim, pt, b, 1);
+  else
+    eval_all_f(sim, pt, b, 0);
+}

@@ -9,3 +9,10 @@ __attribute__((noinline)) void sf_forces_eval(const sf_sim *sim, const sf_pairta
   else
     sf_forces_eval_body(sim, pt, b, 0, 0);
 }
+
+__attribute__((noinline)) void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
+  if (pt->uniform)
+    sf_forces_eval_body_f(sim, pt, b, 0, 1);
+  else
+    sf_forces_eval_body_f(sim, pt, b, 0, 0);
+}

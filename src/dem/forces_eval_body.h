@@ -73,4 +73,59 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_s
   }
 }
 
+/* The mixed-precision law over entries c0 .. n - 1 (sf_forces_eval_mixed): each lane reads its
+ * pair's two operand rows (sf_kin32), converts the pair geometry and the spring to single
+ * precision, runs sf_contact_eval_f and stores spring, force and torque per unit radius into
+ * the batch's single-precision arrays. */
+static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf_sim *restrict sim,
+                                                                        const sf_pairtab *restrict pt,
+                                                                        sf_cbatch *restrict b, const int c0,
+                                                                        const int uniform) {
+  const float *restrict ka = sim->kin32.a, *restrict kb = sim->kin32.b;
+  const double *restrict hist = b->hist;
+  const float dt = (float)sim->dt;
+  const int n = b->n;
+  for (int c = c0; c < n; c++) {
+    const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = uniform ? 0 : b->pp[c];
+    const float *restrict ai = ka + 8 * (size_t)i, *restrict aj = ka + 8 * (size_t)j;
+    const float *restrict bi = kb + 4 * (size_t)i, *restrict bj = kb + 4 * (size_t)j;
+    const float im = ai[7] + aj[7];
+    const int ok = im > 0.0f;
+    sf_kin_f kin;
+    kin.vx = ai[0] - aj[0];
+    kin.vy = ai[1] - aj[1];
+    kin.vz = ai[2] - aj[2];
+    kin.ux = ai[3] - aj[3];
+    kin.uy = ai[4] - aj[4];
+    kin.uz = ai[5] - aj[5];
+    kin.sx = bi[0] + bj[0];
+    kin.sy = bi[1] + bj[1];
+    kin.sz = bi[2] + bj[2];
+    kin.rsum = ai[6] + aj[6];
+    kin.invm = ok ? im : 1.0f;
+    sf_pairp_f pp;
+    pp.kfac = ok ? pt->kfac_f[q] : 0.0f;
+    pp.gfac = ok ? pt->gfac_f[q] : 0.0f;
+    pp.kt = pt->kt_f[q];
+    pp.gt = pt->gt_f[q];
+    pp.mu = ok ? pt->mu_f[q] : 0.0f;
+    pp.ikt = pt->ikt_f[q];
+    const float r2 = (float)b->r2[c];
+    const float rinv = 1.0f / sqrtf(r2);
+    const float rr = r2 * rinv;
+    const float dx = (float)b->dx[c], dy = (float)b->dy[c], dz = (float)b->dz[c];
+    float h[3] = {(float)hist[k3], (float)hist[k3 + 1], (float)hist[k3 + 2]}, f[3], tq[3];
+    sf_contact_eval_f(&kin, dx * rinv, dy * rinv, dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
+    b->hxf[c] = h[0];
+    b->hyf[c] = h[1];
+    b->hzf[c] = h[2];
+    b->fxf[c] = f[0];
+    b->fyf[c] = f[1];
+    b->fzf[c] = f[2];
+    b->qxf[c] = tq[0];
+    b->qyf[c] = tq[1];
+    b->qzf[c] = tq[2];
+  }
+}
+
 #endif

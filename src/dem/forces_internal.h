@@ -18,6 +18,12 @@ typedef struct sf_cbatch {
   double fx[SF_BATCH_CAP], fy[SF_BATCH_CAP], fz[SF_BATCH_CAP];
   double qx[SF_BATCH_CAP], qy[SF_BATCH_CAP], qz[SF_BATCH_CAP];
   int32_t i[SF_BATCH_CAP], j[SF_BATCH_CAP], k[SF_BATCH_CAP], pp[SF_BATCH_CAP];
+  /* the mixed-precision law's results: spring, force, torque per unit radius */
+  float hxf[SF_BATCH_CAP] __attribute__((aligned(32))), hyf[SF_BATCH_CAP] __attribute__((aligned(32)));
+  float hzf[SF_BATCH_CAP] __attribute__((aligned(32))), fxf[SF_BATCH_CAP] __attribute__((aligned(32)));
+  float fyf[SF_BATCH_CAP] __attribute__((aligned(32))), fzf[SF_BATCH_CAP] __attribute__((aligned(32)));
+  float qxf[SF_BATCH_CAP] __attribute__((aligned(32))), qyf[SF_BATCH_CAP] __attribute__((aligned(32)));
+  float qzf[SF_BATCH_CAP] __attribute__((aligned(32)));
   int n;
   double *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
 } sf_cbatch;
@@ -26,6 +32,11 @@ typedef struct sf_cbatch {
  * into the batch's arrays (forces_eval_scalar.c, forces_eval_avx2.c or forces_eval_avx512.c,
  * chosen by CMake; all give the same bits). */
 void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
+
+/* The same in mixed precision (sim->precision = SF_PRECISION_MIXED): sf_contact_eval_f over
+ * the operand rows of sim->kin32, results into the batch's single-precision arrays (hxf ..
+ * qzf). Same backends; all give the same bits. */
+void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
 
 /* Evaluate the batch's contacts and scatter forces, torques and springs in batch order;
  * empties the batch. */

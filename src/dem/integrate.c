@@ -9,7 +9,8 @@
  * The drift also stores the predictor increment p = dt/2 a(t) used by the normal damping
  * (contact_kernel.h), zeroes the force accumulators and tracks, for the rebuild criterion, the
  * largest excess of a particle's squared displacement since the last neighbour build over its
- * squared half-skin (src/nbr/nbr_adaptive.c). Fixed particles are not integrated. Gravity enters as an
+ * squared half-skin (src/nbr/nbr_adaptive.c), and, for the mixed-precision contact law, writes
+ * each particle's single-precision operand rows (sf_kin32). Fixed particles are not integrated. Gravity enters as an
  * acceleration here, not as a force. */
 #include <math.h>
 
@@ -33,6 +34,11 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   const uint8_t *restrict hq = lim.q;
   const double *restrict lim2 = lim.lim2;
   const size_t nq = lim.n;
+  /* the mixed-precision law's operand rows, written here while the values are in registers
+   * (the same values kin32_fill in forces.c would write) */
+  float *restrict ka = sim->precision == SF_PRECISION_MIXED ? sim->kin32.a : NULL;
+  float *restrict kb = sim->kin32.b;
+  const double *restrict r = p->r;
   double emax = -HUGE_VAL;
 #pragma omp parallel for schedule(static) reduction(max : emax) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
@@ -69,7 +75,11 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
     }
     fx[i] = fy[i] = fz[i] = 0.0;
     tx[i] = ty[i] = tz[i] = 0.0;
+    if (ka)
+      sf_kin32_row(ka + 8 * i, kb + 4 * i, vx[i], vy[i], vz[i], px[i], py[i], pz[i], wx[i], wy[i], wz[i], r[i],
+                   invm[i]);
   }
+  if (ka) sim->kin32.fresh = 1;
   sf_nbr_note_excess(sim->nbr, emax);
 }
 

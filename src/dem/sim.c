@@ -76,6 +76,7 @@ void sf_sim_destroy(sf_sim **psim) {
   if (!psim || !*psim) return;
   sf_sim *sim = *psim;
   sf_particles_free(&sim->p);
+  sf_forces_release(sim);
   sf_nbr_destroy(&sim->nbr);
   if (sim->prestep.free_ctx) sim->prestep.free_ctx(sim->prestep.ctx);
   free(sim);
@@ -222,6 +223,7 @@ sf_status sf_sim_rebuild(sf_sim *sim) {
            (long long)sim->step, ord.nlost, (long long)sim->nlost);
   }
   SF_CHECK(sf_particles_permute(p, ord.perm, ord.n));
+  sim->kin32.fresh = 0; /* reordered: the force pass refills the operand rows */
   SF_CHECK(sf_nbr_build(sim->nbr, p, &box, sim->walls, sim->nwalls));
   /* reference positions for the displacement criterion */
   const size_t n = p->n;
@@ -261,7 +263,7 @@ sf_status sf_sim_setup(sf_sim *sim) {
     sim->p.tx[i] = sim->p.ty[i] = sim->p.tz[i] = 0.0;
     sim->p.px[i] = sim->p.py[i] = sim->p.pz[i] = 0.0;
   }
-  sf_forces_compute(sim);
+  SF_CHECK(sf_forces_compute(sim));
   sim->half_pending = 0;
   sim->is_setup = 1;
   return SF_OK;
@@ -344,6 +346,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
       sim->half_pending = 0;
     }
     if (sim->prestep.fn) SF_CHECK(sim->prestep.fn(sim, sim->prestep.ctx, sim->time + sim->dt));
+    if (sim->precision == SF_PRECISION_MIXED) SF_CHECK(sf_forces_reserve(sim));
     sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
@@ -353,7 +356,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     }
     double t2 = sf_time_now();
     sim->timers.rebuild += t2 - t1;
-    sf_forces_compute(sim);
+    SF_CHECK(sf_forces_compute(sim));
     sim->timers.force += sf_time_now() - t2;
     sim->half_pending = 1;
     sim->step++;
@@ -426,5 +429,5 @@ double sf_sim_elastic_energy(const sf_sim *sim) {
 }
 
 size_t sf_sim_bytes(const sf_sim *sim) {
-  return sim->p.cap * sf_particles_bytes_per() + sf_nbr_bytes(sim->nbr);
+  return sim->p.cap * sf_particles_bytes_per() + sf_nbr_bytes(sim->nbr) + sim->kin32.cap * 12 * sizeof(float);
 }

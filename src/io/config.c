@@ -86,6 +86,7 @@ static const sf_ini_key keys_run[] = {
     K("skin", SF_INI_T_NUM, "m", "0.2 × smallest diameter", "> 0", "few rebuilds for few extra list entries"),
     K("fast_skin", SF_INI_T_NUM, "—", "1 (4 in a heap)", "[1, 16]", "the feed stream of a heap sets the rebuild rate"),
     K("fast_steps", SF_INI_T_NUM, "steps", "40", ">= 1", "a flowing layer crosses skin/2 in about as many steps"),
+    K("precision", SF_INI_T_WORD, "—", "double", "double or mixed", "bitwise the results of earlier versions"),
     K("threads", SF_INI_T_INT, "—", "OMP_NUM_THREADS", "integer >= 0", "results do not depend on it"),
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
     K("health_every", SF_INI_T_INT, "steps", "1000", "integer >= 1", "cheap compared with 1000 steps"),
@@ -419,6 +420,19 @@ static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
   return SF_OK;
 }
 
+/* [run] precision: the arithmetic of the particle-particle contact law (docs/precision.md). */
+static sf_status load_precision(const cfg *cp, sf_sim *sim) {
+  const char *v = sf_ini_get(cp, "run", "precision");
+  if (!v || strcmp(v, "double") == 0)
+    sim->precision = SF_PRECISION_DOUBLE;
+  else if (strcmp(v, "mixed") == 0)
+    sim->precision = SF_PRECISION_MIXED;
+  else
+    return sf_ini_errf(cp, "run", "precision",
+                       "expected double (the default) or mixed (a single-precision contact law), got '%s'", v);
+  return SF_OK;
+}
+
 /* [run]: time step (checked against t_c/10 by the DEM), skin, length, threads, seed, health. */
 static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_heap) {
   /* run control */
@@ -438,6 +452,7 @@ static sf_status load_run(const cfg *cp, sf_sim *sim, sf_run_config *rc, int is_
     }
     SF_CHECK(sf_ini_num(cp, "run", "skin", SF_INI_POS, &sim->skin));
     SF_CHECK(load_fast_skin(cp, sim));
+    SF_CHECK(load_precision(cp, sim));
     double steps = -1, time = -1;
     SF_CHECK(sf_ini_num(cp, "run", "steps", SF_INI_INT_NONNEG, &steps));
     SF_CHECK(sf_ini_num(cp, "run", "time", SF_INI_NONNEG, &time));

@@ -17,7 +17,9 @@
  * 4e-5 tc at tc/40, far below the tolerance.
  * Checks: |e_meas - e|/e < 1 % and |tc_meas - tc|/tc < 3 % at tc/40 (the worst phase), and
  * convergence: each error shrinks by at least 0.55 per halving of dt, unless it is already
- * below 1e-4 (round-off and interpolation floor). */
+ * below 1e-4 (round-off and interpolation floor). With --precision mixed (the single-precision
+ * contact law, docs/precision.md) the same checks run, and each collision's e and t_c must
+ * also match the double-precision run within 2e-5. */
 #include <math.h>
 #include <stdio.h>
 
@@ -47,6 +49,7 @@ static result collide(const ccase *cc, double dt, double phase) {
   result res = {0, 0, 0};
   sf_sim *sim = NULL;
   if (sf_sim_create(&sim) != SF_OK) return res;
+  sim->precision = (sf_precision)sf_test_precision;
   sim->g[0] = sim->g[1] = sim->g[2] = 0.0;
   sim->contact.tc = TC;
   sim->contact.e = E;
@@ -127,7 +130,23 @@ static result collide(const ccase *cc, double dt, double phase) {
   return res;
 }
 
-int main(void) {
+/* With the mixed-precision law: the same collision in double precision must give e and t_c
+ * within 2e-5 (relative). Single precision rounds each operand to 6e-8; a contact lasts
+ * 40-160 steps, so even errors that all add up stay below 160 x 6e-8 = 1e-5. */
+static void mixed_vs_double(const ccase *cc, int div, double phase, const result *rm) {
+  sf_test_precision = 0;
+  const result rd = collide(cc, TC / div, phase);
+  sf_test_precision = 1;
+  char name[200];
+  const double de = fabs(rm->e - rd.e) / rd.e, dt = fabs(rm->tc - rd.tc) / rd.tc;
+  snprintf(name, sizeof name,
+           "%s: dt = tc/%d phase %.2f: mixed precision gives the e and t_c of double within 2e-5 (%.2e, %.2e)",
+           cc->name, div, phase, de, dt);
+  sf_test(rd.ok && de < 2e-5 && dt < 2e-5, name, "relative differences %.3e and %.3e", de, dt);
+}
+
+int main(int argc, char **argv) {
+  sf_test_args(argc, argv);
   const ccase cases[] = {
       {"small-small", 2e-3, 2500, 2e-3, 2500},
       {"small-large", 2e-3, 2500, 6e-3, 2500},
@@ -142,6 +161,7 @@ int main(void) {
       for (int ph = 0; ph < NPHASE; ph++) {
         const result r = collide(&cases[c], TC / dtdiv[q], phases[ph]);
         allok &= r.ok;
+        if (sf_test_precision && r.ok) mixed_vs_double(&cases[c], dtdiv[q], phases[ph], &r);
         ee[q][ph] = fabs(r.e - E) / E;
         et[q][ph] = fabs(r.tc - TC) / TC;
         sf_test_note("%-13s dt = tc/%-3d phase %.2f: e = %.8f (rel err %.3e), tc = %.8e s (rel err %.3e)",

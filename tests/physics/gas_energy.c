@@ -69,6 +69,7 @@ static double rng_gauss(void) {
 static sf_sim *make_gas(double e, double mu, double vsig, int dtdiv) {
   sf_sim *sim = NULL;
   if (sf_sim_create(&sim) != SF_OK) return NULL;
+  sim->precision = (sf_precision)sf_test_precision;
   sim->g[0] = sim->g[1] = sim->g[2] = 0.0;
   sim->contact.tc = TC;
   sim->contact.e = e;
@@ -166,7 +167,8 @@ static size_t count_new(const pairset *prev, const pairset *cur) {
   return n;
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+  sf_test_args(argc, argv);
   sf_threads_set(1);
   const double w2 = 3.14159265358979323846 * 3.14159265358979323846; /* e = 1: (w tc)^2 = pi^2 */
   /* ---- part 1: elastic, frictionless ---- */

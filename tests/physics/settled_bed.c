@@ -30,12 +30,14 @@ static double rng_uniform(void) {
   return (double)(z >> 11) * (1.0 / 9007199254740992.0);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+  sf_test_args(argc, argv);
   sf_threads_set(1);
   const double sp = 3.2e-3, g = 9.81;
   const int nx = 8, ny = 8, nz = 5;
   sf_sim *sim = NULL;
   SF_TEST_REQUIRE(sf_sim_create(&sim) == SF_OK, "%s", sf_error_message());
+  sim->precision = (sf_precision)sf_test_precision;
   sim->g[0] = sim->g[1] = 0.0;
   sim->g[2] = -g;
   sim->contact.tc = 1e-3;

@@ -51,6 +51,7 @@ static int run(int threads, uint64_t seed, state *out) {
   sf_threads_set(threads);
   sf_sim *sim = NULL;
   if (sf_sim_create(&sim) != SF_OK) return 0;
+  sim->precision = (sf_precision)sf_test_precision;
   const double th = 25.0 * 3.14159265358979323846 / 180.0;
   sim->g[0] = 9.81 * sin(th);
   sim->g[1] = 0.0;
@@ -126,7 +127,8 @@ static void compare(const state *a, const state *b, const char *what) {
           (long long)a->contacts, (long long)b->contacts, (long long)a->rebuilds, (long long)b->rebuilds);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+  sf_test_args(argc, argv);
   state s1 = {0}, s1b = {0}, s2 = {0};
   const uint64_t seed = 777;
   SF_TEST_REQUIRE(run(1, seed, &s1), "1-thread run failed");
