@@ -101,7 +101,7 @@ static void stage(const char *fmt, ...) {
   va_end(ap);
 }
 
-static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin) {
+static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin, int mixed) {
   char path[4200];
   snprintf(path, sizeof path, "%s/heap.ini", dir);
   char tol[128] = "";
@@ -118,11 +118,15 @@ static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin
           "; stop %g s after the steady state (uniform, constant rise velocity), at the latest at t_end\n"
           "t_end = %g\nt_after_steady = %g\nseed = %d\n%s"
           "[run]\n; the feed's impacts compress the paper's soft contacts (t_c = 1 ms) by 15-20 %% of d_s\n"
-          "max_overlap = 0.3\n"
+          "max_overlap = 0.3\n%s"
           "[output]\ndir = %s\n; in-situ coarse-graining from the steady state on\ncg_interval = %g\n"
           "; a few dumps and ParaView frames of the steady heap\ndump_interval = %g\ndump_start = steady\n"
           "vtk_interval = %g\nthermo_every = 4000\n",
-          s->name, cin, path, s->W_dl, s->T_dl, s->q_cm2, cin, s->t_after, s->t_end, s->t_after, 1 + (int)(10 * cin), tol,
+          s->name, cin, path, s->W_dl, s->T_dl, s->q_cm2, cin, s->t_after, s->t_end, s->t_after, 1 + (int)(10 * cin),
+          tol,
+          mixed ? "; the opt-in single-precision contact law (segflux demo --precision mixed, docs/precision.md)\n"
+                  "precision = mixed\n"
+                : "",
           dir, s->cg_dt, s->t_after / 3.0, s->t_after / 3.0);
   return sf_afile_commit(&af);
 }
@@ -322,7 +326,7 @@ static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, cons
 
 /* The options of `segflux demo`; SF_OPT_CONTINUE or the exit status. */
 static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale,
-                      const char **study) {
+                      const char **study, int *precision) {
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (default out/demo)"},
       {.name = "--threads",
@@ -346,6 +350,13 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .arg = "FILE",
        .help = "the scale study's table.csv that the report compares with (default\nresults/scale-R2.2/table.csv here, "
                "else in the source tree)"},
+      {.name = "--precision",
+       .kind = SF_OPT_CHOICE,
+       .target = precision,
+       .arg = "P",
+       .choices = "double|mixed",
+       .help = "the contact law's arithmetic in the heaps: double (default) or mixed, the\nopt-in "
+               "single-precision law (docs/precision.md)"},
       {.name = "--no-plot",
        .kind = SF_OPT_CLEAR,
        .target = plot,
@@ -354,8 +365,9 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
       {.kind = SF_OPT_END}};
   const sf_opt_cmd cmd = {
       .name = "demo",
-      .synopsis = "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
-                  "                    [--study FILE] [--quiet]\n",
+      .synopsis =
+          "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
+          "                    [--study FILE] [--precision double|mixed] [--quiet]\n",
       .description =
           "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
           "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
@@ -381,6 +393,7 @@ typedef struct demo_run {
   const char *out;
   const demo_scale *sc;
   int nth, plot, quiet;
+  int mixed;          /* --precision mixed */
   const char *q, *np; /* " --quiet" and " --no-plot", or "" */
   const char *study;  /* --study FILE or NULL */
   double t0;
@@ -406,7 +419,7 @@ static int demo_heap(demo_run *d, int k) {
   }
   if (sf_mkdir_p(d->hd[k]) != SF_OK) return sf_app_fail();
   const int resume = exists("%s/checkpoint.sfck", d->hd[k]);
-  if (!resume && write_heap_ini(d->hd[k], sc, cins[k]) != SF_OK) return sf_app_fail();
+  if (!resume && write_heap_ini(d->hd[k], sc, cins[k], d->mixed) != SF_OK) return sf_app_fail();
   stage("stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k], sc->W_dl,
         sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
   const double ts = sf_time_now();
@@ -522,6 +535,23 @@ static int demo_continuum(demo_run *d) {
   return 0;
 }
 
+/* The contact law's arithmetic of the three heaps (run.json "precision"; absent: double). */
+static void report_precision(sf_report *r, sf_json *const run[NCASE]) {
+  int nmixed = 0;
+  for (int k = 0; k < NCASE; k++) {
+    const char *p = NULL;
+    nmixed += run[k] && sf_json_string(run[k], "precision", &p) && strcmp(p, "mixed") == 0;
+  }
+  if (nmixed == 0)
+    sf_report_p(r, "Contact law in double precision (the default; docs/precision.md).");
+  else
+    sf_report_p(r,
+                "**Contact law in mixed precision in %d of the 3 heaps** (`--precision mixed`: the law in single "
+                "precision, docs/precision.md). A mixed-precision heap is statistically, not particle by particle, "
+                "the same as a double one; compare its fits with the double demo's within their standard errors.",
+                nmixed);
+}
+
 /* Report section 1: the three heaps, their run.json figures and pictures. */
 static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCASE]) {
   const demo_scale *sc = d->sc;
@@ -558,6 +588,7 @@ static void report_runs(sf_report *r, const demo_run *d, sf_json *const run[NCAS
     sf_report_row(r, cells);
   }
   sf_report_table_end(r);
+  report_precision(r, run);
   sf_report_p(r,
               "v_r is the heap's rise velocity along x (uniform at steady state; q/(phi W) expected), alpha the "
               "fitted angle of the free surface. Wall time and PTPS (particle-timesteps per second) are those of "
@@ -766,8 +797,8 @@ static int demo_report(demo_run *d) {
 int sf_cmd_demo(int argc, char **argv) {
   const char *out = "out/demo";
   const char *study = NULL;
-  int threads = 0, plot = 1, quiet = 0, scale = 0;
-  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale, &study);
+  int threads = 0, plot = 1, quiet = 0, scale = 0, precision = 0;
+  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale, &study, &precision);
   if (arc != SF_OPT_CONTINUE) return arc;
   const demo_scale *sc = &scales[scale];
   if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
@@ -779,13 +810,14 @@ int sf_cmd_demo(int argc, char **argv) {
   d.nth = sf_threads_get();
   d.plot = plot;
   d.quiet = quiet;
+  d.mixed = precision == 1;
   d.study = study;
   d.t0 = sf_time_now();
   d.q = quiet ? " --quiet" : "";
   d.np = plot ? "" : " --no-plot";
 
-  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), outputs in %s\n", sc->name, d.nth,
-         out);
+  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), %s contact law, outputs in %s\n",
+         sc->name, d.nth, d.mixed ? "mixed-precision" : "double-precision", out);
   /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
   printf(
       "segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"
