@@ -2,6 +2,8 @@
 #ifndef SEGFLUX_DEM_INTERNAL_H
 #define SEGFLUX_DEM_INTERNAL_H
 
+#include <string.h>
+
 #include "segflux/dem.h"
 #include "segflux/nbr.h"
 
@@ -26,22 +28,21 @@ void sf_forces_setup(sf_sim *sim);
 sf_status sf_forces_compute(sf_sim *sim);
 /* frees what sf_forces_compute allocated (the mixed-precision operand rows) */
 void sf_forces_release(sf_sim *sim);
+/* 4 doubles and 4 floats as GNU C vectors: the conversion below is one instruction where the
+ * target has one (vcvtpd2ps) and rounds as a cast does everywhere */
+typedef double sf_v4d __attribute__((vector_size(32), aligned(8)));
+typedef float sf_v4f __attribute__((vector_size(16), aligned(4)));
+
 /* One particle's operand rows of the mixed-precision law (sf_kin32), each value rounded once;
  * written by the drift (integrate.c) and after a rebuild by sf_forces_compute. */
 static inline void sf_kin32_row(float *restrict a, float *restrict b, double vx, double vy, double vz, double px,
                                 double py, double pz, double wx, double wy, double wz, double r, double invm) {
-  a[0] = (float)vx;
-  a[1] = (float)vy;
-  a[2] = (float)vz;
-  a[3] = (float)(vx + px);
-  a[4] = (float)(vy + py);
-  a[5] = (float)(vz + pz);
-  a[6] = (float)r;
-  a[7] = (float)invm;
-  b[0] = (float)(r * wx);
-  b[1] = (float)(r * wy);
-  b[2] = (float)(r * wz);
-  b[3] = 0.0f;
+  const sf_v4d d0 = {vx, vy, vz, vx + px}, d1 = {vy + py, vz + pz, r, invm}, d2 = {r * wx, r * wy, r * wz, 0.0};
+  const sf_v4f f0 = __builtin_convertvector(d0, sf_v4f), f1 = __builtin_convertvector(d1, sf_v4f);
+  const sf_v4f f2 = __builtin_convertvector(d2, sf_v4f);
+  memcpy(a, &f0, sizeof f0);
+  memcpy(a + 4, &f1, sizeof f1);
+  memcpy(b, &f2, sizeof f2);
 }
 
 /* forces.c: room for the mixed-precision operand rows of every particle (sf_sim_run calls it
