@@ -30,53 +30,23 @@
  * The per-species-pair parameters are packed once at setup (sf_forces_setup) into flat
  * tables that the batch loop gathers like the particle data. */
 
-static void flush_double(sf_sim *sim, sf_cbatch *restrict b) {
-  const sf_pairtab *pt = &sim->pairtab;
+/* The scatter of an evaluated batch in batch order: forces, torques (per unit radius times
+ * each particle's radius) and springs. With mixed (a constant), the law's single-precision
+ * results are read and widened to double as they are added or stored. */
+static inline __attribute__((always_inline)) void scatter(sf_sim *sim, sf_cbatch *restrict b, const int mixed) {
   sf_particles *p = &sim->p;
   const double *restrict r = p->r;
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   double *restrict hist = b->hist;
   const int m = b->n;
-  sf_forces_eval(sim, pt, b);
   for (int c = 0; c < m; c++) {
     const int32_t i = b->i[c], j = b->j[c];
     const double ri = r[i], rj = r[j];
-    fx[i] += b->fx[c];
-    fy[i] += b->fy[c];
-    fz[i] += b->fz[c];
-    fx[j] -= b->fx[c];
-    fy[j] -= b->fy[c];
-    fz[j] -= b->fz[c];
-    tx[i] += ri * b->qx[c];
-    ty[i] += ri * b->qy[c];
-    tz[i] += ri * b->qz[c];
-    tx[j] += rj * b->qx[c];
-    ty[j] += rj * b->qy[c];
-    tz[j] += rj * b->qz[c];
-    double *h = hist + 3 * (size_t)b->k[c];
-    h[0] = b->hx[c];
-    h[1] = b->hy[c];
-    h[2] = b->hz[c];
-  }
-  b->n = 0;
-}
-
-/* The same scatter for the mixed-precision law: its single-precision results are widened to
- * double as they are added (or stored, for the springs). */
-static void flush_mixed(sf_sim *sim, sf_cbatch *restrict b) {
-  sf_particles *p = &sim->p;
-  const double *restrict r = p->r;
-  double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
-  double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-  double *restrict hist = b->hist;
-  const int m = b->n;
-  sf_forces_eval_mixed(sim, &sim->pairtab, b);
-  for (int c = 0; c < m; c++) {
-    const int32_t i = b->i[c], j = b->j[c];
-    const double ri = r[i], rj = r[j];
-    const double gx = b->fxf[c], gy = b->fyf[c], gz = b->fzf[c];
-    const double qx = b->qxf[c], qy = b->qyf[c], qz = b->qzf[c];
+    const double gx = mixed ? b->fxf[c] : b->fx[c], gy = mixed ? b->fyf[c] : b->fy[c];
+    const double gz = mixed ? b->fzf[c] : b->fz[c];
+    const double qx = mixed ? b->qxf[c] : b->qx[c], qy = mixed ? b->qyf[c] : b->qy[c];
+    const double qz = mixed ? b->qzf[c] : b->qz[c];
     fx[i] += gx;
     fy[i] += gy;
     fz[i] += gz;
@@ -90,18 +60,21 @@ static void flush_mixed(sf_sim *sim, sf_cbatch *restrict b) {
     ty[j] += rj * qy;
     tz[j] += rj * qz;
     double *h = hist + 3 * (size_t)b->k[c];
-    h[0] = b->hxf[c];
-    h[1] = b->hyf[c];
-    h[2] = b->hzf[c];
+    h[0] = mixed ? b->hxf[c] : b->hx[c];
+    h[1] = mixed ? b->hyf[c] : b->hy[c];
+    h[2] = mixed ? b->hzf[c] : b->hz[c];
   }
   b->n = 0;
 }
 
 void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
-  if (sim->precision == SF_PRECISION_MIXED)
-    flush_mixed(sim, b);
-  else
-    flush_double(sim, b);
+  if (sim->precision == SF_PRECISION_MIXED) {
+    sf_forces_eval_mixed(sim, &sim->pairtab, b);
+    scatter(sim, b, 1);
+  } else {
+    sf_forces_eval(sim, &sim->pairtab, b);
+    scatter(sim, b, 0);
+  }
 }
 
 /* The operand rows of the mixed-precision law (sf_kin32), grown with the particle store. */
