@@ -121,15 +121,19 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
   const __m256d ft2 = dot3(ftx, ftx, fty, fty, ftz, ftz);
   const __m256d fmax = MUL(mu, _mm256_blendv_pd(zero, fn, _mm256_cmp_pd(fn, zero, _CMP_GT_OQ)));
   const __m256d slide = _mm256_cmp_pd(ft2, MUL(fmax, fmax), _CMP_GT_OQ);
-  const __m256d scale =
-      _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
-  ftx = MUL(ftx, scale);
-  fty = MUL(fty, scale);
-  ftz = MUL(ftz, scale);
-  const __m256d ikt = MUL(invm, pp.ikt);
-  hx = _mm256_blendv_pd(hx, MUL(_mm256_xor_pd(ADD(ftx, MUL(gt, vtx)), sign), ikt), slide);
-  hy = _mm256_blendv_pd(hy, MUL(_mm256_xor_pd(ADD(fty, MUL(gt, vty)), sign), ikt), slide);
-  hz = _mm256_blendv_pd(hz, MUL(_mm256_xor_pd(ADD(ftz, MUL(gt, vtz)), sign), ikt), slide);
+  /* the Coulomb truncation only where a lane slides: with none, the scale would be 1 and the
+   * blends would keep the spring, so skipping them gives the same bits */
+  if (_mm256_movemask_pd(slide)) {
+    const __m256d scale =
+        _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
+    ftx = MUL(ftx, scale);
+    fty = MUL(fty, scale);
+    ftz = MUL(ftz, scale);
+    const __m256d ikt = MUL(invm, pp.ikt);
+    hx = _mm256_blendv_pd(hx, MUL(_mm256_xor_pd(ADD(ftx, MUL(gt, vtx)), sign), ikt), slide);
+    hy = _mm256_blendv_pd(hy, MUL(_mm256_xor_pd(ADD(fty, MUL(gt, vty)), sign), ikt), slide);
+    hz = _mm256_blendv_pd(hz, MUL(_mm256_xor_pd(ADD(ftz, MUL(gt, vtz)), sign), ikt), slide);
+  }
   _mm256_storeu_pd(b->hx + c, hx);
   _mm256_storeu_pd(b->hy + c, hy);
   _mm256_storeu_pd(b->hz + c, hz);
