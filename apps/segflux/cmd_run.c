@@ -257,6 +257,9 @@ static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf
   sf_json_put_number(f, 6, particle_steps);
   fprintf(f, ",\n  \"threads\": %d,\n  \"precision\": \"%s\",\n  \"lost\": %lld,\n", sf_threads_get(),
           sim->precision == SF_PRECISION_MIXED ? "mixed" : "double", (long long)sim->nlost);
+  const sf_rebuild_causes *c = &sim->causes;
+  fprintf(f, "  \"rebuild_causes\": {\"skin_few\": %lld, \"skin_many\": %lld, \"added\": %lld, \"requested\": %lld},\n",
+          (long long)c->few, (long long)c->many, (long long)c->added, (long long)c->requested);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
   if (heap) sf_heap_write_json(heap, sim, f);
   fputs("\n}\n", f);
@@ -360,6 +363,11 @@ static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_c
       "rebuild %.2f s, %lld rebuilds)\n",
       (long long)steps, wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
       (long long)sim->nrebuild);
+  const sf_rebuild_causes *c = &sim->causes;
+  printf(
+      "segflux run: this run's rebuilds were triggered by: a particle beyond its half-skin %lld times (%lld of them "
+      "with at most %d particles beyond), particles added since the build %lld, requests %lld\n",
+      (long long)(c->few + c->many), (long long)c->few, SF_REBUILD_FEW, (long long)c->added, (long long)c->requested);
   if (sim->precision == SF_PRECISION_MIXED)
     printf("segflux run: particle-particle contact law in mixed precision ([run] precision = mixed)\n");
   printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",

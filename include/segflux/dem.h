@@ -137,6 +137,16 @@ typedef struct sf_timers {
   double force, integrate, rebuild, other;
 } sf_timers;
 
+/* What triggered the neighbour rebuilds of sf_sim_run (counted since the sim was created, not
+ * checkpointed, like the timers): a particle beyond its half-skin, with at most
+ * SF_REBUILD_FEW particles beyond theirs at that step or more; a particle added since the last
+ * build coming close to another or a wall (sf_nbr_added_touch); a rebuild requested
+ * (need_rebuild: sf_sim_add_particle, a heap's deposit freeze). */
+#define SF_REBUILD_FEW 8
+typedef struct sf_rebuild_causes {
+  int64_t few, many, added, requested;
+} sf_rebuild_causes;
+
 struct sf_sim {
   sf_particles p;
   int nspecies;
@@ -173,6 +183,8 @@ struct sf_sim {
   sf_nbr *nbr;
   sf_sim_hook prestep; /* optional (sf_sim_set_prestep) */
   sf_timers timers;
+  sf_rebuild_causes causes;
+  int64_t nover; /* particles beyond their half-skin after the last drift */
 };
 
 sf_status sf_sim_create(sf_sim **out);

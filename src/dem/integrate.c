@@ -40,7 +40,8 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   float *restrict kb = sim->kin32.b;
   const double *restrict r = p->r;
   double emax = -HUGE_VAL;
-#pragma omp parallel for schedule(static) reduction(max : emax) if (n >= SF_PAR_MIN)
+  int64_t nover = 0;
+#pragma omp parallel for schedule(static) reduction(max : emax) reduction(+ : nover) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (!(fl[i] & SF_PFLAG_FIXED)) {
       const double im = invm[i], iI = invI[i];
@@ -72,6 +73,7 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
       /* particles added since the build are watched by sf_nbr_added_touch instead */
       const double e = (ddx * ddx + ddy * ddy + ddz * ddz) - (i < nq ? lim2[hq[i]] : HUGE_VAL);
       if (e > emax) emax = e;
+      nover += e > 0.0;
     }
     fx[i] = fy[i] = fz[i] = 0.0;
     tx[i] = ty[i] = tz[i] = 0.0;
@@ -81,6 +83,7 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   }
   if (ka) sim->kin32.fresh = 1;
   sf_nbr_note_excess(sim->nbr, emax);
+  sim->nover = nover;
 }
 
 void sf_integrate_kick(sf_sim *sim) {

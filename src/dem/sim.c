@@ -336,6 +336,17 @@ sf_status sf_sim_setup_params(sf_sim *sim) {
   return SF_OK;
 }
 
+/* The cause of the rebuild about to happen (sf_rebuild_causes), in the order of the test. */
+static void count_cause(sf_sim *sim) {
+  sf_rebuild_causes *c = &sim->causes;
+  if (sim->need_rebuild)
+    c->requested++;
+  else if (sf_nbr_expired(sim->nbr))
+    *(sim->nover <= SF_REBUILD_FEW ? &c->few : &c->many) += 1;
+  else
+    c->added++;
+}
+
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
   for (int64_t k = 0; k < nsteps; k++) {
@@ -351,6 +362,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
     if (sim->need_rebuild || sf_nbr_expired(sim->nbr) || sf_nbr_added_touch(sim)) {
+      count_cause(sim);
       SF_CHECK(sf_sim_rebuild(sim));
       sim->need_rebuild = 0;
     }

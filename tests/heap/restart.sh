@@ -32,6 +32,11 @@ tsteady=$(sed -n 's/.*"t_steady": \([0-9.e+-]*\).*/\1/p' "$tmp/a/run.json")
 stop=$(awk -v t="$tsteady" 'BEGIN { s = int((t + 0.1) / 0.000125); print s - s % 200 }')
 check "uninterrupted run ended t_after_steady after the steady state, before t_end" \
   bash -c "[ $last -lt 24000 ] && [ $stop -lt $last ]"
+# the rebuild causes of run.json account for every rebuild of the run but the set-up's one
+nreb=$(tail -1 "$tmp/a/thermo.csv" | cut -d, -f8)
+ncause=$(sed -n 's/.*"rebuild_causes": {"skin_few": \([0-9]*\), "skin_many": \([0-9]*\), "added": \([0-9]*\), "requested": \([0-9]*\)}.*/\1 + \2 + \3 + \4/p' "$tmp/a/run.json")
+check "run.json's rebuild causes add up to the thermo log's rebuilds less the set-up's ($nreb - 1 = $ncause)" \
+  test "$((nreb - 1))" = "$((${ncause:-0} + 0))"
 
 # 4. stop after the steady state, resume
 mkcfg b ""
