@@ -3,10 +3,14 @@
  * Before the sort, the tangential springs of the old pair list (entries flagged as touching
  * with a non-zero spring) and of the old wall list are compacted into tables keyed by old
  * particle index: row oi holds (old partner index or wall index, spring). After the new list
- * is built, each new entry (i, j) looks its spring up through the sort permutation, under
- * perm[i] first and else under perm[j] with the sign flipped (the spring of (j, i) is minus
- * that of (i, j)). Counting, filling and carrying run in parallel over fixed ranges, so the
- * result does not depend on the thread count. */
+ * is built, each old spring (oi, oj) goes to the new entry of its pair through the inverse of
+ * the sort permutation: row inv[oi] is searched for inv[oj], else row inv[oj] for inv[oi] with
+ * the sign flipped (the spring of (j, i) is minus that of (i, j)). Each pair is listed once in
+ * either list, so this gives the same springs as looking every new entry up in the table, and
+ * it touches only the touching pairs (about 2.3 per particle in a heap, against 5 entries):
+ * 2 % of the step of a grown heap. Wall springs are looked up per new wall entry
+ * (nbr_walls.c). Counting, filling and carrying run in parallel over fixed ranges, each
+ * entry written at most once, so the result does not depend on the thread count. */
 #include <string.h>
 
 #include "nbr_internal.h"
@@ -84,6 +88,7 @@ sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold) {
   /* particles added since the last build have no rows */
   const size_t nvalid = nb->nbuilt < nold ? nb->nbuilt : nold;
   nb->ht.off = sf_calloc(nold + 1, sizeof(int32_t));
+  nb->ht.nold = nold;
   sf_status st = nb->ht.off ? htab_pairs(&nb->ht, nold, nvalid, nb->off, nb->jl, nb->hist, nb->tflag)
                             : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
   if (st == SF_OK) {
@@ -99,35 +104,37 @@ sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold) {
   return SF_OK;
 }
 
-static inline void negate3(double *h) {
-  h[0] = -h[0];
-  h[1] = -h[1];
-  h[2] = -h[2];
+/* The new entry of pair (a, b) in row a (its index), or -1. */
+static inline int32_t row_find(const sf_nbr *nb, int32_t a, int32_t b) {
+  for (int32_t k = nb->off[a]; k < nb->off[a + 1]; k++)
+    if ((int32_t)(nb->jl[k] & SF_NBR_INDEX_MASK) == b) return k;
+  return -1;
 }
 
-void sf_nbr_history_carry(sf_nbr *nb, size_t ia, size_t ib) {
+sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n) {
   const sf_htab *ht = &nb->ht;
-  const int32_t *off = nb->off;
-  for (size_t i = ia; i < ib; i++) {
-    const int32_t oi = nb->perm[i];
-    if (ht->off[oi] == ht->off[oi + 1]) {
-      /* i had no springs; a pair can still have been stored under j */
-      for (int32_t k = off[i]; k < off[i + 1]; k++) {
-        const int32_t oj = nb->perm[nb->jl[k] & SF_NBR_INDEX_MASK];
-        double *h = nb->hist + 3 * (size_t)k;
-        if (ht->off[oj] != ht->off[oj + 1] && sf_nbr_htab_find(ht, oj, oi, h)) {
-          negate3(h);
-          nb->tflag[k] = 1;
-        }
-      }
-      continue;
-    }
-    for (int32_t k = off[i]; k < off[i + 1]; k++) {
-      const int32_t oj = nb->perm[nb->jl[k] & SF_NBR_INDEX_MASK];
+  const size_t nold = ht->nold;
+  int32_t *inv = sf_calloc(nold > 0 ? nold : 1, sizeof(int32_t));
+  if (!inv) return SF_ERROR(SF_ENOMEM, "out of memory (spring carry)");
+  for (size_t o = 0; o < nold; o++) inv[o] = -1; /* dropped by the sort */
+  for (size_t i = 0; i < n; i++) inv[nb->perm[i]] = (int32_t)i;
+#pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN)
+  for (size_t oi = 0; oi < nold; oi++) {
+    const int32_t a = inv[oi];
+    if (a < 0) continue;
+    for (int32_t m = ht->off[oi]; m < ht->off[oi + 1]; m++) {
+      const int32_t b = inv[ht->key[m]];
+      if (b < 0) continue;
+      const double *src = ht->h + 3 * (size_t)m;
+      int32_t k = row_find(nb, a, b);
+      const double sgn = k >= 0 ? 1.0 : -1.0; /* the spring of (j, i) is minus that of (i, j) */
+      if (k < 0) k = row_find(nb, b, a);
+      if (k < 0) continue; /* not listed any more (cannot touch: it had moved apart) */
       double *h = nb->hist + 3 * (size_t)k;
-      if (!sf_nbr_htab_find(ht, oi, oj, h) && sf_nbr_htab_find(ht, oj, oi, h)) negate3(h);
+      for (int d = 0; d < 3; d++) h[d] = sgn > 0.0 ? src[d] : -src[d];
+      nb->tflag[k] = 1; /* a spring implies a contact at the last evaluation (tflag in nbr_internal.h) */
     }
   }
-  /* a spring implies a contact at the last evaluation (see tflag in nbr_internal.h) */
-  for (int32_t k = off[ia]; k < off[ib]; k++) nb->tflag[k] = (uint8_t)sf_nbr_hist_nonzero(nb->hist + 3 * (size_t)k);
+  sf_free(inv);
+  return SF_OK;
 }

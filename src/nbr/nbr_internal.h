@@ -37,6 +37,7 @@ typedef struct sf_grid {
 
 /* Compacted contact history keyed by old particle index. */
 typedef struct sf_htab {
+  size_t nold;  /* rows */
   int32_t *off; /* nold + 1 */
   int32_t *key; /* old neighbour index, or wall index */
   double *h;    /* 3 per entry */
@@ -142,10 +143,11 @@ static inline int sf_nbr_cell_of(double x, double lo, double invh, int nc) {
 sf_status sf_nbr_grow(void **p, size_t *cap, size_t n, size_t size);
 
 /* nbr_history.c: compact the springs of the old list (nold particles now, nb->nbuilt listed),
- * look one up, carry them into the new list of particles [ia, ib) through nb->perm. */
+ * look one up, carry them into the new list of n particles (all rows in place, springs and
+ * contact flags zeroed) through nb->perm. */
 sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold);
 void sf_nbr_history_free(sf_nbr *nb);
-void sf_nbr_history_carry(sf_nbr *nb, size_t ia, size_t ib);
+sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n);
 static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, double *out) {
   for (int32_t k = t->off[oi]; k < t->off[oi + 1]; k++) {
     if (t->key[k] == key) {

@@ -129,7 +129,7 @@ sf_status sf_nbr_list_build(sf_nbr *nb, const sf_particles *p) {
     memset(nb->tflag + k0, 0, c->n);
     const size_t ib = ia + SF_NBR_CHUNK < n ? ia + SF_NBR_CHUNK : n;
     sf_nbr_list_owners(nb, p, ia, ib);
-    if (nb->have_ht) sf_nbr_history_carry(nb, ia, ib);
   }
+  if (nb->have_ht) SF_CHECK(sf_nbr_history_carry(nb, n));
   return SF_OK;
 }
