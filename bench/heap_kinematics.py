@@ -48,7 +48,7 @@ def main(a):
     dl = W / 50.0
     nb = int((0.75 * W) // (2 * dl))
     x0 = 0.15 * W
-    alphas, ts, hs, n_end = [], [], [], 0
+    alphas, ts, hs, n_end, t_end = [], [], [], 0, -1.0
     for path in a[4:]:
         for t, step, n, parts in frames(path):
             if t is None:
@@ -68,7 +68,8 @@ def main(a):
             alphas.append(math.degrees(math.atan(-s)))
             ts.append(t)
             hs.append(m)
-            n_end = n
+            if t > t_end:  # the latest frame, whatever order the dumps come in (a glob sorts 98000 after 120000)
+                t_end, n_end = t, n
     if len(ts) < 2:
         print("nan nan nan %d" % len(ts))
         return 1
