@@ -6,9 +6,10 @@
  * is built, each old spring (oi, oj) goes to the new entry of its pair through the inverse of
  * the sort permutation: row inv[oi] is searched for inv[oj], else row inv[oj] for inv[oi] with
  * the sign flipped (the spring of (j, i) is minus that of (i, j)). Each pair is listed once in
- * either list, so this gives the same springs as looking every new entry up in the table, and
- * it touches only the touching pairs (about 2.3 per particle in a heap, against 5 entries):
- * 2 % of the step of a grown heap. Wall springs are looked up per new wall entry
+ * either list, so this gives the same springs as looking every new entry up in the table,
+ * while it visits only the old touching pairs (about 2.3 per particle in a heap, against 5
+ * list entries; the step of a grown heap got about 2 % faster). Wall springs are looked up per
+ * new wall entry
  * (nbr_walls.c). Counting, filling and carrying run in parallel over fixed ranges, each
  * entry written at most once, so the result does not depend on the thread count. */
 #include <string.h>
