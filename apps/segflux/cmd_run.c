@@ -260,6 +260,8 @@ static sf_status write_run_json(const sf_sim *sim, const sf_heap *heap, const sf
   const sf_rebuild_causes *c = &sim->causes;
   fprintf(f, "  \"rebuild_causes\": {\"skin_few\": %lld, \"skin_many\": %lld, \"added\": %lld, \"requested\": %lld},\n",
           (long long)c->few, (long long)c->many, (long long)c->added, (long long)c->requested);
+  fprintf(f, "  \"relists\": {\"limit\": %d, \"steps\": %lld, \"particles\": %lld},\n",
+          sim->relist < 0 ? SF_RELIST_DEFAULT : sim->relist, (long long)c->relists, (long long)c->relisted);
   fprintf(f, "  \"cg_frames\": %lld", cg_frames);
   if (heap) sf_heap_write_json(heap, sim, f);
   fputs("\n}\n", f);
@@ -368,6 +370,8 @@ static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_c
       "segflux run: this run's rebuilds were triggered by: a particle beyond its half-skin %lld times (%lld of them "
       "with at most %d particles beyond), particles added since the build %lld, requests %lld\n",
       (long long)(c->few + c->many), (long long)c->few, SF_REBUILD_FEW, (long long)c->added, (long long)c->requested);
+  printf("segflux run: %lld steps re-listed %lld particles in place instead of rebuilding ([run] relist = %d)\n",
+         (long long)c->relists, (long long)c->relisted, sim->relist < 0 ? SF_RELIST_DEFAULT : sim->relist);
   if (sim->precision == SF_PRECISION_MIXED)
     printf("segflux run: particle-particle contact law in mixed precision ([run] precision = mixed)\n");
   printf("segflux run: %.2f neighbour-list entries and %.2f touching pairs per particle, %.0f bytes per particle\n",

@@ -145,7 +145,14 @@ typedef struct sf_timers {
 #define SF_REBUILD_FEW 8
 typedef struct sf_rebuild_causes {
   int64_t few, many, added, requested;
+  int64_t relists, relisted; /* steps that re-listed particles in place instead, and how many */
 } sf_rebuild_causes;
+
+/* In-place re-listing ([run] relist, src/nbr/nbr_relist.c): a step whose drift left at most
+ * sim->relist (<= SF_RELIST_MAX) particles beyond their half-skins re-lists those instead of
+ * rebuilding. */
+#define SF_RELIST_MAX 64
+#define SF_RELIST_DEFAULT 32
 
 struct sf_sim {
   sf_particles p;
@@ -185,6 +192,8 @@ struct sf_sim {
   sf_timers timers;
   sf_rebuild_causes causes;
   int64_t nover; /* particles beyond their half-skin after the last drift */
+  int relist;    /* re-list up to this many such particles in place (0: always rebuild); -1: default */
+  int32_t over_idx[SF_RELIST_MAX]; /* the first of them the drift found (any order) */
 };
 
 sf_status sf_sim_create(sf_sim **out);

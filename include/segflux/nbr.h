@@ -101,6 +101,18 @@ typedef struct sf_nbr_limits {
 sf_nbr_limits sf_nbr_limits_view(const sf_nbr *nb);
 void sf_nbr_note_excess(sf_nbr *nb, double e);
 int sf_nbr_expired(const sf_nbr *nb);
+/* In-place re-listing (src/nbr/nbr_relist.c): particles who[0..n) (ascending, each beyond its
+ * half-skin after a drift, all from the last build) get a new reference position and half-skin
+ * and their missing pairs and wall candidates, in extra lists; *done = 0 (state to be discarded
+ * by a rebuild, which the caller then does) when those lists are full. On success every
+ * particle is within its budget again (sf_nbr_expired is 0). The extra lists' views cover
+ * the same entries as sf_nbr_pairs and sf_nbr_wall_list do (extra pairs: one row, owners in
+ * li); they are emptied by the next build. */
+sf_status sf_nbr_relist(sf_nbr *nb, sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
+                        const int32_t *who, size_t n, int *done);
+sf_nbr_list sf_nbr_extra_pairs(sf_nbr *nb);
+sf_nbr_wlist sf_nbr_extra_walls(sf_nbr *nb);
+size_t sf_nbr_relisted_count(const sf_nbr *nb); /* particles re-listed since the last build */
 /* Adaptive skin: a particle faster than fast_v (m/s) at a build gets a half-skin that grows
  * with its speed, up to hmax_factor x skin/2; hmax_factor <= 1 or fast_v <= 0: off, one skin
  * for all (the default). Call after sf_nbr_set_skin. */
@@ -125,7 +137,7 @@ int sf_nbr_added_touch(const sf_sim *sim);
  * length-prefixed blocks through put (which receives every byte in order). read_state parses
  * the same bytes from buf (len bytes available), validates every index against p, nspecies
  * and nwalls, and reports in *used how many it consumed; SF_EFORMAT when damaged. version is
- * the checkpoint file's format (4 or 5). */
+ * the checkpoint file's format (4 to 6). */
 sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void *data, size_t n), void *ctx);
 sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, unsigned version,
                             const void *buf, size_t len, size_t *used);

@@ -1,5 +1,6 @@
 /* Force evaluation: particle-particle contacts over the half neighbour list and
- * particle-wall contacts over the wall candidate list.
+ * particle-wall contacts over the wall candidate list, then over the extra lists of the
+ * particles re-listed since the build (src/nbr/nbr_relist.c), serially.
  *
  * Race freedom without atomics or per-thread buffers: the neighbour build cuts x into slabs
  * at least one cutoff wide, so pair (i, j) listed under i in slab s has j in s-1, s or s+1.
@@ -115,8 +116,9 @@ static void kin32_fill(sf_sim *sim) {
                  p->wz[i], p->r[i], p->invm[i]);
 }
 
-/* The wall contacts of slab s: its particles' wall candidates, in particle order. */
-static void slab_wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, const sf_nbr_slabs *sl, int s) {
+/* The wall contacts of wall entries [k0, k1) in order, the walls' reaction into wf (nwalls x 3,
+ * zeroed here); returns how many touch. */
+static int64_t wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, int32_t k0, int32_t k1, double *wf) {
   sf_particles *p = &sim->p;
   const double dt = sim->dt;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z;
@@ -126,10 +128,9 @@ static void slab_wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, const sf_nbr_s
   const double *restrict r = p->r, *restrict invm = p->invm;
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-  double *wf = sl->wallf + (size_t)s * SF_MAX_WALLS * 3;
   memset(wf, 0, (size_t)sim->nwalls * 3 * sizeof(double));
   int64_t nwc = 0;
-  for (int32_t k = sl->wstart[s]; k < sl->wstart[s + 1]; k++) {
+  for (int32_t k = k0; k < k1; k++) {
     const int32_t i = wl->wi[k];
     const int w = wl->ww[k];
     const sf_wall *wall = &sim->walls[w];
@@ -168,7 +169,7 @@ static void slab_wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, const sf_nbr_s
     nwc++;
     if (wall->sticking) sf_particle_set_fixed(p, (size_t)i);
   }
-  sl->wcontacts[s] = nwc;
+  return nwc;
 }
 
 /* Slab s: its particles' pairs (each batch evaluated and scattered in list order), then its
@@ -180,7 +181,28 @@ static void slab_forces(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_wlist *
   const int64_t ncontact = sf_forces_scan(sim, nl, sl->start[s], sl->start[s + 1], &batch);
   if (batch.n > 0) sf_forces_flush(sim, &batch);
   sl->contacts[s] = ncontact;
-  slab_wall_forces(sim, wl, sl, s);
+  sl->wcontacts[s] = wall_forces(sim, wl, sl->wstart[s], sl->wstart[s + 1], sl->wallf + (size_t)s * SF_MAX_WALLS * 3);
+}
+
+/* The extra pairs and wall entries of the particles re-listed since the build
+ * (src/nbr/nbr_relist.c), serially after the slabs, in list order: every particle's sums
+ * keep one order whatever the thread count. Adds to the contact counts and wall forces. */
+static void extra_forces(sf_sim *sim, int64_t *nc, int64_t *nwc) {
+  const sf_nbr_list xl = sf_nbr_extra_pairs(sim->nbr);
+  if (xl.nent > 0) {
+    sf_cbatch batch;
+    batch.n = 0;
+    batch.hist = xl.hist;
+    *nc += sf_forces_scan(sim, &xl, 0, 1, &batch);
+    if (batch.n > 0) sf_forces_flush(sim, &batch);
+  }
+  const sf_nbr_wlist xw = sf_nbr_extra_walls(sim->nbr);
+  if (xw.n > 0) {
+    double wf[SF_MAX_WALLS * 3];
+    *nwc += wall_forces(sim, &xw, 0, (int32_t)xw.n, wf);
+    for (int w = 0; w < sim->nwalls; w++)
+      for (int d = 0; d < 3; d++) sim->walls[w].force[d] += wf[3 * w + d];
+  }
 }
 
 void sf_forces_setup(sf_sim *sim) {
@@ -235,6 +257,7 @@ sf_status sf_forces_compute(sf_sim *sim) {
     for (int w = 0; w < sim->nwalls; w++)
       for (int d = 0; d < 3; d++) sim->walls[w].force[d] += wf[3 * w + d];
   }
+  extra_forces(sim, &nc, &nwc);
   sim->contacts = nc;
   sim->wall_contacts = nwc;
   return SF_OK;

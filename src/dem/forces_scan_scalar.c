@@ -14,34 +14,35 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
   double *restrict hist = nl->hist;
   uint8_t *restrict tflag = nl->tflag;
   int64_t ncontact = 0;
-  for (int32_t i = i0; i < i1; i++) {
-    const double xi = x[i], yi = y[i], zi = z[i], ri = r[i];
-    for (int32_t k = off[i]; k < off[i + 1]; k++) {
-      const uint32_t e = jl[k];
-      const uint32_t j = e & SF_NBR_INDEX_MASK;
-      const double *sh = shift[e >> SF_NBR_CODE_SHIFT];
-      const double dx = xi - x[j] - sh[0], dy = yi - y[j] - sh[1], dz = zi - z[j] - sh[2];
-      const double rs = ri + r[j];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      const int touch = r2 < rs * rs;
-      if (tflag[k] & !touch) { /* the contact ended: clear its spring (rare, predictable) */
-        double *h = hist + 3 * (size_t)k;
-        h[0] = h[1] = h[2] = 0.0;
-      }
-      tflag[k] = (uint8_t)touch;
-      const int c = b->n;
-      b->i[c] = i;
-      b->j[c] = (int32_t)j;
-      b->k[c] = k;
-      b->pp[c] = lp[k];
-      b->dx[c] = dx;
-      b->dy[c] = dy;
-      b->dz[c] = dz;
-      b->r2[c] = r2;
-      b->n = c + touch;
-      ncontact += touch;
-      if (b->n == SF_BATCH) sf_forces_flush(sim, b);
+  const int32_t *restrict li = nl->li;
+  /* flat over the entries, each with its owner li[k] (one row of a view may hold several
+   * particles' entries: the extra list of src/nbr/nbr_relist.c) */
+  for (int32_t k = off[i0]; k < off[i1]; k++) {
+    const int32_t i = li[k];
+    const uint32_t e = jl[k];
+    const uint32_t j = e & SF_NBR_INDEX_MASK;
+    const double *sh = shift[e >> SF_NBR_CODE_SHIFT];
+    const double dx = x[i] - x[j] - sh[0], dy = y[i] - y[j] - sh[1], dz = z[i] - z[j] - sh[2];
+    const double rs = r[i] + r[j];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const int touch = r2 < rs * rs;
+    if (tflag[k] & !touch) { /* the contact ended: clear its spring (rare, predictable) */
+      double *h = hist + 3 * (size_t)k;
+      h[0] = h[1] = h[2] = 0.0;
     }
+    tflag[k] = (uint8_t)touch;
+    const int c = b->n;
+    b->i[c] = i;
+    b->j[c] = (int32_t)j;
+    b->k[c] = k;
+    b->pp[c] = lp[k];
+    b->dx[c] = dx;
+    b->dy[c] = dy;
+    b->dz[c] = dz;
+    b->r2[c] = r2;
+    b->n = c + touch;
+    ncontact += touch;
+    if (b->n == SF_BATCH) sf_forces_flush(sim, b);
   }
   return ncontact;
 }

@@ -9,7 +9,8 @@
  * The drift also stores the predictor increment p = dt/2 a(t) used by the normal damping
  * (contact_kernel.h), zeroes the force accumulators and tracks, for the rebuild criterion, the
  * largest excess of a particle's squared displacement since the last neighbour build over its
- * squared half-skin (src/nbr/nbr_adaptive.c), and, for the mixed-precision contact law, writes
+ * squared half-skin (src/nbr/nbr_adaptive.c), with the first SF_RELIST_MAX particles beyond it (in
+ * any order: the caller sorts them), and, for the mixed-precision contact law, writes
  * each particle's single-precision operand rows (sf_kin32). Fixed particles are not integrated. Gravity enters as an
  * acceleration here, not as a force. */
 #include <math.h>
@@ -40,7 +41,8 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   float *restrict kb = sim->kin32.b;
   const double *restrict r = p->r;
   double emax = -HUGE_VAL;
-  int64_t nover = 0;
+  int64_t nover = 0, nidx = 0;
+  int32_t *restrict over_idx = sim->over_idx;
 #pragma omp parallel for schedule(static) reduction(max : emax) reduction(+ : nover) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (!(fl[i] & SF_PFLAG_FIXED)) {
@@ -73,7 +75,13 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
       /* particles added since the build are watched by sf_nbr_added_touch instead */
       const double e = (ddx * ddx + ddy * ddy + ddz * ddz) - (i < nq ? lim2[hq[i]] : HUGE_VAL);
       if (e > emax) emax = e;
-      nover += e > 0.0;
+      if (e > 0.0) { /* rare: remember it for an in-place re-listing (src/nbr/nbr_relist.c) */
+        nover++;
+        int64_t slot;
+#pragma omp atomic capture
+        slot = nidx++;
+        if (slot < SF_RELIST_MAX) over_idx[slot] = (int32_t)i;
+      }
     }
     fx[i] = fy[i] = fz[i] = 0.0;
     tx[i] = ty[i] = tz[i] = 0.0;

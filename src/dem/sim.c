@@ -64,6 +64,7 @@ sf_status sf_sim_create(sf_sim **out) {
   sim->g[2] = -9.81;
   sim->max_initial_overlap = 0.1;
   sim->next_id = 1;
+  sim->relist = -1;
   for (int d = 0; d < 3; d++) {
     sim->lo[d] = 0.0;
     sim->hi[d] = 1.0;
@@ -152,38 +153,45 @@ long sf_sim_find(const sf_sim *sim, int64_t id) {
   return -1;
 }
 
+/* The overlap of the pair of list entry k (owner li[k]), m; its partner in *jout. */
+static double entry_overlap(const sf_particles *p, const sf_nbr_list *nl, size_t k, uint32_t *jout) {
+  const int32_t i = nl->li[k];
+  const uint32_t j = nl->jl[k] & SF_NBR_INDEX_MASK;
+  const double *sh = nl->shift[nl->jl[k] >> SF_NBR_CODE_SHIFT];
+  const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1], dz = p->z[i] - p->z[j] - sh[2];
+  *jout = j;
+  return p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+/* The list covers the particles present at the last build (and those re-listed since, in the
+ * extra lists); particles inserted since (an inserter places them where nothing is near) have
+ * no entries until the next one. */
 static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
   const sf_particles *p = &sim->p;
-  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
-  const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
-  /* the list covers the particles present at the last build; particles inserted since (an
-   * inserter places them where nothing is near) have no entries until the next one */
-  const size_t n = nl.n < p->n ? nl.n : p->n;
-  for (size_t i = 0; i < n; i++) {
-    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
-      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
-      const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
-      const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
-                   dz = p->z[i] - p->z[j] - sh[2];
-      const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
+  for (int x = 0; x < 2; x++) {
+    const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    for (size_t k = 0; k < nl.nent; k++) {
+      uint32_t j;
+      const double delta = entry_overlap(p, &nl, k, &j);
+      const int32_t i = nl.li[k];
       const double dmin = 2.0 * fmin(p->r[i], p->r[j]);
       if (delta > limit * dmin)
         return SF_ERROR(SF_EPHYSICS,
                         "%s: particles %lld and %lld overlap by %.3g of the smaller diameter at "
                         "step %lld (limit %.3g)",
-                        what, (long long)p->id[i], (long long)p->id[j], delta / dmin,
-                        (long long)sim->step, limit);
+                        what, (long long)p->id[i], (long long)p->id[j], delta / dmin, (long long)sim->step, limit);
     }
-  }
-  for (size_t k = 0; k < wl.n; k++) {
-    const int32_t i = wl.wi[k];
-    int inside;
-    const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
-    const double delta = p->r[i] - d;
-    if (inside && delta > limit * 2.0 * p->r[i])
-      return SF_ERROR(SF_EPHYSICS, "%s: particle %lld overlaps wall '%s' by %.3g of its diameter at step %lld (limit %.3g)",
-                      what, (long long)p->id[i], sim->walls[wl.ww[k]].name, delta / (2.0 * p->r[i]),
-                      (long long)sim->step, limit);
+    const sf_nbr_wlist wl = x ? sf_nbr_extra_walls(sim->nbr) : sf_nbr_wall_list(sim->nbr);
+    for (size_t k = 0; k < wl.n; k++) {
+      const int32_t i = wl.wi[k];
+      int inside;
+      const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+      const double delta = p->r[i] - d;
+      if (inside && delta > limit * 2.0 * p->r[i])
+        return SF_ERROR(
+            SF_EPHYSICS, "%s: particle %lld overlaps wall '%s' by %.3g of its diameter at step %lld (limit %.3g)", what,
+            (long long)p->id[i], sim->walls[wl.ww[k]].name, delta / (2.0 * p->r[i]), (long long)sim->step, limit);
+    }
   }
   return SF_OK;
 }
@@ -200,17 +208,27 @@ sf_status sf_sim_health(sf_sim *sim, double max_overlap) {
   return check_overlaps(sim, max_overlap, "health check");
 }
 
-/* A neighbour rebuild: the particle store wraps periodic positions, the neighbour search
- * sorts by cell, the store follows the permutation (dropping particles that left a
- * non-periodic side), the lists are built, and the displacement reference is reset. */
-sf_status sf_sim_rebuild(sf_sim *sim) {
-  sf_particles *p = &sim->p;
+static int cmp_i32(const void *a, const void *b) {
+  const int32_t x = *(const int32_t *)a, y = *(const int32_t *)b;
+  return (x > y) - (x < y);
+}
+
+static sf_nbr_box sim_box(const sf_sim *sim) {
   sf_nbr_box box = {.nspecies = sim->nspecies};
   for (int d = 0; d < 3; d++) {
     box.lo[d] = sim->lo[d];
     box.hi[d] = sim->hi[d];
     box.periodic[d] = sim->periodic[d];
   }
+  return box;
+}
+
+/* A neighbour rebuild: the particle store wraps periodic positions, the neighbour search
+ * sorts by cell, the store follows the permutation (dropping particles that left a
+ * non-periodic side), the lists are built, and the displacement reference is reset. */
+sf_status sf_sim_rebuild(sf_sim *sim) {
+  sf_particles *p = &sim->p;
+  const sf_nbr_box box = sim_box(sim);
   if (p->n > SF_NBR_MAX_PARTICLES)
     return SF_ERROR(SF_EINVAL, "too many particles (%zu, at most %zu)", p->n, SF_NBR_MAX_PARTICLES);
   sf_particles_wrap(p, sim->lo, sim->hi, sim->periodic);
@@ -347,6 +365,29 @@ static void count_cause(sf_sim *sim) {
     c->added++;
 }
 
+/* The neighbour lists after a drift: the particles beyond their half-skins re-listed in place
+ * when they are few (src/nbr/nbr_relist.c), else, or when a particle added since the build
+ * touches something, or on request, a rebuild. */
+static sf_status update_lists(sf_sim *sim) {
+  const int relist = sim->relist < 0 ? SF_RELIST_DEFAULT : sim->relist;
+  int done = 0;
+  if (!sim->need_rebuild && sf_nbr_expired(sim->nbr) && sim->nover <= relist) {
+    qsort(sim->over_idx, (size_t)sim->nover, sizeof sim->over_idx[0], cmp_i32);
+    const sf_nbr_box box = sim_box(sim);
+    SF_CHECK(sf_nbr_relist(sim->nbr, &sim->p, &box, sim->walls, sim->nwalls, sim->over_idx, (size_t)sim->nover, &done));
+    if (done) {
+      sim->causes.relists++;
+      sim->causes.relisted += sim->nover;
+    }
+  }
+  if (sim->need_rebuild || sf_nbr_expired(sim->nbr) || sf_nbr_added_touch(sim)) {
+    count_cause(sim);
+    SF_CHECK(sf_sim_rebuild(sim));
+    sim->need_rebuild = 0;
+  }
+  return SF_OK;
+}
+
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
   for (int64_t k = 0; k < nsteps; k++) {
@@ -361,11 +402,7 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
     sf_integrate_kick_drift(sim, sim->half_pending);
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
-    if (sim->need_rebuild || sf_nbr_expired(sim->nbr) || sf_nbr_added_touch(sim)) {
-      count_cause(sim);
-      SF_CHECK(sf_sim_rebuild(sim));
-      sim->need_rebuild = 0;
-    }
+    SF_CHECK(update_lists(sim));
     double t2 = sf_time_now();
     sim->timers.rebuild += t2 - t1;
     SF_CHECK(sf_forces_compute(sim));
@@ -407,35 +444,32 @@ double sf_sim_potential_gravity(const sf_sim *sim) {
 
 double sf_sim_elastic_energy(const sf_sim *sim) {
   const sf_particles *p = &sim->p;
-  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
-  const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   double u = 0.0;
-  const size_t n = nl.n < p->n ? nl.n : p->n; /* see check_overlaps */
-  for (size_t i = 0; i < n; i++) {
-    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
-      const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
-      const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
-      const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1],
-                   dz = p->z[i] - p->z[j] - sh[2];
-      const double delta = p->r[i] + p->r[j] - sqrt(dx * dx + dy * dy + dz * dz);
+  for (int x = 0; x < 2; x++) {
+    const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    for (size_t k = 0; k < nl.nent; k++) {
+      uint32_t j;
+      const double delta = entry_overlap(p, &nl, k, &j);
+      const int32_t i = nl.li[k];
       const double im = p->invm[i] + p->invm[j];
       if (delta <= 0.0 || im == 0.0) continue;
       const sf_pairp *pp = &sim->pairp[p->species[i]][p->species[j]];
       const double kn = pp->kfac / im;
-      const double *h = nl.hist + 3 * (size_t)k;
+      const double *h = nl.hist + 3 * k;
       u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
     }
-  }
-  for (size_t k = 0; k < wl.n; k++) {
-    const int32_t i = wl.wi[k];
-    int inside;
-    const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
-    const double delta = p->r[i] - d;
-    if (!inside || delta <= 0.0 || p->invm[i] == 0.0) continue;
-    const sf_pairp *pp = &sim->wallp[wl.ww[k]];
-    const double kn = pp->kfac * p->m[i];
-    const double *h = wl.wh + 3 * k;
-    u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    const sf_nbr_wlist wl = x ? sf_nbr_extra_walls(sim->nbr) : sf_nbr_wall_list(sim->nbr);
+    for (size_t k = 0; k < wl.n; k++) {
+      const int32_t i = wl.wi[k];
+      int inside;
+      const double d = sf_wall_distance(&sim->walls[wl.ww[k]], p->x[i], p->y[i], p->z[i], &inside);
+      const double delta = p->r[i] - d;
+      if (!inside || delta <= 0.0 || p->invm[i] == 0.0) continue;
+      const sf_pairp *pp = &sim->wallp[wl.ww[k]];
+      const double kn = pp->kfac * p->m[i];
+      const double *h = wl.wh + 3 * k;
+      u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    }
   }
   return u;
 }

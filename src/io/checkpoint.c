@@ -25,7 +25,7 @@
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 5u
+#define CK_VERSION 6u
 #define CK_VERSION_OLDEST 4u /* format 4: one neighbour skin for all particles */
 
 typedef struct sf_ckw {

@@ -86,6 +86,8 @@ static const sf_ini_key keys_run[] = {
     K("skin", SF_INI_T_NUM, "m", "0.2 × smallest diameter", "> 0", "few rebuilds for few extra list entries"),
     K("fast_skin", SF_INI_T_NUM, "—", "1 (4 in a heap)", "[1, 16]", "the feed stream of a heap sets the rebuild rate"),
     K("fast_steps", SF_INI_T_NUM, "steps", "40", ">= 1", "a flowing layer crosses skin/2 in about as many steps"),
+    K("relist", SF_INI_T_INT, "particles", "32", "integer in [0, 64]",
+      "a heap's rebuilds are set off by 1-3 splashed grains"),
     K("precision", SF_INI_T_WORD, "—", "double", "double or mixed", "bitwise the results of earlier versions"),
     K("threads", SF_INI_T_INT, "—", "OMP_NUM_THREADS", "integer >= 0", "results do not depend on it"),
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
@@ -407,7 +409,8 @@ static sf_status load_walls(const cfg *cp, sf_sim *sim) {
   return SF_OK;
 }
 
-/* [run] fast_skin and fast_steps: the adaptive skin (src/nbr/nbr_adaptive.c). */
+/* [run] fast_skin and fast_steps: the adaptive skin (src/nbr/nbr_adaptive.c); relist: the
+ * in-place re-listing of a few particles (src/nbr/nbr_relist.c). */
 static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
   double v = sim->fast_skin >= 1.0 ? sim->fast_skin : 1.0; /* a heap sets its own default */
   SF_CHECK(sf_ini_num(cp, "run", "fast_skin", SF_INI_POS, &v));
@@ -417,6 +420,9 @@ static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
   SF_CHECK(sf_ini_num(cp, "run", "fast_steps", SF_INI_POS, &v));
   if (!(v >= 1.0)) return sf_ini_errf(cp, "run", "fast_steps", "expected a number >= 1, got %g", v);
   sim->fast_steps = v;
+  long long rl = sim->relist >= 0 ? sim->relist : SF_RELIST_DEFAULT;
+  SF_CHECK(sf_ini_int(cp, "run", "relist", 0, SF_RELIST_MAX, &rl));
+  sim->relist = (int)rl;
   return SF_OK;
 }
 

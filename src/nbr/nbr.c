@@ -23,7 +23,9 @@
  *     nbr_scan_avx2.c or nbr_scan_avx512.c; a fast particle lists its own pairs,
  *     nbr_adaptive.c), each spring carried over through the sort permutation (nbr_history.c).
  *  6. The wall candidate list and its springs (nbr_walls.c).
- * The checkpoint section of this state is nbr_checkpoint.c.
+ * Between builds, a step with few particles beyond their half-skins re-lists those in place
+ * (nbr_relist.c: extra pair and wall lists, emptied by the next sort once their springs are in
+ * the history tables). The checkpoint section of this state is nbr_checkpoint.c.
  *
  * Slabs: x is cut into nslab slabs at least one stencil reach wide, so a pair's particles lie
  * in the same or adjacent slabs; slabs with equal s mod 3 can then be processed concurrently
@@ -58,6 +60,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   if (!pnb || !*pnb) return;
   sf_nbr *nb = *pnb;
   sf_nbr_history_free(nb);
+  sf_nbr_relist_free(nb);
   sf_free(nb->cell_start);
   sf_free(nb->key);
   sf_free(nb->perm);
@@ -125,6 +128,7 @@ sf_status sf_nbr_sort(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, 
   if (box->nspecies < 1 || box->nspecies > SF_MAX_SPECIES)
     return SF_ERROR(SF_EINVAL, "neighbour search: %d species (1 to %d)", box->nspecies, SF_MAX_SPECIES);
   SF_CHECK(sf_nbr_history_save(nb, nold));
+  sf_nbr_relist_reset(nb); /* the re-listed pairs' springs are in the tables now */
   nb->nspec = box->nspecies;
   size_t spcount[SF_MAX_SPECIES] = {0};
   sf_status st = sf_nbr_grids(nb, p, box, spcount);

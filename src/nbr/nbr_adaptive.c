@@ -115,120 +115,77 @@ static void fast_grid_geometry(sf_nbr *nb) {
   }
 }
 
-sf_status sf_nbr_fast_grid_fill(sf_nbr *nb, const double *x, const double *y, const double *z, const float *xf,
-                                const float *yf, const float *zf) {
-  sf_sgrid *fg = &nb->fg;
-  const size_t nc = (size_t)fg->nc[0] * fg->nc[1] * fg->nc[2];
-  SF_CHECK(sf_nbr_grow((void **)&fg->start, &fg->startcap, nc + 2, sizeof(int32_t)));
-  SF_CHECK(sf_nbr_grow((void **)&nb->fidx, &nb->fidxcap, nb->nfast + 1, sizeof(int32_t)));
-  memset(fg->start, 0, (nc + 2) * sizeof(int32_t));
+sf_status sf_nbr_grid_fill(const sf_nbr *nb, sf_sgrid *sg, int32_t **idx, size_t *idxcap, const int32_t *list, size_t n,
+                           const double *x, const double *y, const double *z, const float *xf, const float *yf,
+                           const float *zf) {
+  const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
+  SF_CHECK(sf_nbr_grow((void **)&sg->start, &sg->startcap, nc + 2, sizeof(int32_t)));
+  SF_CHECK(sf_nbr_grow((void **)idx, idxcap, n + 1, sizeof(int32_t)));
+  memset(sg->start, 0, (nc + 2) * sizeof(int32_t));
   for (int pass = 0; pass < 2; pass++) {
-    for (size_t a = 0; a < nb->nfast; a++) {
-      const size_t i = (size_t)nb->fast[a];
+    for (size_t a = 0; a < n; a++) {
+      const size_t i = (size_t)list[a];
       const double pi[3] = {xf ? xf[i] : (float)x[i], yf ? yf[i] : (float)y[i], zf ? zf[i] : (float)z[i]};
       int c[3];
-      for (int d = 0; d < 3; d++) c[d] = sf_nbr_cell_of(pi[d], nb->glo[d], fg->invh[d], fg->nc[d]);
-      const size_t key = ((size_t)c[0] * fg->nc[1] + c[1]) * fg->nc[2] + c[2];
+      for (int d = 0; d < 3; d++) c[d] = sf_nbr_cell_of(pi[d], nb->glo[d], sg->invh[d], sg->nc[d]);
+      const size_t key = ((size_t)c[0] * sg->nc[1] + c[1]) * sg->nc[2] + c[2];
       if (pass == 0)
-        fg->start[key + 2]++;
+        sg->start[key + 2]++;
       else
-        nb->fidx[fg->start[key + 1]++] = (int32_t)i;
+        (*idx)[sg->start[key + 1]++] = (int32_t)i;
     }
     if (pass == 0)
-      for (size_t k = 0; k < nc; k++) fg->start[k + 2] += fg->start[k + 1];
+      for (size_t k = 0; k < nc; k++) sg->start[k + 2] += sg->start[k + 1];
   }
-  fg->idx = nb->fidx;
+  sg->idx = *idx;
   return SF_OK;
 }
 
-/* Minimum-image difference along an axis, with its image w (d = x_i - x_j - w L). */
-static inline double min_image_w(double d, int per, double L, int *w) {
-  const double k = per ? nearbyint(d / L) : 0.0;
-  *w = k > 0.0 ? 1 : k < 0.0 ? -1 : 0;
-  return d - k * L;
-}
-
-/* Cell range [c0, c1] of grid sg covering x +- reach along axis d (every cell once when a
- * periodic range would wrap onto itself). */
-static void cell_range(const sf_nbr *nb, const sf_sgrid *sg, int per, int d, double x, double reach, int *c0, int *c1) {
-  *c0 = (int)floor((x - reach - nb->glo[d]) * sg->invh[d]);
-  *c1 = (int)floor((x + reach - nb->glo[d]) * sg->invh[d]);
-  if (per) {
-    if (*c1 - *c0 + 1 >= sg->nc[d]) {
-      *c0 = 0;
-      *c1 = sg->nc[d] - 1;
-    }
-  } else {
-    if (*c0 < 0) *c0 = 0;
-    if (*c1 >= sg->nc[d]) *c1 = sg->nc[d] - 1;
-  }
-}
-
-/* A cell index of a range from cell_range onto the grid (such a range is less than one period
- * past either end). */
-static inline int wrap(int c, int n) {
-  return c < 0 ? c + n : c >= n ? c - n : c;
-}
-
-/* The slots of grid sg in the cells (cx, cy, c0z..c1z), a range from cell_range: a z-row is
- * contiguous in the x-major cell order, so one range of slots, two where it wraps. */
-static inline int row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, int c1z, int32_t k0[3], int32_t k1[3]) {
-  const int nz = sg->nc[2];
-  const size_t base = ((size_t)wrap(cx, sg->nc[0]) * sg->nc[1] + wrap(cy, sg->nc[1])) * nz;
-  int n = 0;
-  if (c0z < 0) {
-    k0[n] = sg->start[base + c0z + nz];
-    k1[n++] = sg->start[base + nz];
-    c0z = 0;
-  }
-  const int hi = c1z < nz ? c1z : nz - 1;
-  if (c0z <= hi) {
-    k0[n] = sg->start[base + c0z];
-    k1[n++] = sg->start[base + hi + 1];
-  }
-  if (c1z >= nz) {
-    k0[n] = sg->start[base];
-    k1[n++] = sg->start[base + c1z - nz + 1];
-  }
-  return n;
+sf_status sf_nbr_fast_grid_fill(sf_nbr *nb, const double *x, const double *y, const double *z, const float *xf,
+                                const float *yf, const float *zf) {
+  return sf_nbr_grid_fill(nb, &nb->fg, &nb->fidx, &nb->fidxcap, nb->fast, nb->nfast, x, y, z, xf, yf, zf);
 }
 
 /* Entry of pair (i, j) when j is within cut of i (minimum image), else 0 with *ok = 0. */
 static inline uint32_t pair_entry(const sf_nbr *nb, const sf_particles *p, size_t i, int32_t j, double cut, int *ok) {
   const sf_grid *g = &nb->g;
   int w[3];
-  const double dx = min_image_w(p->x[i] - p->x[j], g->per[0], g->L[0], &w[0]);
-  const double dy = min_image_w(p->y[i] - p->y[j], g->per[1], g->L[1], &w[1]);
-  const double dz = min_image_w(p->z[i] - p->z[j], g->per[2], g->L[2], &w[2]);
+  const double dx = sf_nbr_min_image_w(p->x[i] - p->x[j], g->per[0], g->L[0], &w[0]);
+  const double dy = sf_nbr_min_image_w(p->y[i] - p->y[j], g->per[1], g->L[1], &w[1]);
+  const double dz = sf_nbr_min_image_w(p->z[i] - p->z[j], g->per[2], g->L[2], &w[2]);
   *ok = dx * dx + dy * dy + dz * dz < cut * cut;
   return (uint32_t)j | (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1)) << SF_NBR_CODE_SHIFT;
 }
 
 /* Lists into out (room cap, count cnt so far) the particles j of grid sg within
  * r_i + r_j + h_i + h_j of fast particle i, those with j > jmin only; returns the new count. */
+typedef struct list_ctx {
+  const sf_nbr *nb;
+  const sf_particles *p;
+  size_t i;
+  double ri, hi;
+  int64_t jmin;
+  uint32_t *out;
+  int32_t cap, cnt;
+} list_ctx;
+static int list_one(void *ctx, size_t j) {
+  list_ctx *c = ctx;
+  if ((int64_t)j <= c->jmin) return 1;
+  int ok;
+  const uint32_t e =
+      pair_entry(c->nb, c->p, c->i, (int32_t)j, c->ri + c->p->r[j] + c->hi + sf_nbr_half_skin(c->nb, j), &ok);
+  if (ok && c->cnt < c->cap) c->out[c->cnt] = e;
+  c->cnt += ok;
+  return 1;
+}
+
 static int32_t list_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid *sg, size_t i, double rj_max,
                          int64_t jmin, uint32_t *restrict out, int32_t cap, int32_t cnt) {
-  const sf_grid *g = &nb->g;
-  const double ri = p->r[i], hi = sf_nbr_half_skin(nb, i);
   const double xi[3] = {p->x[i], p->y[i], p->z[i]};
-  const double reach = ri + hi + rj_max + (jmin < 0 ? 0.5 * nb->skin : 0.5 * sf_nbr_fast_reach(nb)) + nb->fmargin;
-  int c0[3], c1[3];
-  for (int d = 0; d < 3; d++) cell_range(nb, sg, g->per[d], d, xi[d], reach, &c0[d], &c1[d]);
-  for (int cx = c0[0]; cx <= c1[0]; cx++)
-    for (int cy = c0[1]; cy <= c1[1]; cy++) {
-      int32_t k0[3], k1[3];
-      const int nr = row_slots(sg, cx, cy, c0[2], c1[2], k0, k1);
-      for (int r = 0; r < nr; r++)
-        for (int32_t k = k0[r]; k < k1[r]; k++) {
-          const int32_t j = sg->idx[k];
-          if ((int64_t)j <= jmin) continue;
-          int ok;
-          const uint32_t e = pair_entry(nb, p, i, j, ri + p->r[j] + hi + sf_nbr_half_skin(nb, (size_t)j), &ok);
-          if (ok && cnt < cap) out[cnt] = e;
-          cnt += ok;
-        }
-    }
-  return cnt;
+  list_ctx c = {nb, p, i, p->r[i], sf_nbr_half_skin(nb, i), jmin, out, cap, cnt};
+  const double reach = c.ri + c.hi + rj_max + (jmin < 0 ? 0.5 * nb->skin : 0.5 * sf_nbr_fast_reach(nb)) + nb->fmargin;
+  sf_nbr_grid_visit(nb, sg, nb->g.per, xi, reach, list_one, &c);
+  return c.cnt;
 }
 
 int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap) {
@@ -246,9 +203,9 @@ int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint
 static inline int within(const sf_particles *p, const sf_nbr_box *box, const double L[3], const double x[3], size_t j,
                          double cut) {
   int w;
-  const double dx = min_image_w(x[0] - p->x[j], box->periodic[0], L[0], &w);
-  const double dy = min_image_w(x[1] - p->y[j], box->periodic[1], L[1], &w);
-  const double dz = min_image_w(x[2] - p->z[j], box->periodic[2], L[2], &w);
+  const double dx = sf_nbr_min_image_w(x[0] - p->x[j], box->periodic[0], L[0], &w);
+  const double dy = sf_nbr_min_image_w(x[1] - p->y[j], box->periodic[1], L[1], &w);
+  const double dz = sf_nbr_min_image_w(x[2] - p->z[j], box->periodic[2], L[2], &w);
   const double c = cut + p->r[j];
   return dx * dx + dy * dy + dz * dz < c * c;
 }
@@ -269,8 +226,30 @@ static int walls_clear(const sf_wall *walls, int nwalls, const double x[3], doub
   return 1;
 }
 
+/* The free-space query's visit: 0 (stop) when particle j, not `self`, is within cut + r_j. */
+typedef struct clear_ctx {
+  const sf_particles *p;
+  const sf_nbr_box *box;
+  const double *L, *x;
+  double cut;
+  size_t self;
+} clear_ctx;
+static int clear_one(void *ctx, size_t j) {
+  const clear_ctx *c = ctx;
+  return j == c->self || !within(c->p, c->box, c->L, c->x, j, c->cut);
+}
+
+/* 1 when no particle of grid sg whose cell lies within reach of x, other than `self`, is
+ * closer than cut + r_j to x (current positions). */
+static int grid_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const double L[3],
+                      const sf_sgrid *sg, const double x[3], double reach, double cut, size_t self) {
+  clear_ctx c = {p, box, L, x, cut, self};
+  return sf_nbr_grid_visit(nb, sg, box->periodic, x, reach, clear_one, &c);
+}
+
 /* 1 when no particle other than `self` lies within cut + r_j of x: the grid particles, the
- * fast ones (their own grid) and those added since the build. */
+ * fast ones (their own grid), those re-listed since the build (their own grid, nbr_relist.c:
+ * the build's grids do not reach them) and those added since the build. */
 static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const double x[3], double cut,
                          size_t self) {
   double L[3];
@@ -280,25 +259,16 @@ static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_b
     if (j != self && within(p, box, L, x, j, cut)) return 0;
   if (nb0 == 0) return 1; /* every particle was checked above */
   const double rmax = sf_nbr_rmax_all(nb);
-  /* grid particles are within h0 of their place at the build, fast ones within h_max; the
-   * fast grid first: in a heap's feed zone the falling stream is what blocks most tries */
-  for (int a = 0; a <= nb->nspec; a++) {
-    const int b = a == 0 ? nb->nspec : a - 1;
-    const sf_sgrid *sg = b < nb->nspec ? &nb->sg[b] : &nb->fg;
-    if (b < nb->nspec ? nb->rmax[b] <= 0.0 : nb->nfast == 0) continue;
-    const double reach = b < nb->nspec ? cut + nb->rmax[b] + 0.5 * nb->skin + nb->fmargin
-                                       : cut + rmax + 0.5 * sf_nbr_fast_reach(nb) + nb->fmargin;
-    int c0[3], c1[3];
-    for (int d = 0; d < 3; d++) cell_range(nb, sg, box->periodic[d], d, x[d], reach, &c0[d], &c1[d]);
-    for (int ix = c0[0]; ix <= c1[0]; ix++)
-      for (int iy = c0[1]; iy <= c1[1]; iy++) {
-        int32_t k0[3], k1[3];
-        const int nr = row_slots(sg, ix, iy, c0[2], c1[2], k0, k1);
-        for (int r = 0; r < nr; r++)
-          for (int32_t q = k0[r]; q < k1[r]; q++)
-            if ((size_t)sg->idx[q] != self && within(p, box, L, x, (size_t)sg->idx[q], cut)) return 0;
-      }
-  }
+  const double fast_reach = cut + rmax + 0.5 * sf_nbr_fast_reach(nb) + nb->fmargin;
+  /* grid particles are within h0 of their place at the build, fast and re-listed ones within
+   * h_max; the fast grid first: in a heap's feed zone the falling stream is what blocks most
+   * tries */
+  if (nb->nfast > 0 && !grid_clear(nb, p, box, L, &nb->fg, x, fast_reach, cut, self)) return 0;
+  if (nb->nr > 0 && !grid_clear(nb, p, box, L, &nb->rg, x, fast_reach, cut, self)) return 0;
+  for (int b = 0; b < nb->nspec; b++)
+    if (nb->rmax[b] > 0.0 &&
+        !grid_clear(nb, p, box, L, &nb->sg[b], x, cut + nb->rmax[b] + 0.5 * nb->skin + nb->fmargin, cut, self))
+      return 0;
   return 1;
 }
 

@@ -3,8 +3,10 @@
  * depend on is stored, so a resumed run continues bitwise identically: the counts, the
  * rebuild criterion's largest excess, the image shifts, radii, grid origin and float margin, the slabs, the
  * pair list with springs and contact flags, the wall list with springs, the species cell
- * grids (the heap feed's free-space query walks them) and, since format 5, the half-skin
- * class of each particle (nbr_adaptive.c; a format-4 file is read with one skin for all). The per-entry owners and
+ * grids (the heap feed's free-space query walks them), since format 5 the half-skin
+ * class of each particle (nbr_adaptive.c; a format-4 file is read with one skin for all), and
+ * since format 6 the particles re-listed since the build with their extra pair and wall lists
+ * (nbr_relist.c; none in older files). The per-entry owners and
  * species pairs (li, lp) are derived, not stored.
  *
  * Format: length-prefixed blocks (a uint64 byte count, then the bytes), in the order written
@@ -56,6 +58,19 @@ sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void
   put_blk(put, ctx, nb->fg.nc, sizeof nb->fg.nc);
   put_blk(put, ctx, nb->fg.h, sizeof nb->fg.h);
   put_blk(put, ctx, nb->fg.invh, sizeof nb->fg.invh);
+  /* format 6: the particles re-listed since the build and their extra lists (nbr_relist.c) */
+  const uint64_t nrx[3] = {nb->nr, nb->nx, nb->nxw};
+  put_blk(put, ctx, nrx, sizeof nrx);
+  const int any = nb->nr > 0; /* the arrays exist */
+  static const uint64_t none = 0;
+  put_blk(put, ctx, any ? (const void *)nb->rl : &none, nb->nr * sizeof(int32_t));
+  put_blk(put, ctx, any ? (const void *)nb->xli : &none, nb->nx * sizeof(int32_t));
+  put_blk(put, ctx, any ? (const void *)nb->xjl : &none, nb->nx * sizeof(uint32_t));
+  put_blk(put, ctx, any ? (const void *)nb->xhist : &none, 3 * nb->nx * sizeof(double));
+  put_blk(put, ctx, any ? (const void *)nb->xtflag : &none, nb->nx);
+  put_blk(put, ctx, any ? (const void *)nb->xwi : &none, nb->nxw * sizeof(int32_t));
+  put_blk(put, ctx, any ? (const void *)nb->xww : &none, nb->nxw);
+  put_blk(put, ctx, any ? (const void *)nb->xwh : &none, 3 * nb->nxw * sizeof(double));
   return SF_OK;
 }
 
@@ -250,6 +265,58 @@ static sf_status read_half_skins(sf_nbr *nb, const sf_particles *p, rdr *r, unsi
   return sf_nbr_fast_grid_fill(nb, NULL, NULL, NULL, p->x0, p->y0, p->z0);
 }
 
+/* The re-listed particles and their extra lists (format 6; none before), checked against the
+ * particles and walls; their species pairs, marks and grid are derived. */
+static sf_status read_relisted(sf_nbr *nb, const sf_particles *p, int nwalls, rdr *r, unsigned version) {
+  sf_nbr_relist_free(nb);
+  if (version < 6) return SF_OK;
+  uint64_t nrx[3];
+  rd_blk(r, nrx, sizeof nrx);
+  if (r->bad || nrx[0] > SF_NBR_RELIST_PARTICLES || nrx[1] > SF_NBR_RELIST_ENTRIES || nrx[2] > SF_NBR_RELIST_WALLS)
+    BAD();
+  if (nrx[0] == 0 && (nrx[1] || nrx[2])) BAD();
+  if (nrx[0] == 0) {
+    for (int b = 0; b < 8; b++)
+      if (rd_u64(r) != 0) r->bad = 1;
+    if (r->bad) BAD();
+    return SF_OK;
+  }
+  SF_CHECK(sf_nbr_relist_alloc(nb));
+  const size_t nr = nrx[0], nx = nrx[1], nxw = nrx[2];
+  /* read in place, then re-entered in order: the chains come out as they were built */
+  rd_blk(r, nb->rl, nr * sizeof(int32_t));
+  rd_blk(r, nb->xli, nx * sizeof(int32_t));
+  rd_blk(r, nb->xjl, nx * sizeof(uint32_t));
+  rd_blk(r, nb->xhist, 3 * nx * sizeof(double));
+  rd_blk(r, nb->xtflag, nx);
+  rd_blk(r, nb->xwi, nxw * sizeof(int32_t));
+  rd_blk(r, nb->xww, nxw);
+  rd_blk(r, nb->xwh, 3 * nxw * sizeof(double));
+  if (r->bad) BAD();
+  for (size_t k = 0; k < nr; k++) {
+    const size_t i = (size_t)nb->rl[k];
+    if (i >= nb->nbuilt || nb->rslot[i] || !sf_nbr_relist_mark(nb, i)) BAD();
+  }
+  for (size_t k = 0; k < nx; k++) {
+    const size_t i = (size_t)nb->xli[k];
+    const uint32_t e = nb->xjl[k], j = e & SF_NBR_INDEX_MASK;
+    if (i >= nb->nbuilt || !nb->rslot[i] || j >= nb->nbuilt || (e >> SF_NBR_CODE_SHIFT) >= 27 || nb->xtflag[k] > 1)
+      BAD();
+    double h[3];
+    memcpy(h, nb->xhist + 3 * k, sizeof h);
+    sf_nbr_relist_add_pair(nb, i, e, (uint8_t)(SF_MAX_SPECIES * p->species[i] + p->species[j]), nb->xtflag[k], h);
+  }
+  for (size_t k = 0; k < nxw; k++) {
+    const size_t i = (size_t)nb->xwi[k];
+    if (i >= nb->nbuilt || !nb->rslot[i] || nb->xww[k] >= nwalls) BAD();
+    double h[3];
+    memcpy(h, nb->xwh + 3 * k, sizeof h);
+    sf_nbr_relist_add_wall(nb, i, nb->xww[k], h);
+  }
+  nb->xoff[1] = (int32_t)nb->nx;
+  return sf_nbr_relist_grid(nb, p);
+}
+
 sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int nwalls, unsigned version,
                             const void *buf, size_t len, size_t *used) {
   rdr r = {buf, len, 0, 0};
@@ -270,6 +337,7 @@ sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int
   SF_CHECK(read_grids(nb, &r));
   SF_CHECK(read_half_skins(nb, p, &r, version));
   SF_CHECK(validate(nb, p, nspecies, nwalls));
+  SF_CHECK(read_relisted(nb, p, nwalls, &r, version));
   /* the per-entry owners and species pairs are derived, not stored */
   sf_free(nb->li);
   nb->li = NULL;

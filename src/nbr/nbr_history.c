@@ -10,8 +10,10 @@
  * while it visits only the old touching pairs (about 2.3 per particle in a heap, against 5
  * list entries; the step of a grown heap got about 2 % faster). Wall springs are looked up per
  * new wall entry
- * (nbr_walls.c). Counting, filling and carrying run in parallel over fixed ranges, each
- * entry written at most once, so the result does not depend on the thread count. */
+ * (nbr_walls.c). The extra pairs and wall entries of particles re-listed since the build
+ * (nbr_relist.c) join their owners' rows. Counting, filling and carrying run in parallel over
+ * fixed ranges, each entry written at most once, so the result does not depend on the thread
+ * count. */
 #include <string.h>
 
 #include "nbr_internal.h"
@@ -31,14 +33,36 @@ void sf_nbr_history_free(sf_nbr *nb) {
 
 /* The pair list's table: rows exist for the nvalid particles of the last build; count and
  * fill in parallel (the contact flag, 1 byte, screens out the entries that have no spring). */
-static sf_status htab_pairs(sf_htab *t, size_t nold, size_t nvalid, const int32_t *own_off, const uint32_t *keys,
-                            const double *hist, const uint8_t *tflag) {
+static inline int has_spring(const uint8_t *tflag, const double *hist, size_t k) {
+  return tflag[k] && sf_nbr_hist_nonzero(hist + 3 * k);
+}
+
+/* The springs of the extra pairs owned by re-listed particle i (nbr_relist.c), appended to
+ * row i after its main entries when key is not NULL; returns how many. */
+static int32_t extra_springs(const sf_nbr *nb, size_t i, int32_t *key, double *h) {
+  int32_t m = 0;
+  for (int32_t k = sf_nbr_xfirst(nb, i); k >= 0; k = nb->xnext[k]) {
+    if (!has_spring(nb->xtflag, nb->xhist, (size_t)k)) continue;
+    if (key) {
+      key[m] = (int32_t)(nb->xjl[k] & SF_NBR_INDEX_MASK);
+      memcpy(h + 3 * m, nb->xhist + 3 * k, 3 * sizeof(double));
+    }
+    m++;
+  }
+  return m;
+}
+
+static sf_status htab_pairs(const sf_nbr *nb, sf_htab *t, size_t nold, size_t nvalid) {
+  const int32_t *own_off = nb->off;
+  const uint32_t *keys = nb->jl;
+  const double *hist = nb->hist;
+  const uint8_t *tflag = nb->tflag;
   int32_t *toff = t->off;
 #pragma omp parallel for schedule(static) if (nvalid >= SF_PAR_MIN)
   for (size_t i = 0; i < nvalid; i++) {
     int32_t c = 0;
-    for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) c += tflag[k] && sf_nbr_hist_nonzero(hist + 3 * k);
-    toff[i + 1] = c;
+    for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) c += has_spring(tflag, hist, (size_t)k);
+    toff[i + 1] = c + extra_springs(nb, i, NULL, NULL);
   }
   for (size_t i = 0; i < nold; i++) toff[i + 1] += toff[i];
   const size_t nk = (size_t)toff[nold];
@@ -49,21 +73,28 @@ static sf_status htab_pairs(sf_htab *t, size_t nold, size_t nvalid, const int32_
   for (size_t i = 0; i < nvalid; i++) {
     int32_t m = toff[i];
     for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) {
-      if (!(tflag[k] && sf_nbr_hist_nonzero(hist + 3 * k))) continue;
+      if (!has_spring(tflag, hist, (size_t)k)) continue;
       t->key[m] = (int32_t)(keys[k] & SF_NBR_INDEX_MASK);
       memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
       m++;
     }
+    extra_springs(nb, i, t->key + m, t->h + 3 * (size_t)m);
   }
   return SF_OK;
 }
 
-/* The wall list's table (short, sorted by particle). */
-static sf_status htab_walls(sf_htab *t, size_t nold, size_t nent, const int32_t *own_i, const uint8_t *keys,
-                            const double *hist) {
+/* The wall list's table (short, sorted by particle), with the extra wall entries of the
+ * re-listed particles after each one's main entries. */
+static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
+  const size_t nent = nb->nw;
+  const int32_t *own_i = nb->wi;
+  const uint8_t *keys = nb->ww;
+  const double *hist = nb->wh;
   size_t nk = 0;
   for (size_t k = 0; k < nent; k++)
     if (sf_nbr_hist_nonzero(hist + 3 * k)) nk++;
+  for (size_t k = 0; k < nb->nxw; k++)
+    if (sf_nbr_hist_nonzero(nb->xwh + 3 * k)) nk++;
   t->key = sf_calloc(nk, sizeof(int32_t));
   t->h = sf_calloc(3 * nk, sizeof(double));
   if (!t->key || !t->h) return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
@@ -78,6 +109,12 @@ static sf_status htab_walls(sf_htab *t, size_t nold, size_t nent, const int32_t 
       }
       k++;
     }
+    for (int32_t x = sf_nbr_xwfirst(nb, i); x >= 0; x = nb->xwnext[x])
+      if (sf_nbr_hist_nonzero(nb->xwh + 3 * x)) {
+        t->key[m] = nb->xww[x];
+        memcpy(t->h + 3 * m, nb->xwh + 3 * x, 3 * sizeof(double));
+        m++;
+      }
   }
   t->off[nold] = (int32_t)m;
   return SF_OK;
@@ -85,17 +122,16 @@ static sf_status htab_walls(sf_htab *t, size_t nold, size_t nent, const int32_t 
 
 sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold) {
   sf_nbr_history_free(nb);
-  if (nb->nent == 0 && nb->nw == 0) return SF_OK;
+  if (nb->nent == 0 && nb->nw == 0 && nb->nx == 0 && nb->nxw == 0) return SF_OK;
   /* particles added since the last build have no rows */
   const size_t nvalid = nb->nbuilt < nold ? nb->nbuilt : nold;
   nb->ht.off = sf_calloc(nold + 1, sizeof(int32_t));
   nb->ht.nold = nold;
-  sf_status st = nb->ht.off ? htab_pairs(&nb->ht, nold, nvalid, nb->off, nb->jl, nb->hist, nb->tflag)
-                            : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  sf_status st =
+      nb->ht.off ? htab_pairs(nb, &nb->ht, nold, nvalid) : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
   if (st == SF_OK) {
     nb->wt.off = sf_calloc(nold + 1, sizeof(int32_t));
-    st = nb->wt.off ? htab_walls(&nb->wt, nold, nb->nw, nb->wi, nb->ww, nb->wh)
-                    : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+    st = nb->wt.off ? htab_walls(nb, &nb->wt, nold) : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
   }
   if (st != SF_OK) {
     sf_nbr_history_free(nb);

@@ -115,6 +115,28 @@ struct sf_nbr {
                         * by their float positions of the build (= x0, so a checkpoint rebuilds it) */
   int32_t *fidx;
   size_t fidxcap;
+  /* in-place re-listing between builds (nbr_relist.c): the particles re-listed since the
+   * build (rl, in the order re-listed; rslot maps a particle to its place), whose x0 and q were renewed, and
+   * the pairs and wall candidates they gained, in extra lists evaluated after the slabs */
+  int32_t *rl;
+  size_t nr;
+  int32_t *rslot; /* per particle of the build: 1 + its place in rl, 0 when not re-listed */
+  size_t rslotcap;
+  int32_t *xhead, *xwhead; /* per place in rl: its last extra pair and wall entry, -1: none */
+  int32_t *xnext, *xwnext; /* per extra entry: the previous one of the same owner, -1: none */
+  int32_t xoff[2];         /* {0, nx}: the extra pairs as one row of a sf_nbr_list view */
+  uint32_t *xjl;
+  int32_t *xli;
+  uint8_t *xlp, *xtflag;
+  double *xhist;
+  size_t nx;
+  int32_t *xwi;
+  uint8_t *xww;
+  double *xwh;
+  size_t nxw;
+  sf_sgrid rg; /* the re-listed particles by their new references, of the fast grid's geometry */
+  int32_t *ridx;
+  size_t ridxcap;
   /* statistics */
   size_t nbuilt;     /* particles covered by off[] since the last build */
   double max_excess; /* largest |x - x0|^2 - h(q)^2 since the build (updated by integrate); > 0: rebuild */
@@ -137,6 +159,93 @@ static inline int sf_nbr_cell_of(double x, double lo, double invh, int nc) {
   if (c < 0) c = 0;
   if (c >= nc) c = nc - 1;
   return c;
+}
+
+/* Minimum-image difference along an axis, with its image w (d = x_i - x_j - w L). */
+static inline double sf_nbr_min_image_w(double d, int per, double L, int *w) {
+  const double k = per ? nearbyint(d / L) : 0.0;
+  *w = k > 0.0 ? 1 : k < 0.0 ? -1 : 0;
+  return d - k * L;
+}
+
+/* Cell range [c0, c1] of grid sg covering x +- reach along axis d (every cell once when a
+ * periodic range would wrap onto itself). */
+static inline void sf_nbr_cell_range(const sf_nbr *nb, const sf_sgrid *sg, int per, int d, double x, double reach,
+                                     int *c0, int *c1) {
+  *c0 = (int)floor((x - reach - nb->glo[d]) * sg->invh[d]);
+  *c1 = (int)floor((x + reach - nb->glo[d]) * sg->invh[d]);
+  if (per) {
+    if (*c1 - *c0 + 1 >= sg->nc[d]) {
+      *c0 = 0;
+      *c1 = sg->nc[d] - 1;
+    }
+  } else {
+    if (*c0 < 0) *c0 = 0;
+    if (*c1 >= sg->nc[d]) *c1 = sg->nc[d] - 1;
+  }
+}
+
+/* A cell index of a range from cell_range onto the grid (such a range is less than one period
+ * past either end). */
+static inline int sf_nbr_wrap(int c, int n) {
+  return c < 0 ? c + n : c >= n ? c - n : c;
+}
+
+/* The slots of grid sg in the cells (cx, cy, c0z..c1z), a range from cell_range: a z-row is
+ * contiguous in the x-major cell order, so one range of slots, two where it wraps. */
+static inline int sf_nbr_row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, int c1z, int32_t k0[3], int32_t k1[3]) {
+  const int nz = sg->nc[2];
+  const size_t base = ((size_t)sf_nbr_wrap(cx, sg->nc[0]) * sg->nc[1] + sf_nbr_wrap(cy, sg->nc[1])) * nz;
+  int n = 0;
+  if (c0z < 0) {
+    k0[n] = sg->start[base + c0z + nz];
+    k1[n++] = sg->start[base + nz];
+    c0z = 0;
+  }
+  const int hi = c1z < nz ? c1z : nz - 1;
+  if (c0z <= hi) {
+    k0[n] = sg->start[base + c0z];
+    k1[n++] = sg->start[base + hi + 1];
+  }
+  if (c1z >= nz) {
+    k0[n] = sg->start[base];
+    k1[n++] = sg->start[base + c1z - nz + 1];
+  }
+  return n;
+}
+
+/* Calls visit(ctx, j) for every particle j of grid sg whose cell lies within reach of x (per:
+ * the periodic axes), in cell order, while it returns 1; returns 0 when a visit returned 0.
+ * Always inlined, so a constant visitor is compiled into the loop. */
+static inline __attribute__((always_inline)) int sf_nbr_grid_visit(const sf_nbr *nb, const sf_sgrid *sg,
+                                                                   const int per[3], const double x[3], double reach,
+                                                                   int (*visit)(void *ctx, size_t j), void *ctx) {
+  int c0[3], c1[3];
+  for (int d = 0; d < 3; d++) sf_nbr_cell_range(nb, sg, per[d], d, x[d], reach, &c0[d], &c1[d]);
+  for (int cx = c0[0]; cx <= c1[0]; cx++)
+    for (int cy = c0[1]; cy <= c1[1]; cy++) {
+      int32_t k0[3], k1[3];
+      const int nr = sf_nbr_row_slots(sg, cx, cy, c0[2], c1[2], k0, k1);
+      for (int r = 0; r < nr; r++)
+        for (int32_t k = k0[r]; k < k1[r]; k++)
+          if (!visit(ctx, (size_t)sg->idx[k])) return 0;
+    }
+  return 1;
+}
+
+/* 1 when particle i (current position) is within r_i + skin in front of wall wl (and, for a
+ * bounded wall, within skin of its rectangle): a wall candidate (nbr_walls.c). */
+static inline int sf_nbr_wall_candidate(const sf_wall *wl, const sf_particles *p, size_t i, double skin) {
+  const double sx = p->x[i] - wl->p[0], sy = p->y[i] - wl->p[1], sz = p->z[i] - wl->p[2];
+  const double d = sx * wl->n[0] + sy * wl->n[1] + sz * wl->n[2];
+  const double ri = p->r[i];
+  if (d >= ri + skin || d <= -ri) return 0;
+  if (wl->bounded) {
+    const double su = sx * wl->u[0] + sy * wl->u[1] + sz * wl->u[2];
+    const double sv = sx * wl->v[0] + sy * wl->v[1] + sz * wl->v[2];
+    if (fabs(su) > wl->hu + skin || fabs(sv) > wl->hv + skin) return 0;
+  }
+  return 1;
 }
 
 /* nbr.c: grow an array to at least n elements (contents not kept). */
@@ -181,10 +290,44 @@ void sf_nbr_list_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib)
  * the listing of one fast particle (same contract as sf_nbr_list_one). */
 sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p);
 int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap);
+/* Grid sg's cell lists (its geometry set) of the particles list[0..n), placed by their float
+ * positions (xf, or x rounded to float when xf is NULL), into *idx (grown as needed). */
+sf_status sf_nbr_grid_fill(const sf_nbr *nb, sf_sgrid *sg, int32_t **idx, size_t *idxcap, const int32_t *list, size_t n,
+                           const double *x, const double *y, const double *z, const float *xf, const float *yf,
+                           const float *zf);
 /* The fast grid's cell lists from float positions (xf, or x rounded to float when xf is NULL);
  * its geometry (fg.nc, h, invh) is set by the build or read from a checkpoint. */
 sf_status sf_nbr_fast_grid_fill(sf_nbr *nb, const double *x, const double *y, const double *z, const float *xf,
                                 const float *yf, const float *zf);
+
+/* nbr_relist.c: capacities of the re-listing (beyond them the lists are rebuilt), its arrays'
+ * allocation and release, and the reset of a build. */
+#define SF_NBR_RELIST_PARTICLES 1024
+#define SF_NBR_RELIST_ENTRIES 16384
+#define SF_NBR_RELIST_WALLS 2048
+sf_status sf_nbr_relist_alloc(sf_nbr *nb);
+void sf_nbr_relist_free(sf_nbr *nb);
+void sf_nbr_relist_reset(sf_nbr *nb);
+/* The grid of the re-listed particles (rg) by their references x0, of the fast grid's geometry
+ * (one cell without it), for the free-space query (nbr_adaptive.c). */
+sf_status sf_nbr_relist_grid(sf_nbr *nb, const sf_particles *p);
+/* Particle i joins the re-listed set (no-op when in it); then an extra pair entry (owner i,
+ * entry e, species pair lp, contact flag, spring h) or wall entry (wall w, spring h) is
+ * appended to its chain. Each returns 0 when its capacity is reached. */
+int sf_nbr_relist_mark(sf_nbr *nb, size_t i);
+int sf_nbr_relist_add_pair(sf_nbr *nb, size_t i, uint32_t e, uint8_t lp, uint8_t tflag, const double h[3]);
+int sf_nbr_relist_add_wall(sf_nbr *nb, size_t i, uint8_t w, const double h[3]);
+/* 1 when particle i has been re-listed since the build; its extra pair entries (owner xli = i)
+ * are then k = xhead[rslot[i] - 1], xnext[k], ... until -1, its wall entries likewise. */
+static inline int sf_nbr_relisted(const sf_nbr *nb, size_t i) {
+  return nb->nr > 0 && i < nb->nbuilt && nb->rslot[i] > 0;
+}
+static inline int32_t sf_nbr_xfirst(const sf_nbr *nb, size_t i) {
+  return sf_nbr_relisted(nb, i) ? nb->xhead[nb->rslot[i] - 1] : -1;
+}
+static inline int32_t sf_nbr_xwfirst(const sf_nbr *nb, size_t i) {
+  return sf_nbr_relisted(nb, i) ? nb->xwhead[nb->rslot[i] - 1] : -1;
+}
 
 /* nbr_walls.c: the wall candidate list, springs carried over. */
 sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *walls, int nwalls);

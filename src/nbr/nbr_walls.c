@@ -8,19 +8,6 @@
 
 #include "nbr_internal.h"
 
-static int wall_candidate(const sf_wall *wl, const sf_particles *p, size_t i, double skin) {
-  const double sx = p->x[i] - wl->p[0], sy = p->y[i] - wl->p[1], sz = p->z[i] - wl->p[2];
-  const double d = sx * wl->n[0] + sy * wl->n[1] + sz * wl->n[2];
-  const double ri = p->r[i];
-  if (d >= ri + skin || d <= -ri) return 0;
-  if (wl->bounded) {
-    const double su = sx * wl->u[0] + sy * wl->u[1] + sz * wl->u[2];
-    const double sv = sx * wl->v[0] + sy * wl->v[1] + sz * wl->v[2];
-    if (fabs(su) > wl->hu + skin || fabs(sv) > wl->hv + skin) return 0;
-  }
-  return 1;
-}
-
 /* Room for nw wall entries (contents not kept). */
 static sf_status walls_reserve(sf_nbr *nb, size_t nw) {
   if (nw <= nb->wcap && nb->wi) return SF_OK;
@@ -50,7 +37,7 @@ sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *w
     uint32_t bits = 0;
     if (!(p->flags[i] & SF_PFLAG_FIXED))
       for (int w = 0; w < nwalls; w++)
-        bits |= (uint32_t)wall_candidate(&walls[w], p, i, skin * (1.0 + nb->q[i] / 16.0)) << w;
+        bits |= (uint32_t)sf_nbr_wall_candidate(&walls[w], p, i, skin * (1.0 + nb->q[i] / 16.0)) << w;
     wbits[i] = bits;
     nw += (size_t)__builtin_popcount(bits);
   }

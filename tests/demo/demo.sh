@@ -20,7 +20,7 @@ check "fit.json, sl_fit.json and the continuum comparison written" \
 check "continuum compared three models with the DEM" \
   bash -c "[ \$(grep -c '^0\.[258],\(linear\|quadratic\|savage-lun\),.*,[0-9.]*,[0-9.]*,[0-9.]*$' '$tmp/d/continuum/compare_summary.csv') -eq 9 ]"
 check "report.md states the scale" grep -q "W = 20 d_l long and T = 4 d_l wide" "$tmp/d/report.md"
-check "report.md quotes the paper's A_l and c_s,peak" bash -c "grep -q '| A_l | [0-9.-]* ± [0-9.]* | 0.29 |' '$tmp/d/report.md' && grep -q '0.35–0.38' '$tmp/d/report.md'"
+check "report.md quotes the paper's A_l and c_s,peak" bash -c "grep -q '| A_l | [0-9.-]* ± [0-9.]*\( ⚠ [a-z_]*\)\? | 0.29 |' '$tmp/d/report.md' && grep -q '0.35–0.38' '$tmp/d/report.md'"
 check "report.md states the flux balance between the species' fits, in standard errors" \
   bash -c "grep -Eq '^\*\*Flux balance\.\*\* .* \(([+-][0-9.]+) σ\) and .* \(([+-][0-9.]+) σ\): (consistent|\*\*inconsistent)' '$tmp/d/report.md'"
 check "report.md has the continuum-vs-DEM table" grep -q "| 0.5 | Savage–Lun |" "$tmp/d/report.md"

@@ -137,10 +137,13 @@ static int cmp_u64(const void *a, const void *b) {
 
 static void touching_pairs(const sf_sim *sim, pairset *ps) {
   const sf_particles *p = &sim->p;
-  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
   ps->n = 0;
-  for (size_t i = 0; i < p->n; i++)
-    for (int32_t k = nl.off[i]; k < nl.off[i + 1]; k++) {
+  /* the pair list, then the pairs of the particles re-listed since the build (their owners in
+   * li: src/nbr/nbr_relist.c) */
+  for (int x = 0; x < 2; x++) {
+    const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    for (size_t k = 0; k < nl.nent; k++) {
+      const int32_t i = nl.li[k];
       const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
       const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
       const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1], dz = p->z[i] - p->z[j] - sh[2];
@@ -153,6 +156,7 @@ static void touching_pairs(const sf_sim *sim, pairset *ps) {
       const uint64_t a = (uint64_t)p->id[i], b = (uint64_t)p->id[j];
       ps->k[ps->n++] = a < b ? (a << 32 | b) : (b << 32 | a);
     }
+  }
   if (ps->n > 1) qsort(ps->k, ps->n, sizeof *ps->k, cmp_u64);
 }
 

@@ -137,7 +137,7 @@ static void check_lists(const sf_sim *sim, const char *what) {
  * what the rebuild criterion must keep true between rebuilds. */
 static size_t missed_contacts(const sf_sim *sim) {
   const sf_particles *p = &sim->p;
-  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr);
+  const sf_nbr_list nl = sf_nbr_pairs(sim->nbr), xl = sf_nbr_extra_pairs(sim->nbr);
   double L[3];
   for (int d = 0; d < 3; d++) L[d] = sim->hi[d] - sim->lo[d];
   size_t missed = 0;
@@ -152,23 +152,50 @@ static size_t missed_contacts(const sf_sim *sim) {
       int found = 0;
       for (int32_t k = nl.off[i]; k < nl.off[i + 1] && !found; k++) found = (nl.jl[k] & SF_NBR_INDEX_MASK) == j;
       for (int32_t k = nl.off[j]; k < nl.off[j + 1] && !found; k++) found = (nl.jl[k] & SF_NBR_INDEX_MASK) == i;
+      /* or among the pairs of the particles re-listed since the build (src/nbr/nbr_relist.c) */
+      for (size_t k = 0; k < xl.nent && !found; k++) {
+        const size_t a = (size_t)xl.li[k], b = xl.jl[k] & SF_NBR_INDEX_MASK;
+        found = (a == i && b == j) || (a == j && b == i);
+      }
+      missed += !found;
+    }
+  /* walls: every particle touching one is its candidate, in the main or the extra list */
+  const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr), xw = sf_nbr_extra_walls(sim->nbr);
+  for (size_t i = 0; i < p->n; i++)
+    for (int w = 0; w < sim->nwalls; w++) {
+      const sf_wall *wa = &sim->walls[w];
+      const double d =
+          (p->x[i] - wa->p[0]) * wa->n[0] + (p->y[i] - wa->p[1]) * wa->n[1] + (p->z[i] - wa->p[2]) * wa->n[2];
+      if ((p->flags[i] & SF_PFLAG_FIXED) || d >= p->r[i] || i >= sf_nbr_nbuilt(sim->nbr)) continue;
+      int found = 0;
+      for (size_t k = 0; k < wl.n && !found; k++) found = (size_t)wl.wi[k] == i && wl.ww[k] == w;
+      for (size_t k = 0; k < xw.n && !found; k++) found = (size_t)xw.wi[k] == i && xw.ww[k] == w;
       missed += !found;
     }
   return missed;
 }
 
-/* A dense gas with a fast fraction: step by step, no contact may be missed between rebuilds. */
-static void run_dynamic(const char *what, double fast_skin) {
+/* A dense gas with a fast fraction: step by step, no contact may be missed between rebuilds
+ * (with walls: z bounded by two, so that re-listed particles gain wall candidates too). */
+static void run_dynamic(const char *what, double fast_skin, int walls) {
   sf_sim *sim = NULL;
   SF_TEST_REQUIRE(sf_sim_create(&sim) == SF_OK, "create");
   for (int d = 0; d < 3; d++) {
     sim->lo[d] = 0.0;
     sim->hi[d] = 0.03;
-    sim->periodic[d] = 1;
+    sim->periodic[d] = !(walls && d == 2);
   }
   sim->g[2] = 0.0;
   sim->max_initial_overlap = 1e9;
   sim->fast_skin = fast_skin;
+  for (int side = 0; walls && side < 2; side++) {
+    sf_wall w = {.bounded = 0};
+    snprintf(w.name, sizeof w.name, "z%s", side ? "hi" : "lo");
+    w.p[2] = side ? sim->hi[2] : sim->lo[2];
+    w.n[2] = side ? -1.0 : 1.0;
+    w.contact = sim->contact;
+    SF_TEST_REQUIRE(sf_sim_add_wall(sim, &w, NULL) == SF_OK, "wall: %s", sf_error_message());
+  }
   sf_species sp = {.density = 2500, .diameter = 2e-3, .spread = 0.1};
   snprintf(sp.name, sizeof sp.name, "s");
   SF_TEST_REQUIRE(sf_sim_add_species(sim, &sp, NULL) == SF_OK, "species");
@@ -185,8 +212,12 @@ static void run_dynamic(const char *what, double fast_skin) {
     SF_TEST_REQUIRE(sf_sim_run(sim, 1) == SF_OK, "run: %s", sf_error_message());
     missed += missed_contacts(sim);
   }
-  sf_test(missed == 0, "no touching pair is missing from the list between rebuilds", "%s: %zu missed", what, missed);
+  sf_test(missed == 0, "no touching pair or wall contact is missing from the lists between rebuilds", "%s: %zu missed",
+          what, missed);
+  sf_test(sim->causes.relists > 0, "some steps re-listed particles in place", "%s: none", what);
   sf_test(sim->nrebuild > 2, "the lists were rebuilt", "%s: %lld rebuilds", what, (long long)sim->nrebuild);
+  printf("# %s: %lld rebuilds, %lld steps re-listed %lld particles in place\n", what, (long long)sim->nrebuild,
+         (long long)sim->causes.relists, (long long)sim->causes.relisted);
   sf_sim_destroy(&sim);
 }
 
@@ -265,7 +296,8 @@ int main(void) {
   run_case("periodic in x and y, walls in z", xy, 6000, 1.0);
   run_case("walled box, adaptive skin", none, 6000, 4.0);
   run_case("periodic in x and y, walls in z, adaptive skin", xy, 6000, 4.0);
-  run_dynamic("dense gas, one skin", 1.0);
-  run_dynamic("dense gas, adaptive skin", 4.0);
+  run_dynamic("dense gas, one skin", 1.0, 0);
+  run_dynamic("dense gas, adaptive skin", 4.0, 0);
+  run_dynamic("dense gas between two walls, adaptive skin", 4.0, 1);
   return sf_test_summary();
 }
