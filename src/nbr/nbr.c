@@ -106,6 +106,9 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fg.startcap * 4;
+  if (nb->rl) /* the re-listing's arrays (nbr_relist.c), once used */
+    b += SF_NBR_RELIST_PARTICLES * 12 + (SF_NBR_RELIST_ENTRIES + 4) * (4 + 4 + 4 + 1 + 1 + 24) +
+         SF_NBR_RELIST_WALLS * (4 + 4 + 1 + 24) + nb->rslotcap * 4 + nb->rg.startcap * 4 + nb->ridxcap * 4;
   return b;
 }
 
