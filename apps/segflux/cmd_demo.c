@@ -47,17 +47,17 @@ typedef struct demo_scale {
 } demo_scale;
 
 static const demo_scale scales[] = {
-    /* measured 2026-12-17 on the 2-vCPU AMD EPYC machine, quiet, 2 threads: the three heaps 1825 s
-     * (1.27e10 particle-steps, 6.97e6 per second), the whole demo 1836 s (17 min on the Intel Xeon
-     * machine, which ran 1.21e7 per second) */
-    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 31, 0},
-    /* 35 min measured on the Intel machine, scaled by the demo's 1836 / 1001 s: an estimate */
-    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 64, 0},
+    /* measured 2026-12-18 on the 2-vCPU AMD EPYC machine, quiet, 2 threads (with the in-place
+     * re-listing): the three heaps 1574 s (1.28e10 particle-steps, 8.1e6 per second), the whole demo
+     * 1583 s (17 min on the Intel Xeon machine before the last speed-ups, 1.21e7 per second) */
+    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 26, 0},
+    /* 35 min measured on the Intel machine, scaled by the AMD demo's 1583 / 1001 s: an estimate */
+    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 55, 0},
     /* the paper's heap (W = 200 d_l) as examples/paper/base-size.ini: 10 s of averaging, CG every 0.05 s.
      * Estimate: `segflux sweep examples/paper/size.ini --dry-run` gives 6.85e10 + 1.36e11 + 2.04e11 =
-     * 4.09e11 particle-steps for R2.2_ds2q40; at the demo's 6.97e6 per second on the AMD machine that is
-     * 5.9e4 s = 978 min (564 min at the Intel machine's 1.21e7). */
-    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 978, 0},
+     * 4.09e11 particle-steps for R2.2_ds2q40; at the demo's 8.1e6 per second on the AMD machine that is
+     * 5.0e4 s = 840 min (564 min at the Intel machine's 1.21e7). */
+    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 840, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
@@ -341,7 +341,7 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .target = scale,
        .arg = "S",
        .choices = "demo|reduced|paper|tiny",
-       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 31 min on 2 cores), reduced\n(W = 50 d_l, about 1 h), "
+       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 26 min on 2 cores), reduced\n(W = 50 d_l, about 1 h), "
                "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 16 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
                "d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
       {.name = "--study",
