@@ -126,6 +126,8 @@ size_t sf_nbr_bytes(const sf_nbr *nb);
  * added since). */
 int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
                     const double x[3], double r, double clearance);
+/* The neighbour search's view of a simulation's box (bounds, periodic axes, species). */
+sf_nbr_box sf_nbr_box_of(const sf_sim *sim);
 /* The same for a simulation (its box, walls and particles). */
 int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance);
 /* 1 when a particle added since the last build (not yet in any list) touches a particle or a

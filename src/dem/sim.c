@@ -213,22 +213,12 @@ static int cmp_i32(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-static sf_nbr_box sim_box(const sf_sim *sim) {
-  sf_nbr_box box = {.nspecies = sim->nspecies};
-  for (int d = 0; d < 3; d++) {
-    box.lo[d] = sim->lo[d];
-    box.hi[d] = sim->hi[d];
-    box.periodic[d] = sim->periodic[d];
-  }
-  return box;
-}
-
 /* A neighbour rebuild: the particle store wraps periodic positions, the neighbour search
  * sorts by cell, the store follows the permutation (dropping particles that left a
  * non-periodic side), the lists are built, and the displacement reference is reset. */
 sf_status sf_sim_rebuild(sf_sim *sim) {
   sf_particles *p = &sim->p;
-  const sf_nbr_box box = sim_box(sim);
+  const sf_nbr_box box = sf_nbr_box_of(sim);
   if (p->n > SF_NBR_MAX_PARTICLES)
     return SF_ERROR(SF_EINVAL, "too many particles (%zu, at most %zu)", p->n, SF_NBR_MAX_PARTICLES);
   sf_particles_wrap(p, sim->lo, sim->hi, sim->periodic);
@@ -373,7 +363,7 @@ static sf_status update_lists(sf_sim *sim) {
   int done = 0;
   if (!sim->need_rebuild && sf_nbr_expired(sim->nbr) && sim->nover <= relist) {
     qsort(sim->over_idx, (size_t)sim->nover, sizeof sim->over_idx[0], cmp_i32);
-    const sf_nbr_box box = sim_box(sim);
+    const sf_nbr_box box = sf_nbr_box_of(sim);
     SF_CHECK(sf_nbr_relist(sim->nbr, &sim->p, &box, sim->walls, sim->nwalls, sim->over_idx, (size_t)sim->nover, &done));
     if (done) {
       sim->causes.relists++;

@@ -277,7 +277,7 @@ int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *b
   return walls_clear(walls, nwalls, x, r, clearance) && nobody_within(nb, p, box, x, r + clearance, (size_t)-1);
 }
 
-static sf_nbr_box sim_box(const sf_sim *sim) {
+sf_nbr_box sf_nbr_box_of(const sf_sim *sim) {
   sf_nbr_box box = {.nspecies = sim->nspecies};
   for (int d = 0; d < 3; d++) {
     box.lo[d] = sim->lo[d];
@@ -291,7 +291,7 @@ int sf_nbr_added_touch(const sf_sim *sim) {
   const sf_nbr *nb = sim->nbr;
   const sf_particles *p = &sim->p;
   if (!nb || nb->nbuilt >= p->n) return 0;
-  const sf_nbr_box box = sim_box(sim);
+  const sf_nbr_box box = sf_nbr_box_of(sim);
   for (size_t k = nb->nbuilt; k < p->n; k++) {
     const double x[3] = {p->x[k], p->y[k], p->z[k]};
     if (!walls_clear(sim->walls, sim->nwalls, x, p->r[k], 0.0) || !nobody_within(nb, p, &box, x, p->r[k], k)) return 1;
@@ -300,7 +300,7 @@ int sf_nbr_added_touch(const sf_sim *sim) {
 }
 
 int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance) {
-  const sf_nbr_box box = sim_box(sim);
+  const sf_nbr_box box = sf_nbr_box_of(sim);
   return sf_nbr_is_clear(sim->nbr, &sim->p, &box, sim->walls, sim->nwalls, x, r, clearance);
 }
 
