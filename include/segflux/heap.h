@@ -42,6 +42,7 @@ typedef struct sf_feed {
   int next_sp;       /* 0 or 1: index into species[] of the next particle */
   double next_d;     /* its diameter */
   gsl_rng *rng;
+  struct sf_nbr_region *region; /* the zone's free-space queries of one step (scratch) */
 } sf_feed;
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed);

@@ -51,6 +51,7 @@ typedef struct sf_nbr_list {
   double *hist;
   uint8_t *tflag;
   const double (*shift)[3]; /* 27 image offsets, m */
+  int periodic;             /* 0: no periodic axis, every image code is 13 (no shift) */
 } sf_nbr_list;
 
 /* The wall candidate list, sorted by particle: particle wi[k] and wall ww[k], spring wh. */
@@ -130,6 +131,18 @@ int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *b
 sf_nbr_box sf_nbr_box_of(const sf_sim *sim);
 /* The same for a simulation (its box, walls and particles). */
 int sf_nbr_is_free(const sf_sim *sim, const double x[3], double r, double clearance);
+/* Many free-space queries inside one box over one step (src/nbr/nbr_region.c: the heap feed's
+ * placement tries): setup gathers, from the current positions, every particle that could keep
+ * a sphere of cut r + clearance <= cutmax centred in [lo, hi] from being free; is_free then
+ * answers as sf_nbr_is_free does (the same boolean), also for particles inserted since the
+ * setup, and passes queries outside the box, or with a larger cut, to sf_nbr_is_free. Set up
+ * again after anything but insertions changed the particles. */
+typedef struct sf_nbr_region sf_nbr_region;
+sf_status sf_nbr_region_create(sf_nbr_region **out);
+void sf_nbr_region_destroy(sf_nbr_region **rg);
+sf_status sf_nbr_region_setup(sf_nbr_region *rg, const sf_sim *sim, const double lo[3], const double hi[3],
+                              double cutmax);
+int sf_nbr_region_is_free(const sf_nbr_region *rg, const sf_sim *sim, const double x[3], double r, double clearance);
 /* 1 when a particle added since the last build (not yet in any list) touches a particle or a
  * wall: the lists must then be rebuilt before the forces. Added particles have no
  * displacement limit; this test, run every step, is what keeps their contacts exact. */

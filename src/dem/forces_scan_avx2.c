@@ -48,7 +48,11 @@ static inline __m256d gather4(const double *restrict a, const int32_t idx[4]) {
   return _mm256_setr_pd(a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]);
 }
 
-int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+/* The scan itself; with per = 0 (no periodic axis: every image code is 13, whose shift is
+ * +0.0 on every axis, and x - (+0.0) is x for every x) the codes are not decoded: the same
+ * bits. */
+static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1,
+                                                          sf_cbatch *restrict b, const int per) {
   const sf_particles *p = &sim->p;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
   const int32_t *restrict off = nl->off;
@@ -79,24 +83,24 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
       lanes = (1u << left) - 1u;
     }
     const __m128i jv = _mm_and_si128(e, idxmask);
-    /* image code (w_x + 1) * 9 + (w_y + 1) * 3 + (w_z + 1) -> shift w * L, as the table */
-    const __m128i code = _mm_srli_epi32(e, SF_NBR_CODE_SHIFT);
-    const __m128i cx = _mm_srli_epi32(_mm_mullo_epi32(code, _mm_set1_epi32(57)), 9); /* code / 9 */
-    const __m128i cyz = _mm_sub_epi32(code, _mm_mullo_epi32(cx, _mm_set1_epi32(9)));
-    const __m128i cy = _mm_srli_epi32(_mm_mullo_epi32(cyz, _mm_set1_epi32(11)), 5); /* cyz / 3 */
-    const __m128i cz = _mm_sub_epi32(cyz, _mm_mullo_epi32(cy, _mm_set1_epi32(3)));
-    const __m128i one = _mm_set1_epi32(1);
-    const __m256d sx = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cx, one)), Lx);
-    const __m256d sy = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cy, one)), Ly);
-    const __m256d sz = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cz, one)), Lz);
     int32_t ia[4], ja[4];
     _mm_storeu_si128((__m128i *)ia, iv);
     _mm_storeu_si128((__m128i *)ja, jv);
     const __m256d xi = gather4(x, ia), yi = gather4(y, ia), zi = gather4(z, ia), ri = gather4(r, ia);
     const __m256d xj = gather4(x, ja), yj = gather4(y, ja), zj = gather4(z, ja), rj = gather4(r, ja);
-    const __m256d dx = _mm256_sub_pd(_mm256_sub_pd(xi, xj), sx);
-    const __m256d dy = _mm256_sub_pd(_mm256_sub_pd(yi, yj), sy);
-    const __m256d dz = _mm256_sub_pd(_mm256_sub_pd(zi, zj), sz);
+    __m256d dx = _mm256_sub_pd(xi, xj), dy = _mm256_sub_pd(yi, yj), dz = _mm256_sub_pd(zi, zj);
+    if (per) {
+      /* image code (w_x + 1) * 9 + (w_y + 1) * 3 + (w_z + 1) -> shift w * L, as the table */
+      const __m128i code = _mm_srli_epi32(e, SF_NBR_CODE_SHIFT);
+      const __m128i cx = _mm_srli_epi32(_mm_mullo_epi32(code, _mm_set1_epi32(57)), 9); /* code / 9 */
+      const __m128i cyz = _mm_sub_epi32(code, _mm_mullo_epi32(cx, _mm_set1_epi32(9)));
+      const __m128i cy = _mm_srli_epi32(_mm_mullo_epi32(cyz, _mm_set1_epi32(11)), 5); /* cyz / 3 */
+      const __m128i cz = _mm_sub_epi32(cyz, _mm_mullo_epi32(cy, _mm_set1_epi32(3)));
+      const __m128i one = _mm_set1_epi32(1);
+      dx = _mm256_sub_pd(dx, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cx, one)), Lx));
+      dy = _mm256_sub_pd(dy, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cy, one)), Ly));
+      dz = _mm256_sub_pd(dz, _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_sub_epi32(cz, one)), Lz));
+    }
     const __m256d rs = _mm256_add_pd(ri, rj);
     const __m256d r2 =
         _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
@@ -148,4 +152,8 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
     if (b->n >= SF_BATCH) sf_forces_flush(sim, b);
   }
   return ncontact;
+}
+
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+  return nl->periodic ? scan(sim, nl, i0, i1, b, 1) : scan(sim, nl, i0, i1, b, 0);
 }

@@ -18,7 +18,9 @@
  * does (sf_nbr_added_touch), so no contact is missed. The small clearance only makes such a
  * forced rebuild rare; LIGGGHTS' insert/rate/region asks for no overlap alone. A blocked attempt is
  * retried elsewhere (up to SF_FEED_TRIES tries per step); what could not be placed is placed on the
- * following steps and counted in `blocked`. */
+ * following steps and counted in `blocked`. The tries of a step ask a snapshot of the particles
+ * around the zone (sf_nbr_region, src/nbr/nbr_region.c), which gives the answers of
+ * sf_nbr_is_free at a fraction of the cost. */
 #include <math.h>
 #include <stdlib.h>
 
@@ -26,6 +28,7 @@
 
 #include "heap_internal.h"
 #include "segflux/heap.h"
+#include "segflux/nbr.h"
 
 /* Placement attempts per step. A dense stream over a narrow feed zone (bench/heap.ini: 3 d_l)
  * blocks most random points; with 64 per step the feed there fell 6 % behind q. */
@@ -40,6 +43,12 @@ sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
     return SF_ERROR(SF_ENOMEM, "out of memory");
   }
   gsl_rng_set(f->rng, (unsigned long)seed);
+  sf_status st = sf_nbr_region_create(&f->region);
+  if (st != SF_OK) {
+    gsl_rng_free(f->rng);
+    free(f);
+    return st;
+  }
   f->next_sp = -1;
   *out = f;
   return SF_OK;
@@ -48,6 +57,7 @@ sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
 void sf_feed_destroy(sf_feed **pf) {
   if (!pf || !*pf) return;
   gsl_rng_free((*pf)->rng);
+  sf_nbr_region_destroy(&(*pf)->region);
   free(*pf);
   *pf = NULL;
 }
@@ -83,10 +93,45 @@ static double feed_floor(const sf_feed *f, double x) {
   return f->z_surface;
 }
 
+/* The box of every placement try of this step (centres: x, y inside the zone, z from `drop`
+ * above the lowest floor to `band` + rmax above the highest) and the largest radius. */
+static void zone_box(const sf_sim *sim, const sf_feed *f, double lo[3], double hi[3], double *rmax) {
+  *rmax = 0.0;
+  for (int s = 0; s < 2; s++) {
+    const sf_species *sp = &sim->species[f->species[s]];
+    *rmax = fmax(*rmax, 0.5 * sp->diameter * (1.0 + sp->spread));
+  }
+  double zmin = HUGE_VAL, zmax = -HUGE_VAL;
+  int fallback = f->zs_n == 0;
+  for (int k = 0; k < f->zs_n; k++) {
+    if (!isfinite(f->zs[k])) {
+      fallback = 1;
+      continue;
+    }
+    zmin = fmin(zmin, f->zs[k]);
+    zmax = fmax(zmax, f->zs[k]);
+  }
+  if (fallback) {
+    zmin = fmin(zmin, f->z_surface);
+    zmax = fmax(zmax, f->z_surface);
+  }
+  lo[0] = f->x0;
+  hi[0] = f->x1;
+  lo[1] = f->y0;
+  hi[1] = f->y1;
+  lo[2] = zmin + f->drop;
+  hi[2] = zmax + f->drop + 2.0 * *rmax + f->band;
+}
+
 sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
   if (f->next_sp < 0) draw_next(sim, f);
   const double target = sf_feed_target(f, t_next);
   const double clearance = 0.25 * sim->skin; /* fewer rebuilds forced by sf_nbr_added_touch */
+  if (!(f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target)) return SF_OK;
+  /* the particles that can block a try, gathered once (the same answers, far cheaper) */
+  double lo[3], hi[3], rmax;
+  zone_box(sim, f, lo, hi, &rmax);
+  SF_CHECK(sf_nbr_region_setup(f->region, sim, lo, hi, rmax + clearance));
   int tries = 0;
   while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < SF_FEED_TRIES) {
     const double r = 0.5 * f->next_d;
@@ -102,7 +147,7 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
     tries++;
     if (x[2] + r > sim->hi[2])
       return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
-    if (!sf_nbr_is_free(sim, x, r, clearance)) {
+    if (!sf_nbr_region_is_free(f->region, sim, x, r, clearance)) {
       f->blocked++;
       continue;
     }

@@ -162,6 +162,7 @@ sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
       const int w[3] = {d / 9 - 1, (d / 3) % 3 - 1, d % 3 - 1};
       for (int e = 0; e < 3; e++) nb->shift[d][e] = w[e] * (box->hi[e] - box->lo[e]);
     }
+    nb->periodic = box->periodic[0] || box->periodic[1] || box->periodic[2];
     st = sf_nbr_walls_build(nb, p, walls, nwalls);
   }
   if (st == SF_OK) {
@@ -181,7 +182,8 @@ sf_nbr_list sf_nbr_pairs(sf_nbr *nb) {
                        .lp = nb->lp,
                        .hist = nb->hist,
                        .tflag = nb->tflag,
-                       .shift = (const double(*)[3])nb->shift};
+                       .shift = (const double(*)[3])nb->shift,
+                       .periodic = nb->periodic};
 }
 
 sf_nbr_wlist sf_nbr_wall_list(sf_nbr *nb) {

@@ -210,7 +210,7 @@ static inline int within(const sf_particles *p, const sf_nbr_box *box, const dou
   return dx * dx + dy * dy + dz * dz < c * c;
 }
 
-static int walls_clear(const sf_wall *walls, int nwalls, const double x[3], double r, double clearance) {
+int sf_nbr_walls_clear(const sf_wall *walls, int nwalls, const double x[3], double r, double clearance) {
   for (int w = 0; w < nwalls; w++) {
     const sf_wall *wl = &walls[w];
     const double sx = x[0] - wl->p[0], sy = x[1] - wl->p[1], sz = x[2] - wl->p[2];
@@ -274,7 +274,7 @@ static int nobody_within(const sf_nbr *nb, const sf_particles *p, const sf_nbr_b
 
 int sf_nbr_is_clear(const sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls,
                     const double x[3], double r, double clearance) {
-  return walls_clear(walls, nwalls, x, r, clearance) && nobody_within(nb, p, box, x, r + clearance, (size_t)-1);
+  return sf_nbr_walls_clear(walls, nwalls, x, r, clearance) && nobody_within(nb, p, box, x, r + clearance, (size_t)-1);
 }
 
 sf_nbr_box sf_nbr_box_of(const sf_sim *sim) {
@@ -294,7 +294,8 @@ int sf_nbr_added_touch(const sf_sim *sim) {
   const sf_nbr_box box = sf_nbr_box_of(sim);
   for (size_t k = nb->nbuilt; k < p->n; k++) {
     const double x[3] = {p->x[k], p->y[k], p->z[k]};
-    if (!walls_clear(sim->walls, sim->nwalls, x, p->r[k], 0.0) || !nobody_within(nb, p, &box, x, p->r[k], k)) return 1;
+    if (!sf_nbr_walls_clear(sim->walls, sim->nwalls, x, p->r[k], 0.0) || !nobody_within(nb, p, &box, x, p->r[k], k))
+      return 1;
   }
   return 0;
 }

@@ -329,6 +329,7 @@ sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int
   rd_blk(&r, &nb->max_excess, sizeof nb->max_excess);
   if (version < 5) nb->max_excess -= nb->lim2[0]; /* version 4 kept the largest |x - x0|^2 */
   rd_blk(&r, nb->shift, sizeof nb->shift);
+  nb->periodic = 1; /* not stored: the force scan decodes every image code until the next build */
   rd_blk(&r, nb->rmax, sizeof nb->rmax);
   rd_blk(&r, nb->glo, sizeof nb->glo);
   rd_blk(&r, &nb->fmargin, sizeof nb->fmargin);

@@ -80,6 +80,7 @@ struct sf_nbr {
                    * so the force loop clears a spring only when a contact ends */
   size_t nent, entcap;
   double shift[27][3]; /* image offsets: d = x_i - x_j - shift[code] */
+  int periodic;        /* some axis of the last build's box is periodic */
   /* slabs along x: particles [slab_start[s], slab_start[s+1]) */
   int nslab;
   int32_t *slab_start, *wslab_start;
@@ -214,14 +215,12 @@ static inline int sf_nbr_row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, 
   return n;
 }
 
-/* Calls visit(ctx, j) for every particle j of grid sg whose cell lies within reach of x (per:
- * the periodic axes), in cell order, while it returns 1; returns 0 when a visit returned 0.
+/* Calls visit(ctx, j) for every particle j of grid sg in the cells c0..c1 (ranges from
+ * sf_nbr_cell_range), in cell order, while it returns 1; returns 0 when a visit returned 0.
  * Always inlined, so a constant visitor is compiled into the loop. */
-static inline __attribute__((always_inline)) int sf_nbr_grid_visit(const sf_nbr *nb, const sf_sgrid *sg,
-                                                                   const int per[3], const double x[3], double reach,
-                                                                   int (*visit)(void *ctx, size_t j), void *ctx) {
-  int c0[3], c1[3];
-  for (int d = 0; d < 3; d++) sf_nbr_cell_range(nb, sg, per[d], d, x[d], reach, &c0[d], &c1[d]);
+static inline __attribute__((always_inline)) int sf_nbr_cells_visit(const sf_sgrid *sg, const int c0[3],
+                                                                    const int c1[3], int (*visit)(void *ctx, size_t j),
+                                                                    void *ctx) {
   for (int cx = c0[0]; cx <= c1[0]; cx++)
     for (int cy = c0[1]; cy <= c1[1]; cy++) {
       int32_t k0[3], k1[3];
@@ -232,6 +231,19 @@ static inline __attribute__((always_inline)) int sf_nbr_grid_visit(const sf_nbr 
     }
   return 1;
 }
+
+/* The same for every particle j of grid sg whose cell lies within reach of x (per: the
+ * periodic axes). */
+static inline __attribute__((always_inline)) int sf_nbr_grid_visit(const sf_nbr *nb, const sf_sgrid *sg,
+                                                                   const int per[3], const double x[3], double reach,
+                                                                   int (*visit)(void *ctx, size_t j), void *ctx) {
+  int c0[3], c1[3];
+  for (int d = 0; d < 3; d++) sf_nbr_cell_range(nb, sg, per[d], d, x[d], reach, &c0[d], &c1[d]);
+  return sf_nbr_cells_visit(sg, c0, c1, visit, ctx);
+}
+
+/* nbr_adaptive.c: 1 when a sphere of radius r at x keeps `clearance` from every wall. */
+int sf_nbr_walls_clear(const sf_wall *walls, int nwalls, const double x[3], double r, double clearance);
 
 /* 1 when particle i (current position) is within r_i + skin in front of wall wl (and, for a
  * bounded wall, within skin of its rectangle): a wall candidate (nbr_walls.c). */

@@ -158,7 +158,8 @@ sf_nbr_list sf_nbr_extra_pairs(sf_nbr *nb) {
                        .lp = nb->xlp,
                        .hist = nb->xhist,
                        .tflag = nb->xtflag,
-                       .shift = (const double(*)[3])nb->shift};
+                       .shift = (const double(*)[3])nb->shift,
+                       .periodic = nb->periodic};
 }
 
 sf_nbr_wlist sf_nbr_extra_walls(sf_nbr *nb) {
