@@ -244,8 +244,10 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
   const int nslab = sl.n;
+  /* one team for the three phases (the loop's barrier separates them) */
+#pragma omp parallel if (sim->p.n >= SF_PAR_MIN)
   for (int phase = 0; phase < 3; phase++) {
-#pragma omp parallel for schedule(dynamic, 1) if (sim->p.n >= SF_PAR_MIN)
+#pragma omp for schedule(dynamic, 1)
     for (int s = phase; s < nslab; s += 3) slab_forces(sim, &nl, &wl, &sl, s);
   }
   int64_t nc = 0, nwc = 0;
