@@ -18,9 +18,10 @@
  * does (sf_nbr_added_touch), so no contact is missed. The small clearance only makes such a
  * forced rebuild rare; LIGGGHTS' insert/rate/region asks for no overlap alone. A blocked attempt is
  * retried elsewhere (up to SF_FEED_TRIES tries per step); what could not be placed is placed on the
- * following steps and counted in `blocked`. The tries of a step ask a snapshot of the particles
- * around the zone (sf_nbr_region, src/nbr/nbr_region.c), which gives the answers of
- * sf_nbr_is_free at a fraction of the cost. */
+ * following steps and counted in `blocked`. Beyond the first SF_FEED_DIRECT tries of a step,
+ * the tries ask a snapshot of the particles around the zone (sf_nbr_region,
+ * src/nbr/nbr_region.c), which gives the answers of sf_nbr_is_free at a fraction of the cost
+ * (the particles placed by the earlier tries are in it). */
 #include <math.h>
 #include <stdlib.h>
 
@@ -33,6 +34,10 @@
 /* Placement attempts per step. A dense stream over a narrow feed zone (bench/heap.ini: 3 d_l)
  * blocks most random points; with 64 per step the feed there fell 6 % behind q. */
 #define SF_FEED_TRIES 512
+/* Tries of a step asked of the neighbour grids directly; the later ones ask a snapshot of the
+ * zone (sf_nbr_region), which costs about as much as a dozen direct tries to take. The
+ * paper's wide feed zone needs ~4 tries per step, bench/heap.ini's narrow one ~220. */
+#define SF_FEED_DIRECT 16
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
   sf_feed *f = calloc(1, sizeof *f);
@@ -127,12 +132,7 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
   if (f->next_sp < 0) draw_next(sim, f);
   const double target = sf_feed_target(f, t_next);
   const double clearance = 0.25 * sim->skin; /* fewer rebuilds forced by sf_nbr_added_touch */
-  if (!(f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target)) return SF_OK;
-  /* the particles that can block a try, gathered once (the same answers, far cheaper) */
-  double lo[3], hi[3], rmax;
-  zone_box(sim, f, lo, hi, &rmax);
-  SF_CHECK(sf_nbr_region_setup(f->region, sim, lo, hi, rmax + clearance));
-  int tries = 0;
+  int tries = 0, snapshot = 0;
   while (f->vol_fed + 0.5 * sphere_volume(f->next_d) <= target && tries < SF_FEED_TRIES) {
     const double r = 0.5 * f->next_d;
     const double xa = f->x0 + r + clearance, xb = f->x1 - r - clearance;
@@ -147,7 +147,14 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
     tries++;
     if (x[2] + r > sim->hi[2])
       return SF_ERROR(SF_EINVAL, "feed zone reaches the top of the box (z = %g m): the heap is full", sim->hi[2]);
-    if (!sf_nbr_region_is_free(f->region, sim, x, r, clearance)) {
+    if (tries > SF_FEED_DIRECT && !snapshot) {
+      /* a crowded zone: the particles that can block a try, gathered once (the same answers) */
+      double lo[3], hi[3], rmax;
+      zone_box(sim, f, lo, hi, &rmax);
+      SF_CHECK(sf_nbr_region_setup(f->region, sim, lo, hi, rmax + clearance));
+      snapshot = 1;
+    }
+    if (!(snapshot ? sf_nbr_region_is_free(f->region, sim, x, r, clearance) : sf_nbr_is_free(sim, x, r, clearance))) {
       f->blocked++;
       continue;
     }
