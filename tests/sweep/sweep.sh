@@ -61,7 +61,12 @@ if command -v flock > /dev/null && command -v pkill > /dev/null; then
   pkill -P "$holder" 2>/dev/null # the sleep holds the lock too (flock(1) forks it)
   kill "$holder" 2>/dev/null
   wait "$holder" 2>/dev/null
-  "$bin" sweep status "$tmp/sw.ini" > "$tmp/busy2.log" 2>&1
+  # the killed sleep (which holds the lock) exits asynchronously: give it up to 5 s
+  for _ in $(seq 1 100); do
+    "$bin" sweep status "$tmp/sw.ini" > "$tmp/busy2.log" 2>&1
+    grep -q 'R1.5_cin0.5 *interrupted' "$tmp/busy2.log" && break
+    sleep 0.05
+  done
   check "released, it is interrupted again" grep -q 'R1.5_cin0.5 *interrupted' "$tmp/busy2.log"
 else
   echo "SKIP: flock(1) or pkill(1) not found (util-linux, procps): busy-case checks"
