@@ -161,13 +161,19 @@ sf_status sf_nbr_region_setup(sf_nbr_region *rg, const sf_sim *sim, const double
   return SF_OK;
 }
 
+/* 1 when the sphere (xj, rj) is closer than cut + rj to x: the arithmetic of `within` in
+ * nbr_adaptive.c on a non-periodic box, so the answers are the same bits. */
+static inline int blocks(const double x[3], double cut, double xj, double yj, double zj, double rj) {
+  const double dx = x[0] - xj, dy = x[1] - yj, dz = x[2] - zj;
+  const double m = cut + rj;
+  return dx * dx + dy * dy + dz * dz < m * m;
+}
+
 /* 1 when no candidate of cell c is within cut + r of x. */
 static inline int cell_clear(const sf_nbr_region *rg, size_t c, const double x[3], double cut) {
   for (int32_t k = rg->start[c]; k < rg->start[c + 1]; k++) {
     const double *q = rg->pos + 4 * (size_t)k;
-    const double dx = x[0] - q[0], dy = x[1] - q[1], dz = x[2] - q[2];
-    const double m = cut + q[3];
-    if (dx * dx + dy * dy + dz * dz < m * m) return 0;
+    if (blocks(x, cut, q[0], q[1], q[2], q[3])) return 0;
   }
   return 1;
 }
@@ -179,11 +185,8 @@ int sf_nbr_region_is_free(const sf_nbr_region *rg, const sf_sim *sim, const doub
   if (!inside) return sf_nbr_is_free(sim, x, r, clearance);
   if (!sf_nbr_walls_clear(sim->walls, sim->nwalls, x, r, clearance)) return 0;
   const sf_particles *p = &sim->p;
-  for (size_t j = rg->n0; j < p->n; j++) { /* placed since the gather */
-    const double dx = x[0] - p->x[j], dy = x[1] - p->y[j], dz = x[2] - p->z[j];
-    const double m = cut + p->r[j];
-    if (dx * dx + dy * dy + dz * dz < m * m) return 0;
-  }
+  for (size_t j = rg->n0; j < p->n; j++) /* placed since the gather */
+    if (blocks(x, cut, p->x[j], p->y[j], p->z[j], p->r[j])) return 0;
   int c[3];
   for (int d = 0; d < 3; d++) c[d] = sf_nbr_cell_of(x[d], rg->glo[d], rg->invh, rg->nc[d]);
   const int ny = rg->nc[1], nz = rg->nc[2];
