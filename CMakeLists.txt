@@ -21,8 +21,11 @@ file(GLOB SEGFLUX_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/*.c)
 list(FILTER SEGFLUX_LIB_SOURCES EXCLUDE REGEX ".*/par_mpi\\.c$")
 # SIMD kernels: each is a set of translation units with the same signature, src/*/*_scalar.c,
 # src/*/*_avx2.c and src/*/*_avx512.c, of which one is built; all give the same bits. auto
-# takes AVX-512 when the build targets a CPU with AVX-512 F, VL, BW and BMI2, else AVX2 when it
-# has AVX2 and BMI2 (SEGFLUX_NATIVE on, no sanitizer), else scalar; avx2 or avx512 forces one
+# takes AVX2 when the build targets a CPU with AVX2 and BMI2 (SEGFLUX_NATIVE on, no sanitizer),
+# AVX-512 CPUs included, else scalar: on an AMD EPYC with AVX-512 (family 26) the AVX2 kernels
+# (per-lane loads, the hand-written 4-contact law) ran the bench heap 1.2-1.3x and the 100k
+# chute 1.22x faster than the AVX-512 ones (hardware gathers, GCC's vectorised law); see
+# bench/README.md, session 12. avx512 stays available on request; avx2 or avx512 forces one
 # (with the instruction-set flags on those files: for compile checks on other CPUs, where it
 # would not run). The kernels are compiled with -ffp-contract=off: the vector and scalar
 # versions must round every product and sum alike, which an FMA (-march=native enables it;
@@ -36,19 +39,12 @@ if(SEGFLUX_SIMD STREQUAL "auto")
     include(CheckCSourceCompiles)
     set(CMAKE_REQUIRED_FLAGS "-march=native")
     check_c_source_compiles("
-#if !(defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__) && defined(__BMI2__))
-#error no AVX-512
-#endif
-int main(void) { return 0; }" SEGFLUX_NATIVE_HAS_AVX512)
-    check_c_source_compiles("
 #if !(defined(__AVX2__) && defined(__BMI2__))
 #error no AVX2
 #endif
 int main(void) { return 0; }" SEGFLUX_NATIVE_HAS_AVX2)
     unset(CMAKE_REQUIRED_FLAGS)
-    if(SEGFLUX_NATIVE_HAS_AVX512)
-      set(SEGFLUX_SIMD_USED avx512)
-    elseif(SEGFLUX_NATIVE_HAS_AVX2)
+    if(SEGFLUX_NATIVE_HAS_AVX2)
       set(SEGFLUX_SIMD_USED avx2)
     endif()
   endif()
