@@ -62,6 +62,11 @@ elseif(SEGFLUX_SIMD_USED STREQUAL "avx2")
 endif()
 set_source_files_properties(${SEGFLUX_SIMD_SOURCES} PROPERTIES COMPILE_OPTIONS "${SEGFLUX_SIMD_FLAGS}")
 message(STATUS "segflux SIMD kernels: ${SEGFLUX_SIMD_USED}")
+# The kick-drift's block loop (src/dem/integrate.c) selects between a particle's old and new
+# values instead of branching on its fixed flag; GCC if-converts those selects, and so
+# vectorises the loop, only without trapping math. IEEE results are unchanged (no trap is ever
+# enabled here); only the floating-point exception flags could differ.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/dem/integrate.c PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 configure_file(include/segflux/version.h.in ${PROJECT_BINARY_DIR}/include/segflux/version.h @ONLY)
 
 add_library(segflux_lib STATIC ${SEGFLUX_LIB_SOURCES})

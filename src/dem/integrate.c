@@ -14,12 +14,21 @@
  * each particle's single-precision operand rows (sf_kin32). Fixed particles are not integrated. Gravity enters as an
  * acceleration here, not as a force. */
 #include <math.h>
+#include <omp.h>
 
 #include "dem_internal.h"
 
-void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
+/* Particles [i0, i1) of the kick-drift, at most SF_DRIFT_BLOCK of them: integrates the free
+ * ones, zeroes every accumulator and stores each particle's excess e (-inf when fixed). Branch
+ * free (a fixed particle's values are computed and then not stored: selects), so that GCC
+ * vectorises it; a function of its own rather than the body of the OpenMP loop, because GCC
+ * drops restrict from the pointers an outlined parallel region captures. The same operations in
+ * the same order as one particle at a time, so the same bits. */
+#define SF_DRIFT_BLOCK 256
+static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, size_t i0, size_t i1,
+                                                                   const int two_halves, const int listed,
+                                                                   double *restrict eb) {
   sf_particles *p = &sim->p;
-  const size_t n = p->n;
   const double dt = sim->dt, hdt = 0.5 * sim->dt;
   const double gx = sim->g[0], gy = sim->g[1], gz = sim->g[2];
   double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z;
@@ -34,62 +43,96 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
   const sf_nbr_limits lim = sf_nbr_limits_view(sim->nbr);
   const uint8_t *restrict hq = lim.q;
   const double *restrict lim2 = lim.lim2;
-  const size_t nq = lim.n;
-  /* the mixed-precision law's operand rows, written here while the values are in registers
-   * (the same values kin32_fill in forces.c would write) */
-  float *restrict ka = sim->precision == SF_PRECISION_MIXED ? sim->kin32.a : NULL;
-  float *restrict kb = sim->kin32.b;
-  const double *restrict r = p->r;
-  double emax = -HUGE_VAL;
-  int64_t nover = 0, nidx = 0;
-  int32_t *restrict over_idx = sim->over_idx;
-#pragma omp parallel for schedule(static) reduction(max : emax) reduction(+ : nover) if (n >= SF_PAR_MIN)
-  for (size_t i = 0; i < n; i++) {
-    if (!(fl[i] & SF_PFLAG_FIXED)) {
-      const double im = invm[i], iI = invI[i];
-      const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
-      const double ux = hdt * ax, uy = hdt * ay, uz = hdt * az;
-      const double qx = hdt * tx[i] * iI, qy = hdt * ty[i] * iI, qz = hdt * tz[i] * iI;
-      /* two separate half-kicks when fused: bitwise the same as stopping between steps */
-      if (two_halves) {
-        vx[i] += ux;
-        vy[i] += uy;
-        vz[i] += uz;
-        wx[i] += qx;
-        wy[i] += qy;
-        wz[i] += qz;
-      }
-      vx[i] += ux;
-      vy[i] += uy;
-      vz[i] += uz;
-      wx[i] += qx;
-      wy[i] += qy;
-      wz[i] += qz;
-      x[i] += dt * vx[i];
-      y[i] += dt * vy[i];
-      z[i] += dt * vz[i];
-      px[i] = ux;
-      py[i] = uy;
-      pz[i] = uz;
-      const double ddx = x[i] - x0[i], ddy = y[i] - y0[i], ddz = z[i] - z0[i];
-      /* particles added since the build are watched by sf_nbr_added_touch instead */
-      const double e = (ddx * ddx + ddy * ddy + ddz * ddz) - (i < nq ? lim2[hq[i]] : HUGE_VAL);
+#pragma omp simd
+  for (size_t i = i0; i < i1; i++) {
+    const int freep = !(fl[i] & SF_PFLAG_FIXED);
+    const double im = invm[i], iI = invI[i];
+    const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
+    const double ux = hdt * ax, uy = hdt * ay, uz = hdt * az;
+    const double qx = hdt * tx[i] * iI, qy = hdt * ty[i] * iI, qz = hdt * tz[i] * iI;
+    /* two separate half-kicks when fused: bitwise the same as stopping between steps */
+    const double vx1 = two_halves ? vx[i] + ux : vx[i], vy1 = two_halves ? vy[i] + uy : vy[i];
+    const double vz1 = two_halves ? vz[i] + uz : vz[i], wx1 = two_halves ? wx[i] + qx : wx[i];
+    const double wy1 = two_halves ? wy[i] + qy : wy[i], wz1 = two_halves ? wz[i] + qz : wz[i];
+    const double vx2 = vx1 + ux, vy2 = vy1 + uy, vz2 = vz1 + uz;
+    const double xn = x[i] + dt * vx2, yn = y[i] + dt * vy2, zn = z[i] + dt * vz2;
+    const double ddx = xn - x0[i], ddy = yn - y0[i], ddz = zn - z0[i];
+    /* particles added since the build are watched by sf_nbr_added_touch instead */
+    const double e = (ddx * ddx + ddy * ddy + ddz * ddz) - (listed ? lim2[hq[i]] : HUGE_VAL);
+    vx[i] = freep ? vx2 : vx[i];
+    vy[i] = freep ? vy2 : vy[i];
+    vz[i] = freep ? vz2 : vz[i];
+    wx[i] = freep ? wx1 + qx : wx[i];
+    wy[i] = freep ? wy1 + qy : wy[i];
+    wz[i] = freep ? wz1 + qz : wz[i];
+    x[i] = freep ? xn : x[i];
+    y[i] = freep ? yn : y[i];
+    z[i] = freep ? zn : z[i];
+    px[i] = freep ? ux : px[i];
+    py[i] = freep ? uy : py[i];
+    pz[i] = freep ? uz : pz[i];
+    eb[i - i0] = freep ? e : -HUGE_VAL;
+    fx[i] = fy[i] = fz[i] = 0.0;
+    tx[i] = ty[i] = tz[i] = 0.0;
+  }
+}
+
+/* Particles [i0, i1) of the kick-drift in blocks: kick_drift_block, then the largest excess
+ * (returned) and the particles beyond their half-skins from the block's excesses (added to
+ * *nover_out, the first SF_RELIST_MAX of all threads into over_idx by the shared *nidx), and
+ * the mixed-precision law's operand rows. */
+static double kick_drift_range(sf_sim *sim, size_t i0, size_t i1, int two_halves, int64_t *nover_out, int64_t *nidx) {
+  const sf_particles *p = &sim->p;
+  float *ka = sim->precision == SF_PRECISION_MIXED ? sim->kin32.a : NULL;
+  const size_t nq = sf_nbr_limits_view(sim->nbr).n;
+  double emax = -HUGE_VAL, eb[SF_DRIFT_BLOCK];
+  int64_t nover = 0;
+  for (size_t b0 = i0; b0 < i1; b0 += SF_DRIFT_BLOCK) {
+    const size_t b1 = b0 + SF_DRIFT_BLOCK < i1 ? b0 + SF_DRIFT_BLOCK : i1;
+    /* listed: every particle of the block was in the last build (the others have no budget) */
+    const int listed = b1 <= nq;
+    if (listed || b0 >= nq) {
+      if (two_halves)
+        listed ? kick_drift_block(sim, b0, b1, 1, 1, eb) : kick_drift_block(sim, b0, b1, 1, 0, eb);
+      else
+        listed ? kick_drift_block(sim, b0, b1, 0, 1, eb) : kick_drift_block(sim, b0, b1, 0, 0, eb);
+    } else { /* the block that straddles nq */
+      kick_drift_block(sim, b0, nq, two_halves, 1, eb);
+      kick_drift_block(sim, nq, b1, two_halves, 0, eb + (nq - b0));
+    }
+    for (size_t i = b0; i < b1; i++) {
+      const double e = eb[i - b0];
       if (e > emax) emax = e;
       if (e > 0.0) { /* rare: remember it for an in-place re-listing (src/nbr/nbr_relist.c) */
         nover++;
         int64_t slot;
 #pragma omp atomic capture
-        slot = nidx++;
-        if (slot < SF_RELIST_MAX) over_idx[slot] = (int32_t)i;
+        slot = (*nidx)++;
+        if (slot < SF_RELIST_MAX) sim->over_idx[slot] = (int32_t)i;
       }
     }
-    fx[i] = fy[i] = fz[i] = 0.0;
-    tx[i] = ty[i] = tz[i] = 0.0;
-    if (ka)
-      sf_kin32_row(ka + 8 * i, kb + 4 * i, vx[i], vy[i], vz[i], px[i], py[i], pz[i], wx[i], wy[i], wz[i], r[i],
-                   invm[i]);
   }
-  if (ka) sim->kin32.fresh = 1;
+  /* the mixed-precision law's operand rows (the same values kin32_fill in forces.c would
+   * write) */
+  if (ka)
+    for (size_t i = i0; i < i1; i++)
+      sf_kin32_row(ka + 8 * i, sim->kin32.b + 4 * i, p->vx[i], p->vy[i], p->vz[i], p->px[i], p->py[i], p->pz[i],
+                   p->wx[i], p->wy[i], p->wz[i], p->r[i], p->invm[i]);
+  *nover_out += nover;
+  return emax;
+}
+
+void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
+  const size_t n = sim->p.n;
+  double emax = -HUGE_VAL;
+  int64_t nover = 0, nidx = 0;
+#pragma omp parallel reduction(max : emax) reduction(+ : nover) if (n >= SF_PAR_MIN)
+  {
+    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+    const double e = kick_drift_range(sim, n * t / nt, n * (t + 1) / nt, two_halves, &nover, &nidx);
+    if (e > emax) emax = e;
+  }
+  if (sim->precision == SF_PRECISION_MIXED) sim->kin32.fresh = 1;
   sf_nbr_note_excess(sim->nbr, emax);
   sim->nover = nover;
 }
