@@ -34,6 +34,8 @@ typedef struct sf_nbr_order {
   size_t n;            /* particles kept */
   size_t nlost;        /* particles dropped */
   int64_t lost_species[SF_MAX_SPECIES];
+  void *scratch; /* NULL, or room for 8 bytes per kept particle that the caller may use
+                    until sf_nbr_build (the old spring array, dead in between) */
 } sf_nbr_order;
 
 /* The half pair list: entries of particle i < n are [off[i], off[i+1]); entry k packs the

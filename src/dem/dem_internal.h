@@ -19,7 +19,7 @@ size_t sf_particles_bytes_per(void);
 void sf_particles_wrap(sf_particles *p, const double lo[3], const double hi[3], const int periodic[3]);
 /* Reorder the particles by perm (new -> old, nnew kept; the others are dropped); force and
  * torque accumulators are zeroed. */
-sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew);
+sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch);
 
 /* forces.c: zeroed accumulators in, particle-particle and particle-wall forces out (fails
  * only when the mixed-precision operand rows cannot be allocated);

@@ -205,12 +205,16 @@ static void permute_arrays(sf_particles *p, const int32_t *restrict perm, size_t
   }
 }
 
-sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew) {
-  /* the permutation scratch lives only for this (keeps the rebuild's peak memory down) */
-  void *scratch = sf_calloc(nnew > 0 ? nnew : 1, 8);
-  if (!scratch) return SF_ERROR(SF_ENOMEM, "out of memory (sort scratch)");
+/* scratch: NULL, or 8 bytes per particle lent by the neighbour state (sf_nbr_order); else
+ * the permutation's own lives only for this call (keeps the rebuild's peak memory down) */
+sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew, void *scratch) {
+  void *own = NULL;
+  if (!scratch) {
+    scratch = own = sf_calloc(nnew > 0 ? nnew : 1, 8);
+    if (!own) return SF_ERROR(SF_ENOMEM, "out of memory (sort scratch)");
+  }
   if (nnew > 0) permute_arrays(p, perm, nnew, scratch);
-  sf_free(scratch);
+  sf_free(own);
   p->n = nnew;
   return SF_OK;
 }

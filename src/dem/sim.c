@@ -230,7 +230,7 @@ sf_status sf_sim_rebuild(sf_sim *sim) {
     sf_log(SF_LOG_WARN, "step %lld: %zu particle(s) left the box and were removed (%lld in all)",
            (long long)sim->step, ord.nlost, (long long)sim->nlost);
   }
-  SF_CHECK(sf_particles_permute(p, ord.perm, ord.n));
+  SF_CHECK(sf_particles_permute(p, ord.perm, ord.n, ord.scratch));
   sim->kin32.fresh = 0; /* reordered: the force pass refills the operand rows */
   SF_CHECK(sf_nbr_build(sim->nbr, p, &box, sim->walls, sim->nwalls));
   /* reference positions for the displacement criterion */

@@ -106,6 +106,7 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fg.startcap * 4;
+  b += sf_nbr_history_bytes(nb); /* the spring tables of a rebuild, kept between rebuilds */
   if (nb->rl) /* the re-listing's arrays (nbr_relist.c), once used */
     b += SF_NBR_RELIST_PARTICLES * 12 + (SF_NBR_RELIST_ENTRIES + 4) * (4 + 4 + 4 + 1 + 1 + 24) +
          SF_NBR_RELIST_WALLS * (4 + 4 + 1 + 24) + nb->rslotcap * 4 + nb->rg.startcap * 4 + nb->ridxcap * 4;
@@ -138,17 +139,19 @@ sf_status sf_nbr_sort(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, 
   if (st == SF_OK) st = sf_nbr_stencils(nb, spcount);
   if (st == SF_OK) st = sf_nbr_order_cells(nb, p, box, ord);
   if (st != SF_OK) {
-    sf_nbr_history_free(nb);
+    sf_nbr_history_drop(nb);
     return st;
   }
   nb->sorted = 1;
   nb->nsorted = ord->n;
+  /* the springs are in the tables now: the old spring array is free until the build */
+  ord->scratch = nb->hist && 3 * nb->entcap >= ord->n ? (void *)nb->hist : NULL;
   return SF_OK;
 }
 
 sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, const sf_wall *walls, int nwalls) {
   if (!nb->sorted || p->n != nb->nsorted) {
-    sf_nbr_history_free(nb);
+    sf_nbr_history_drop(nb);
     return SF_ERROR(SF_EINVAL, "sf_nbr_build: the particles are not in the order of the last sf_nbr_sort");
   }
   nb->sorted = 0;
@@ -169,7 +172,7 @@ sf_status sf_nbr_build(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
     nb->max_excess = -HUGE_VAL;
     nb->nbuilt = n;
   }
-  sf_nbr_history_free(nb);
+  sf_nbr_history_drop(nb);
   return st;
 }
 

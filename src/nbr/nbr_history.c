@@ -25,10 +25,38 @@ static void htab_free(sf_htab *t) {
   memset(t, 0, sizeof *t);
 }
 
+/* The tables' arrays stay allocated from one rebuild to the next: allocating them afresh each
+ * time (posix_memalign, then a memset of new pages) cost the serial part of a rebuild its page
+ * faults, 2-6 % of the master thread's samples in the bench heap on 2 threads (session 12). */
+void sf_nbr_history_drop(sf_nbr *nb) {
+  nb->ht.nold = nb->wt.nold = 0;
+  nb->have_ht = 0;
+}
+
 void sf_nbr_history_free(sf_nbr *nb) {
   htab_free(&nb->ht);
   htab_free(&nb->wt);
+  sf_free(nb->inv);
+  nb->inv = NULL;
+  nb->invcap = 0;
   nb->have_ht = 0;
+}
+
+size_t sf_nbr_history_bytes(const sf_nbr *nb) {
+  return (nb->ht.offcap + nb->wt.offcap + nb->ht.keycap + nb->wt.keycap + nb->invcap) * sizeof(int32_t) +
+         (nb->ht.hcap + nb->wt.hcap) * sizeof(double);
+}
+
+/* Room for nold rows (zeroed, as the counts below expect) and nk springs. */
+static sf_status htab_rows(sf_htab *t, size_t nold) {
+  SF_CHECK(sf_nbr_grow((void **)&t->off, &t->offcap, nold + 1, sizeof(int32_t)));
+  memset(t->off, 0, (nold + 1) * sizeof(int32_t));
+  t->nold = nold;
+  return SF_OK;
+}
+static sf_status htab_springs(sf_htab *t, size_t nk) {
+  SF_CHECK(sf_nbr_grow((void **)&t->key, &t->keycap, nk, sizeof(int32_t)));
+  return sf_nbr_grow((void **)&t->h, &t->hcap, 3 * nk, sizeof(double));
 }
 
 /* The pair list's table: rows exist for the nvalid particles of the last build; count and
@@ -65,10 +93,7 @@ static sf_status htab_pairs(const sf_nbr *nb, sf_htab *t, size_t nold, size_t nv
     toff[i + 1] = c + extra_springs(nb, i, NULL, NULL);
   }
   for (size_t i = 0; i < nold; i++) toff[i + 1] += toff[i];
-  const size_t nk = (size_t)toff[nold];
-  t->key = sf_calloc(nk, sizeof(int32_t));
-  t->h = sf_calloc(3 * nk, sizeof(double));
-  if (!t->key || !t->h) return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  SF_CHECK(htab_springs(t, (size_t)toff[nold]));
 #pragma omp parallel for schedule(static) if (nvalid >= SF_PAR_MIN)
   for (size_t i = 0; i < nvalid; i++) {
     int32_t m = toff[i];
@@ -95,9 +120,7 @@ static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
     if (sf_nbr_hist_nonzero(hist + 3 * k)) nk++;
   for (size_t k = 0; k < nb->nxw; k++)
     if (sf_nbr_hist_nonzero(nb->xwh + 3 * k)) nk++;
-  t->key = sf_calloc(nk, sizeof(int32_t));
-  t->h = sf_calloc(3 * nk, sizeof(double));
-  if (!t->key || !t->h) return SF_ERROR(SF_ENOMEM, "out of memory (history table)");
+  SF_CHECK(htab_springs(t, nk));
   size_t m = 0, k = 0;
   for (size_t i = 0; i < nold; i++) {
     t->off[i] = (int32_t)m;
@@ -121,20 +144,16 @@ static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
 }
 
 sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold) {
-  sf_nbr_history_free(nb);
+  sf_nbr_history_drop(nb);
   if (nb->nent == 0 && nb->nw == 0 && nb->nx == 0 && nb->nxw == 0) return SF_OK;
   /* particles added since the last build have no rows */
   const size_t nvalid = nb->nbuilt < nold ? nb->nbuilt : nold;
-  nb->ht.off = sf_calloc(nold + 1, sizeof(int32_t));
-  nb->ht.nold = nold;
-  sf_status st =
-      nb->ht.off ? htab_pairs(nb, &nb->ht, nold, nvalid) : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
-  if (st == SF_OK) {
-    nb->wt.off = sf_calloc(nold + 1, sizeof(int32_t));
-    st = nb->wt.off ? htab_walls(nb, &nb->wt, nold) : SF_ERROR(SF_ENOMEM, "out of memory (history table)");
-  }
+  sf_status st = htab_rows(&nb->ht, nold);
+  if (st == SF_OK) st = htab_pairs(nb, &nb->ht, nold, nvalid);
+  if (st == SF_OK) st = htab_rows(&nb->wt, nold);
+  if (st == SF_OK) st = htab_walls(nb, &nb->wt, nold);
   if (st != SF_OK) {
-    sf_nbr_history_free(nb);
+    sf_nbr_history_drop(nb);
     return st;
   }
   nb->have_ht = 1;
@@ -151,8 +170,8 @@ static inline int32_t row_find(const sf_nbr *nb, int32_t a, int32_t b) {
 sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n) {
   const sf_htab *ht = &nb->ht;
   const size_t nold = ht->nold;
-  int32_t *inv = sf_calloc(nold > 0 ? nold : 1, sizeof(int32_t));
-  if (!inv) return SF_ERROR(SF_ENOMEM, "out of memory (spring carry)");
+  SF_CHECK(sf_nbr_grow((void **)&nb->inv, &nb->invcap, nold > 0 ? nold : 1, sizeof(int32_t)));
+  int32_t *inv = nb->inv;
   for (size_t o = 0; o < nold; o++) inv[o] = -1; /* dropped by the sort */
   for (size_t i = 0; i < n; i++) inv[nb->perm[i]] = (int32_t)i;
 #pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN)
@@ -172,6 +191,5 @@ sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n) {
       nb->tflag[k] = 1; /* a spring implies a contact at the last evaluation (tflag in nbr_internal.h) */
     }
   }
-  sf_free(inv);
   return SF_OK;
 }

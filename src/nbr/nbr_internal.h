@@ -41,6 +41,7 @@ typedef struct sf_htab {
   int32_t *off; /* nold + 1 */
   int32_t *key; /* old neighbour index, or wall index */
   double *h;    /* 3 per entry */
+  size_t offcap, keycap, hcap; /* kept from rebuild to rebuild (sf_nbr_history_drop) */
 } sf_htab;
 
 struct sf_nbr {
@@ -100,6 +101,8 @@ struct sf_nbr {
   int sorted;     /* sf_nbr_sort succeeded and sf_nbr_build has not consumed it yet */
   size_t nsorted; /* particles kept by that sort */
   int have_ht;    /* ht and wt hold the springs of the previous list */
+  int32_t *inv;   /* the carry's inverse sort permutation (kept, as the tables) */
+  size_t invcap;
   sf_htab ht, wt;
   /* adaptive skin (nbr_adaptive.c): particle i of the last build may move hq(q[i]) from its
    * position at the build, h(q) = (skin/2)(1 + q/16); q > 0 only for the fast particles
@@ -267,7 +270,9 @@ sf_status sf_nbr_grow(void **p, size_t *cap, size_t n, size_t size);
  * look one up, carry them into the new list of n particles (all rows in place, springs and
  * contact flags zeroed) through nb->perm. */
 sf_status sf_nbr_history_save(sf_nbr *nb, size_t nold);
+void sf_nbr_history_drop(sf_nbr *nb);
 void sf_nbr_history_free(sf_nbr *nb);
+size_t sf_nbr_history_bytes(const sf_nbr *nb);
 sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n);
 static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, double *out) {
   for (int32_t k = t->off[oi]; k < t->off[oi + 1]; k++) {
