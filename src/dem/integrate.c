@@ -77,6 +77,15 @@ static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, 
   }
 }
 
+/* kick_drift_block on [a, b) with its two flags as constants, so each variant is compiled on its own */
+static void kick_drift_span(sf_sim *sim, size_t a, size_t b, int two_halves, int listed, double *restrict eb) {
+  if (a >= b) return;
+  if (two_halves)
+    listed ? kick_drift_block(sim, a, b, 1, 1, eb) : kick_drift_block(sim, a, b, 1, 0, eb);
+  else
+    listed ? kick_drift_block(sim, a, b, 0, 1, eb) : kick_drift_block(sim, a, b, 0, 0, eb);
+}
+
 /* Particles [i0, i1) of the kick-drift in blocks: kick_drift_block, then the largest excess
  * (returned) and the particles beyond their half-skins from the block's excesses (added to
  * *nover_out, the first SF_RELIST_MAX of all threads into over_idx by the shared *nidx), and
@@ -89,17 +98,10 @@ static double kick_drift_range(sf_sim *sim, size_t i0, size_t i1, int two_halves
   int64_t nover = 0;
   for (size_t b0 = i0; b0 < i1; b0 += SF_DRIFT_BLOCK) {
     const size_t b1 = b0 + SF_DRIFT_BLOCK < i1 ? b0 + SF_DRIFT_BLOCK : i1;
-    /* listed: every particle of the block was in the last build (the others have no budget) */
-    const int listed = b1 <= nq;
-    if (listed || b0 >= nq) {
-      if (two_halves)
-        listed ? kick_drift_block(sim, b0, b1, 1, 1, eb) : kick_drift_block(sim, b0, b1, 1, 0, eb);
-      else
-        listed ? kick_drift_block(sim, b0, b1, 0, 1, eb) : kick_drift_block(sim, b0, b1, 0, 0, eb);
-    } else { /* the block that straddles nq */
-      kick_drift_block(sim, b0, nq, two_halves, 1, eb);
-      kick_drift_block(sim, nq, b1, two_halves, 0, eb + (nq - b0));
-    }
+    /* [b0, m) were in the last build; [m, b1) were added since (no budget) */
+    const size_t m = nq < b0 ? b0 : (nq > b1 ? b1 : nq);
+    kick_drift_span(sim, b0, m, two_halves, 1, eb);
+    kick_drift_span(sim, m, b1, two_halves, 0, eb + (m - b0));
     for (size_t i = b0; i < b1; i++) {
       const double e = eb[i - b0];
       if (e > emax) emax = e;
