@@ -35,14 +35,19 @@ typedef struct sf_particles {
   double *px, *py, *pz; /* velocity predictor increment dt/2 * a(t) for the normal damping, m/s */
   double *r;            /* radius, m */
   double *m;            /* mass, kg */
-  double *invm;         /* 1/m, 0 for fixed particles, 1/kg */
-  double *invI;         /* 1/(2/5 m r^2), 0 for fixed particles */
+  double *invm;         /* 1/m, 0 for fixed particles, 1/kg; 1/I = sf_inv_inertia(invm, r) */
   float *x0, *y0, *z0;  /* position at the last neighbour build */
   int64_t *id;          /* global id, unique, > 0 */
   uint8_t *species;     /* species index */
   uint8_t *flags;       /* SF_PFLAG_* */
   void *block;          /* the single allocation holding every array above */
 } sf_particles;
+
+/* 1/I of a solid sphere, I = (2/5) m r^2, from 1/m and r (0 for a fixed particle): computed
+ * where it is needed rather than stored (8 bytes per particle less). */
+static inline double sf_inv_inertia(double invm, double r) {
+  return 2.5 * invm / (r * r);
+}
 
 typedef struct sf_species {
   char name[SF_NAME_LEN];

@@ -20,6 +20,12 @@
 #define SF_NBR_INDEX_MASK ((1u << SF_NBR_CODE_SHIFT) - 1u)
 #define SF_NBR_MAX_PARTICLES ((size_t)SF_NBR_INDEX_MASK)
 
+/* One component of a tangential spring as the lists, tables and checkpoints store it: single
+ * precision (docs/precision.md). The contact laws read it, compute in double (single with
+ * precision = mixed) and round the new spring once as they store it. 12 bytes per list entry
+ * instead of 24: the largest item of the memory per particle after the particles themselves. */
+typedef float sf_spring;
+
 /* The simulation box as the neighbour search sees it, and the number of species. */
 typedef struct sf_nbr_box {
   double lo[3], hi[3]; /* m */
@@ -40,28 +46,36 @@ typedef struct sf_nbr_order {
 
 /* The half pair list: entries of particle i < n are [off[i], off[i+1]); entry k packs the
  * neighbour index (jl[k] & SF_NBR_INDEX_MASK) and the periodic image code (jl[k] >>
- * SF_NBR_CODE_SHIFT), d = x_i - x_j - shift[code]; li[k] is i and lp[k] the species pair
- * SF_MAX_SPECIES * species[i] + species[j]; hist holds the tangential spring (3 per entry)
- * and tflag whether the pair touched at the last force evaluation (0 implies a zero spring). */
+ * SF_NBR_CODE_SHIFT), d = x_i - x_j - shift[code]; hist holds the tangential spring (3 per entry)
+ * and tflag whether the pair touched at the last force evaluation (0 implies a zero spring).
+ * The owner i of entry k is its row (sf_nbr_owner); li is NULL there. The extra list of the
+ * re-listed particles (sf_nbr_extra_pairs) is one row with several owners, in li[k]. */
 typedef struct sf_nbr_list {
   size_t n;    /* particles covered: those present at the last build */
   size_t nent; /* entries */
   const int32_t *off;
   const uint32_t *jl;
   const int32_t *li;
-  const uint8_t *lp;
-  double *hist;
+  sf_spring *hist;
   uint8_t *tflag;
   const double (*shift)[3]; /* 27 image offsets, m */
   int periodic;             /* 0: no periodic axis, every image code is 13 (no shift) */
 } sf_nbr_list;
+
+/* The owner of entry k of a view: li[k] when the view has li, else the row of k, searched
+ * from *row on (visit the entries in increasing order, *row starting at 0). */
+static inline int32_t sf_nbr_owner(const sf_nbr_list *nl, size_t k, size_t *row) {
+  if (nl->li) return nl->li[k];
+  while ((size_t)nl->off[*row + 1] <= k) (*row)++;
+  return (int32_t)*row;
+}
 
 /* The wall candidate list, sorted by particle: particle wi[k] and wall ww[k], spring wh. */
 typedef struct sf_nbr_wlist {
   size_t n;
   const int32_t *wi;
   const uint8_t *ww;
-  double *wh;
+  sf_spring *wh;
 } sf_nbr_wlist;
 
 /* The x-slabs of the race-free force loop: slab s holds particles [start[s], start[s+1]) and

@@ -39,7 +39,7 @@ static inline __attribute__((always_inline)) void scatter(sf_sim *sim, sf_cbatch
   const double *restrict r = p->r;
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-  double *restrict hist = b->hist;
+  sf_spring *restrict hist = b->hist;
   const int m = b->n;
   for (int c = 0; c < m; c++) {
     const int32_t i = b->i[c], j = b->j[c];
@@ -60,15 +60,19 @@ static inline __attribute__((always_inline)) void scatter(sf_sim *sim, sf_cbatch
     tx[j] += rj * qx;
     ty[j] += rj * qy;
     tz[j] += rj * qz;
-    double *h = hist + 3 * (size_t)b->k[c];
-    h[0] = mixed ? b->hxf[c] : b->hx[c];
-    h[1] = mixed ? b->hyf[c] : b->hy[c];
-    h[2] = mixed ? b->hzf[c] : b->hz[c];
+    sf_spring *h = hist + 3 * (size_t)b->k[c]; /* rounded once, as stored (sf_spring) */
+    h[0] = mixed ? b->hxf[c] : (sf_spring)b->hx[c];
+    h[1] = mixed ? b->hyf[c] : (sf_spring)b->hy[c];
+    h[2] = mixed ? b->hzf[c] : (sf_spring)b->hz[c];
   }
   b->n = 0;
 }
 
 void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
+  if (!sim->pairtab.uniform) { /* the species pairs, for the law's parameter gathers */
+    const uint8_t *restrict sp = sim->p.species;
+    for (int c = 0; c < b->n; c++) b->pp[c] = SF_MAX_SPECIES * sp[b->i[c]] + sp[b->j[c]];
+  }
   if (sim->precision == SF_PRECISION_MIXED) {
     sf_forces_eval_mixed(sim, &sim->pairtab, b);
     scatter(sim, b, 1);
@@ -134,12 +138,12 @@ static int64_t wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, int32_t k0, int3
     const int32_t i = wl->wi[k];
     const int w = wl->ww[k];
     const sf_wall *wall = &sim->walls[w];
-    double *h = wl->wh + 3 * (size_t)k;
+    sf_spring *hs = wl->wh + 3 * (size_t)k;
     int inside;
     const double d = sf_wall_distance(wall, x[i], y[i], z[i], &inside);
     const double delta = r[i] - d;
     if (!inside || delta <= 0.0 || invm[i] == 0.0) {
-      h[0] = h[1] = h[2] = 0.0;
+      hs[0] = hs[1] = hs[2] = 0.0f;
       continue;
     }
     sf_kin kin;
@@ -155,8 +159,9 @@ static int64_t wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, int32_t k0, int3
     kin.sz = r[i] * wz[i];
     kin.rsum = r[i];
     kin.invm = invm[i];
-    double f[3], tq[3];
+    double h[3] = {hs[0], hs[1], hs[2]}, f[3], tq[3];
     sf_contact_eval(&kin, wall->n[0], wall->n[1], wall->n[2], delta, &sim->wallp[w], dt, h, f, tq);
+    for (int a = 0; a < 3; a++) hs[a] = (sf_spring)h[a];
     fx[i] += f[0];
     fy[i] += f[1];
     fz[i] += f[2];
@@ -172,13 +177,41 @@ static int64_t wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, int32_t k0, int3
   return nwc;
 }
 
+int64_t sf_forces_scan_rows(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+  const int32_t *off = nl->off;
+  if (nl->li) return sf_forces_scan(sim, nl, off[i0], off[i1], nl->li + off[i0], b);
+  int32_t own[SF_SCAN_BLOCK + 16];
+  int64_t nc = 0;
+  int32_t i = i0;
+  while (i < i1) {
+    const int32_t k = off[i];
+    if (off[i + 1] - k > SF_SCAN_BLOCK) { /* a row longer than a block: in pieces */
+      for (int32_t q = 0; q < SF_SCAN_BLOCK; q++) own[q] = i;
+      for (int32_t c = k; c < off[i + 1]; c += SF_SCAN_BLOCK)
+        nc += sf_forces_scan(sim, nl, c, off[i + 1] - c < SF_SCAN_BLOCK ? off[i + 1] : c + SF_SCAN_BLOCK, own, b);
+      i++;
+      continue;
+    }
+    /* whole rows while they fit: each writes 16 copies of its index at its first entry (two
+     * vector stores) and more only when longer, so no branch per row to mispredict; the next
+     * row overwrites what overshot, the last row's overshoot lands in the 16 spare slots */
+    for (; i < i1 && off[i + 1] - k <= SF_SCAN_BLOCK; i++) {
+      int32_t *o = own + (off[i] - k);
+      for (int t = 0; t < 16; t++) o[t] = i;
+      for (int32_t q = 16; q < off[i + 1] - off[i]; q++) o[q] = i;
+    }
+    nc += sf_forces_scan(sim, nl, k, off[i], own, b);
+  }
+  return nc;
+}
+
 /* Slab s: its particles' pairs (each batch evaluated and scattered in list order), then its
  * wall contacts. */
 static void slab_forces(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_wlist *wl, const sf_nbr_slabs *sl, int s) {
   sf_cbatch batch;
   batch.n = 0;
   batch.hist = nl->hist;
-  const int64_t ncontact = sf_forces_scan(sim, nl, sl->start[s], sl->start[s + 1], &batch);
+  const int64_t ncontact = sf_forces_scan_rows(sim, nl, sl->start[s], sl->start[s + 1], &batch);
   if (batch.n > 0) sf_forces_flush(sim, &batch);
   sl->contacts[s] = ncontact;
   sl->wcontacts[s] = wall_forces(sim, wl, sl->wstart[s], sl->wstart[s + 1], sl->wallf + (size_t)s * SF_MAX_WALLS * 3);
@@ -193,7 +226,7 @@ static void extra_forces(sf_sim *sim, int64_t *nc, int64_t *nwc) {
     sf_cbatch batch;
     batch.n = 0;
     batch.hist = xl.hist;
-    *nc += sf_forces_scan(sim, &xl, 0, 1, &batch);
+    *nc += sf_forces_scan_rows(sim, &xl, 0, 1, &batch);
     if (batch.n > 0) sf_forces_flush(sim, &batch);
   }
   const sf_nbr_wlist xw = sf_nbr_extra_walls(sim->nbr);

@@ -35,6 +35,24 @@ static inline __m256d spin4(const double *restrict a, const int32_t *restrict i,
   return _mm256_add_pd(_mm256_mul_pd(ri, ld4(a, i)), _mm256_mul_pd(rj, ld4(a, j)));
 }
 
+/* one spring (3 floats, 4-byte aligned) as the low lanes of a vector, lane 3 zero: an
+ * 8-byte and a 4-byte load, never past the spring's end */
+static inline __m128 spring_row(const sf_spring *h) {
+  return _mm_movelh_ps(_mm_loadl_pi(_mm_setzero_ps(), (const __m64 *)h), _mm_load_ss(h + 2));
+}
+
+/* the springs hist[k3[l] .. k3[l] + 2] of 4 lanes, widened to double, one vector per
+ * component (exact: every float is a double) */
+static inline void springs4(const sf_spring *restrict hist, const int32_t k3[4], __m256d *h0, __m256d *h1,
+                            __m256d *h2) {
+  __m128 a = spring_row(hist + k3[0]), b = spring_row(hist + k3[1]);
+  __m128 c = spring_row(hist + k3[2]), d = spring_row(hist + k3[3]);
+  _MM_TRANSPOSE4_PS(a, b, c, d);
+  *h0 = _mm256_cvtps_pd(a);
+  *h1 = _mm256_cvtps_pd(b);
+  *h2 = _mm256_cvtps_pd(c);
+}
+
 #define ADD _mm256_add_pd
 #define SUB _mm256_sub_pd
 #define MUL _mm256_mul_pd
@@ -94,10 +112,8 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
   const __m256d nx = MUL(dx, rinv), ny = MUL(dy, rinv), nz = MUL(dz, rinv), delta = SUB(rsum, rr);
   int32_t k3[4];
   for (int l = 0; l < 4; l++) k3[l] = 3 * b->k[c + l];
-  const double *restrict hist = b->hist;
-  const __m256d h0 = _mm256_setr_pd(hist[k3[0]], hist[k3[1]], hist[k3[2]], hist[k3[3]]);
-  const __m256d h1 = _mm256_setr_pd(hist[k3[0] + 1], hist[k3[1] + 1], hist[k3[2] + 1], hist[k3[3] + 1]);
-  const __m256d h2 = _mm256_setr_pd(hist[k3[0] + 2], hist[k3[1] + 2], hist[k3[2] + 2], hist[k3[3] + 2]);
+  __m256d h0, h1, h2;
+  springs4(b->hist, k3, &h0, &h1, &h2);
   /* sf_contact_eval */
   const __m256d meff = _mm256_div_pd(one, invm);
   const __m256d kn = MUL(meff, kfac), gn = MUL(meff, gfac);
@@ -209,13 +225,10 @@ static inline void spin8(const float *restrict kb, const int32_t *restrict idx, 
   rows4(m, out);
 }
 
-/* the springs hist[3 k .. 3 k + 2] of the 8 lanes, converted to single precision */
-static inline void springs8(const double *restrict hist, const int32_t *restrict k, __m256 out[3]) {
+/* the springs hist[3 k .. 3 k + 2] of the 8 lanes */
+static inline void springs8(const sf_spring *restrict hist, const int32_t *restrict k, __m256 out[3]) {
   __m128 m[8];
-  for (int l = 0; l < 8; l++) {
-    const double *h = hist + 3 * (size_t)k[l];
-    m[l] = _mm256_cvtpd_ps(_mm256_set_m128d(_mm_load_sd(h + 2), _mm_loadu_pd(h)));
-  }
+  for (int l = 0; l < 8; l++) m[l] = spring_row(hist + 3 * (size_t)k[l]);
   rows4(m, out);
 }
 

@@ -23,7 +23,7 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_s
   const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
   const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
   const double *restrict r = p->r, *restrict invm = p->invm;
-  const double *restrict hist = b->hist;
+  const sf_spring *restrict hist = b->hist;
   const double dt = sim->dt;
   const int n = b->n;
   /* read before the loop: GCC 12 does not vectorise it when they are loaded inside */
@@ -82,7 +82,7 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf
                                                                         sf_cbatch *restrict b, const int c0,
                                                                         const int uniform) {
   const float *restrict ka = sim->kin32.a, *restrict kb = sim->kin32.b;
-  const double *restrict hist = b->hist;
+  const sf_spring *restrict hist = b->hist;
   const float dt = (float)sim->dt;
   const int n = b->n;
   for (int c = c0; c < n; c++) {
@@ -114,7 +114,7 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf
     const float rinv = 1.0f / sqrtf(r2);
     const float rr = r2 * rinv;
     const float dx = (float)b->dx[c], dy = (float)b->dy[c], dz = (float)b->dz[c];
-    float h[3] = {(float)hist[k3], (float)hist[k3 + 1], (float)hist[k3 + 2]}, f[3], tq[3];
+    float h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
     sf_contact_eval_f(&kin, dx * rinv, dy * rinv, dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
     b->hxf[c] = h[0];
     b->hyf[c] = h[1];

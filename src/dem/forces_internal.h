@@ -25,7 +25,7 @@ typedef struct sf_cbatch {
   float qxf[SF_BATCH_CAP] __attribute__((aligned(32))), qyf[SF_BATCH_CAP] __attribute__((aligned(32)));
   float qzf[SF_BATCH_CAP] __attribute__((aligned(32)));
   int n;
-  double *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
+  sf_spring *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
 } sf_cbatch;
 
 /* The contact law for every contact of the batch: force, torque per unit radius and spring
@@ -42,10 +42,24 @@ void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b)
  * empties the batch. */
 void sf_forces_flush(sf_sim *sim, sf_cbatch *b);
 
-/* Scan the list entries of particles [i0, i1) in list order: entries whose pair touches are
- * appended to b (flushed whenever it holds SF_BATCH or more), the contact flags are updated
- * and the springs of contacts that ended are cleared; returns the number of touching pairs.
- * All versions perform the same floating-point operations in the same order. */
-int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
+/* Scan the list entries [k0, k1) in list order, entry k owned by particle own[k - k0]:
+ * entries whose pair touches are appended to b (flushed whenever it holds SF_BATCH or more),
+ * the contact flags are updated and the springs of contacts that ended are cleared; returns
+ * the number of touching pairs. All versions perform the same floating-point operations in
+ * the same order. */
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k1, const int32_t *restrict own,
+                       sf_cbatch *restrict b);
+
+/* Entries per call of sf_forces_scan at most when the owners come from the list's row
+ * offsets (whole rows: the calls' last groups of 4 may be partial; every lane of the vector
+ * laws gives the bits of the scalar law, and the scatter follows list order whatever the
+ * batches, so the bits are those of one call over the whole range). */
+#define SF_SCAN_BLOCK 256
+
+/* sf_forces_scan over the entries of rows [i0, i1) of nl (forces.c). The main list stores no
+ * owner per entry (4 bytes per entry less): they are written from its offsets, SF_SCAN_BLOCK
+ * at a time, into a buffer on the stack; a view with li (the extra list of the re-listed
+ * particles, whose one row holds several owners) passes li. */
+int64_t sf_forces_scan_rows(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
 
 #endif

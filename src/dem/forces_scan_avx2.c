@@ -3,7 +3,7 @@
  * (SEGFLUX_NATIVE; see CMakeLists.txt); contract in forces_internal.h.
  *
  * The flat loop of forces_scan_avx512.c on AVX2: the entries 4 at a time across particle
- * boundaries (li gives each entry's i, lp its species pair), the positions read lane by lane
+ * boundaries (own gives each entry's i), the positions read lane by lane
  * (scalar loads: vgatherdpd measured slower here, see gather4), the same operations in the
  * same order as the scalar scan (no FMA: CMake compiles the kernels with
  * -ffp-contract=off), so both give the same bits. AVX2 has neither mask registers nor
@@ -51,34 +51,31 @@ static inline __m256d gather4(const double *restrict a, const int32_t idx[4]) {
 /* The scan itself; with per = 0 (no periodic axis: every image code is 13, whose shift is
  * +0.0 on every axis, and x - (+0.0) is x for every x) the codes are not decoded: the same
  * bits. */
-static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1,
-                                                          sf_cbatch *restrict b, const int per) {
+static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k1,
+                                                          const int32_t *restrict own, sf_cbatch *restrict b,
+                                                          const int per) {
   const sf_particles *p = &sim->p;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
-  const int32_t *restrict off = nl->off;
   const uint32_t *restrict jl = nl->jl;
-  double *restrict hist = nl->hist;
+  sf_spring *restrict hist = nl->hist;
   uint8_t *restrict tflag = nl->tflag;
   int64_t ncontact = 0;
   const __m128i idxmask = _mm_set1_epi32((int)SF_NBR_INDEX_MASK);
   const __m128i iota = _mm_setr_epi32(0, 1, 2, 3);
-  const int32_t *restrict li = nl->li;
-  const uint8_t *restrict lp = nl->lp;
   /* shift[26] = (L_x, L_y, L_z): shift[code] = w * L with w in {-1, 0, 1} per axis */
   const __m256d Lx = _mm256_set1_pd(nl->shift[26][0]), Ly = _mm256_set1_pd(nl->shift[26][1]);
   const __m256d Lz = _mm256_set1_pd(nl->shift[26][2]);
-  const int32_t kb = off[i0], ke = off[i1];
-  for (int32_t k = kb; k < ke; k += 4) {
-    const int left = ke - k;
+  for (int32_t k = k0; k < k1; k += 4) {
+    const int left = k1 - k;
     __m128i iv, e;
     unsigned lanes;
     if (left >= 4) {
-      iv = _mm_loadu_si128((const __m128i *)(li + k));
+      iv = _mm_loadu_si128((const __m128i *)(own + (k - k0)));
       e = _mm_loadu_si128((const __m128i *)(jl + k));
       lanes = 0xfu;
     } else { /* the last group: lanes >= left read nothing and hold index 0 */
       const __m128i m = _mm_cmpgt_epi32(_mm_set1_epi32(left), iota);
-      iv = _mm_maskload_epi32(li + k, m);
+      iv = _mm_maskload_epi32(own + (k - k0), m);
       e = _mm_maskload_epi32((const int *)(jl + k), m);
       lanes = (1u << left) - 1u;
     }
@@ -119,20 +116,14 @@ static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_
     if (ended) {
       for (int l = 0; l < 4; l++)
         if (ended >> (8 * l) & 1u) {
-          double *h = hist + 3 * (size_t)(k + l);
-          h[0] = h[1] = h[2] = 0.0;
+          sf_spring *h = hist + 3 * (size_t)(k + l);
+          h[0] = h[1] = h[2] = 0.0f;
         }
     }
     if (left >= 4) {
       memcpy(tflag + k, &tbits, 4);
     } else {
       for (int l = 0; l < left; l++) tflag[k + l] = (uint8_t)(tbits >> (8 * l));
-    }
-    uint32_t pp4 = 0;
-    if (left >= 4) {
-      memcpy(&pp4, lp + k, 4);
-    } else {
-      for (int l = 0; l < left; l++) pp4 |= (uint32_t)lp[k + l] << (8 * l);
     }
     const int c = b->n;
     /* whole-vector stores of the compressed lanes (SF_BATCH_CAP leaves room for them) */
@@ -141,7 +132,6 @@ static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_
     _mm_storeu_si128((__m128i *)(b->i + c), compress_epi32(iv, sel4));
     _mm_storeu_si128((__m128i *)(b->j + c), compress_epi32(jv, sel4));
     _mm_storeu_si128((__m128i *)(b->k + c), compress_epi32(_mm_add_epi32(_mm_set1_epi32(k), iota), sel4));
-    _mm_storeu_si128((__m128i *)(b->pp + c), compress_epi32(_mm_cvtepu8_epi32(_mm_cvtsi32_si128((int)pp4)), sel4));
     _mm256_storeu_pd(b->dx + c, compress_pd(dx, sel8));
     _mm256_storeu_pd(b->dy + c, compress_pd(dy, sel8));
     _mm256_storeu_pd(b->dz + c, compress_pd(dz, sel8));
@@ -154,6 +144,7 @@ static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_
   return ncontact;
 }
 
-int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
-  return nl->periodic ? scan(sim, nl, i0, i1, b, 1) : scan(sim, nl, i0, i1, b, 0);
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k1, const int32_t *restrict own,
+                       sf_cbatch *restrict b) {
+  return nl->periodic ? scan(sim, nl, k0, k1, own, b, 1) : scan(sim, nl, k0, k1, own, b, 0);
 }

@@ -3,7 +3,7 @@
  * see CMakeLists.txt); contract in forces_internal.h.
  *
  * AVX-512VL on 256-bit vectors: the entries 4 at a time in one flat loop across particle
- * boundaries (li gives each entry's i, lp its species pair), so no branch depends on how many
+ * boundaries (own gives each entry's i), so no branch depends on how many
  * neighbours a particle has. The same operations in the same order as the scalar scan, so
  * both give the same bits; the touching entries are compressed in registers and appended to
  * the batch in list order as whole vectors. */
@@ -16,26 +16,23 @@
 #error "forces_scan_avx512.c needs AVX-512 F, VL, BW and BMI2 (CMake selects it only then)"
 #endif
 
-int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k1, const int32_t *restrict own,
+                       sf_cbatch *restrict b) {
   const sf_particles *p = &sim->p;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
-  const int32_t *restrict off = nl->off;
   const uint32_t *restrict jl = nl->jl;
-  double *restrict hist = nl->hist;
+  sf_spring *restrict hist = nl->hist;
   uint8_t *restrict tflag = nl->tflag;
   int64_t ncontact = 0;
   const __m128i idxmask = _mm_set1_epi32((int)SF_NBR_INDEX_MASK);
   const __m128i iota = _mm_setr_epi32(0, 1, 2, 3);
-  const int32_t *restrict li = nl->li;
-  const uint8_t *restrict lp = nl->lp;
   /* shift[26] = (L_x, L_y, L_z): shift[code] = w * L with w in {-1, 0, 1} per axis */
   const __m256d Lx = _mm256_set1_pd(nl->shift[26][0]), Ly = _mm256_set1_pd(nl->shift[26][1]);
   const __m256d Lz = _mm256_set1_pd(nl->shift[26][2]);
-  const int32_t kb = off[i0], ke = off[i1];
-  for (int32_t k = kb; k < ke; k += 4) {
-    const int left = ke - k;
+  for (int32_t k = k0; k < k1; k += 4) {
+    const int left = k1 - k;
     const __mmask8 m = left >= 4 ? (__mmask8)0xf : (__mmask8)((1u << left) - 1u);
-    const __m128i iv = _mm_maskz_loadu_epi32(m, li + k);
+    const __m128i iv = _mm_maskz_loadu_epi32(m, own + (k - k0));
     const __m128i e = _mm_maskz_loadu_epi32(m, jl + k);
     const __m128i jv = _mm_and_si128(e, idxmask);
     /* image code (w_x + 1) * 9 + (w_y + 1) * 3 + (w_z + 1) -> shift w * L, as the table */
@@ -77,8 +74,8 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
     if (ended) {
       for (int l = 0; l < 4; l++)
         if (ended >> (8 * l) & 1u) {
-          double *h = hist + 3 * (size_t)(k + l);
-          h[0] = h[1] = h[2] = 0.0;
+          sf_spring *h = hist + 3 * (size_t)(k + l);
+          h[0] = h[1] = h[2] = 0.0f;
         }
     }
     if (left >= 4) {
@@ -91,14 +88,6 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
     _mm_storeu_si128((__m128i *)(b->i + c), _mm_maskz_compress_epi32(touch, iv));
     _mm_storeu_si128((__m128i *)(b->j + c), _mm_maskz_compress_epi32(touch, jv));
     _mm_storeu_si128((__m128i *)(b->k + c), _mm_maskz_compress_epi32(touch, _mm_add_epi32(_mm_set1_epi32(k), iota)));
-    uint32_t pp4 = 0;
-    if (left >= 4) {
-      memcpy(&pp4, lp + k, 4);
-    } else {
-      for (int l = 0; l < left; l++) pp4 |= (uint32_t)lp[k + l] << (8 * l);
-    }
-    _mm_storeu_si128((__m128i *)(b->pp + c),
-                     _mm_maskz_compress_epi32(touch, _mm_cvtepu8_epi32(_mm_cvtsi32_si128((int)pp4))));
     _mm256_storeu_pd(b->dx + c, _mm256_maskz_compress_pd(touch, dx));
     _mm256_storeu_pd(b->dy + c, _mm256_maskz_compress_pd(touch, dy));
     _mm256_storeu_pd(b->dz + c, _mm256_maskz_compress_pd(touch, dz));

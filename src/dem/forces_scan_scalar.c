@@ -4,21 +4,18 @@
  * entry is written into the batch and the batch count advances only when the pair touches. */
 #include "forces_internal.h"
 
-int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b) {
+int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k1, const int32_t *restrict own,
+                       sf_cbatch *restrict b) {
   const sf_particles *p = &sim->p;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
-  const int32_t *restrict off = nl->off;
   const uint32_t *restrict jl = nl->jl;
-  const uint8_t *restrict lp = nl->lp;
   const double(*restrict shift)[3] = nl->shift;
-  double *restrict hist = nl->hist;
+  sf_spring *restrict hist = nl->hist;
   uint8_t *restrict tflag = nl->tflag;
   int64_t ncontact = 0;
-  const int32_t *restrict li = nl->li;
-  /* flat over the entries, each with its owner li[k] (one row of a view may hold several
-   * particles' entries: the extra list of src/nbr/nbr_relist.c) */
-  for (int32_t k = off[i0]; k < off[i1]; k++) {
-    const int32_t i = li[k];
+  /* flat over the entries, each with its owner */
+  for (int32_t k = k0; k < k1; k++) {
+    const int32_t i = own[k - k0];
     const uint32_t e = jl[k];
     const uint32_t j = e & SF_NBR_INDEX_MASK;
     const double *sh = shift[e >> SF_NBR_CODE_SHIFT];
@@ -27,15 +24,14 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i
     const double r2 = dx * dx + dy * dy + dz * dz;
     const int touch = r2 < rs * rs;
     if (tflag[k] & !touch) { /* the contact ended: clear its spring (rare, predictable) */
-      double *h = hist + 3 * (size_t)k;
-      h[0] = h[1] = h[2] = 0.0;
+      sf_spring *h = hist + 3 * (size_t)k;
+      h[0] = h[1] = h[2] = 0.0f;
     }
     tflag[k] = (uint8_t)touch;
     const int c = b->n;
     b->i[c] = i;
     b->j[c] = (int32_t)j;
     b->k[c] = k;
-    b->pp[c] = lp[k];
     b->dx[c] = dx;
     b->dy[c] = dy;
     b->dz[c] = dz;

@@ -37,7 +37,7 @@ static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, 
   double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
-  const double *restrict invm = p->invm, *restrict invI = p->invI;
+  const double *restrict invm = p->invm, *restrict r = p->r;
   const float *restrict x0 = p->x0, *restrict y0 = p->y0, *restrict z0 = p->z0;
   const uint8_t *restrict fl = p->flags;
   const sf_nbr_limits lim = sf_nbr_limits_view(sim->nbr);
@@ -46,7 +46,7 @@ static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, 
 #pragma omp simd
   for (size_t i = i0; i < i1; i++) {
     const int freep = !(fl[i] & SF_PFLAG_FIXED);
-    const double im = invm[i], iI = invI[i];
+    const double im = invm[i], iI = sf_inv_inertia(im, r[i]);
     const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
     const double ux = hdt * ax, uy = hdt * ay, uz = hdt * az;
     const double qx = hdt * tx[i] * iI, qy = hdt * ty[i] * iI, qz = hdt * tz[i] * iI;
@@ -148,12 +148,12 @@ void sf_integrate_kick(sf_sim *sim) {
   double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
   const double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
   const double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-  const double *restrict invm = p->invm, *restrict invI = p->invI;
+  const double *restrict invm = p->invm, *restrict r = p->r;
   const uint8_t *restrict fl = p->flags;
 #pragma omp parallel for schedule(static) if (n >= SF_PAR_MIN)
   for (size_t i = 0; i < n; i++) {
     if (fl[i] & SF_PFLAG_FIXED) continue;
-    const double im = invm[i], iI = invI[i];
+    const double im = invm[i], iI = sf_inv_inertia(im, r[i]);
     vx[i] += kick * (fx[i] * im + gx);
     vy[i] += kick * (fy[i] * im + gy);
     vz[i] += kick * (fz[i] * im + gz);

@@ -11,11 +11,10 @@
 
 #include "dem_internal.h"
 
-#define SF_P_DOUBLES 22
+#define SF_P_DOUBLES 21
 static void p_doubles(sf_particles *p, double **arr[SF_P_DOUBLES]) {
-  double **a[SF_P_DOUBLES] = {&p->x,  &p->y,  &p->z,  &p->vx, &p->vy, &p->vz, &p->wx, &p->wy,
-                              &p->wz, &p->fx, &p->fy, &p->fz, &p->tx, &p->ty, &p->tz, &p->px,
-                              &p->py, &p->pz, &p->r,  &p->m,  &p->invm, &p->invI};
+  double **a[SF_P_DOUBLES] = {&p->x,  &p->y,  &p->z,  &p->vx, &p->vy, &p->vz, &p->wx, &p->wy, &p->wz, &p->fx,  &p->fy,
+                              &p->fz, &p->tx, &p->ty, &p->tz, &p->px, &p->py, &p->pz, &p->r,  &p->m,  &p->invm};
   memcpy(arr, a, sizeof a);
 }
 
@@ -82,7 +81,6 @@ void sf_particles_free(sf_particles *p) {
 void sf_particle_set_fixed(sf_particles *p, size_t i) {
   p->flags[i] |= SF_PFLAG_FIXED;
   p->invm[i] = 0.0;
-  p->invI[i] = 0.0;
   p->vx[i] = p->vy[i] = p->vz[i] = 0.0;
   p->wx[i] = p->wy[i] = p->wz[i] = 0.0;
   p->px[i] = p->py[i] = p->pz[i] = 0.0;
@@ -121,7 +119,6 @@ sf_status sf_sim_add_particle(sf_sim *sim, int64_t id, int species, const double
   p->r[i] = radius;
   p->m[i] = m;
   p->invm[i] = 1.0 / m;
-  p->invI[i] = 1.0 / (0.4 * m * radius * radius);
   p->x0[i] = (float)x[0];
   p->y0[i] = (float)x[1];
   p->z0[i] = (float)x[2];
@@ -168,8 +165,8 @@ static void permute_arrays(sf_particles *p, const int32_t *restrict perm, size_t
   double *restrict td = scratch;
   int64_t *restrict ti = scratch;
   uint8_t *restrict tb = scratch;
-  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,   p->wy,
-                    p->wz, p->px, p->py, p->pz, p->r,  p->m,  p->invm, p->invI};
+  double *arrs[] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz, p->wx,  p->wy,
+                    p->wz, p->px, p->py, p->pz, p->r,  p->m,  p->invm};
   double *zero[] = {p->fx, p->fy, p->fz, p->tx, p->ty, p->tz};
   const int na = (int)(sizeof arrs / sizeof arrs[0]);
 #pragma omp parallel if (nnew >= SF_PAR_MIN)

@@ -153,9 +153,8 @@ long sf_sim_find(const sf_sim *sim, int64_t id) {
   return -1;
 }
 
-/* The overlap of the pair of list entry k (owner li[k]), m; its partner in *jout. */
-static double entry_overlap(const sf_particles *p, const sf_nbr_list *nl, size_t k, uint32_t *jout) {
-  const int32_t i = nl->li[k];
+/* The overlap of the pair of list entry k (owner i), m; its partner in *jout. */
+static double entry_overlap(const sf_particles *p, const sf_nbr_list *nl, size_t k, int32_t i, uint32_t *jout) {
   const uint32_t j = nl->jl[k] & SF_NBR_INDEX_MASK;
   const double *sh = nl->shift[nl->jl[k] >> SF_NBR_CODE_SHIFT];
   const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1], dz = p->z[i] - p->z[j] - sh[2];
@@ -170,10 +169,11 @@ static sf_status check_overlaps(sf_sim *sim, double limit, const char *what) {
   const sf_particles *p = &sim->p;
   for (int x = 0; x < 2; x++) {
     const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    size_t row = 0;
     for (size_t k = 0; k < nl.nent; k++) {
       uint32_t j;
-      const double delta = entry_overlap(p, &nl, k, &j);
-      const int32_t i = nl.li[k];
+      const int32_t i = sf_nbr_owner(&nl, k, &row);
+      const double delta = entry_overlap(p, &nl, k, i, &j);
       const double dmin = 2.0 * fmin(p->r[i], p->r[j]);
       if (delta > limit * dmin)
         return SF_ERROR(SF_EPHYSICS,
@@ -437,16 +437,18 @@ double sf_sim_elastic_energy(const sf_sim *sim) {
   double u = 0.0;
   for (int x = 0; x < 2; x++) {
     const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    size_t row = 0;
     for (size_t k = 0; k < nl.nent; k++) {
       uint32_t j;
-      const double delta = entry_overlap(p, &nl, k, &j);
-      const int32_t i = nl.li[k];
+      const int32_t i = sf_nbr_owner(&nl, k, &row);
+      const double delta = entry_overlap(p, &nl, k, i, &j);
       const double im = p->invm[i] + p->invm[j];
       if (delta <= 0.0 || im == 0.0) continue;
       const sf_pairp *pp = &sim->pairp[p->species[i]][p->species[j]];
       const double kn = pp->kfac / im;
-      const double *h = nl.hist + 3 * k;
-      u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+      const sf_spring *h = nl.hist + 3 * k;
+      u += 0.5 * kn * delta * delta +
+           0.5 * pp->kt * kn * ((double)h[0] * h[0] + (double)h[1] * h[1] + (double)h[2] * h[2]);
     }
     const sf_nbr_wlist wl = x ? sf_nbr_extra_walls(sim->nbr) : sf_nbr_wall_list(sim->nbr);
     for (size_t k = 0; k < wl.n; k++) {
@@ -457,8 +459,9 @@ double sf_sim_elastic_energy(const sf_sim *sim) {
       if (!inside || delta <= 0.0 || p->invm[i] == 0.0) continue;
       const sf_pairp *pp = &sim->wallp[wl.ww[k]];
       const double kn = pp->kfac * p->m[i];
-      const double *h = wl.wh + 3 * k;
-      u += 0.5 * kn * delta * delta + 0.5 * pp->kt * kn * (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+      const sf_spring *h = wl.wh + 3 * k;
+      u += 0.5 * kn * delta * delta +
+           0.5 * pp->kt * kn * ((double)h[0] * h[0] + (double)h[1] * h[1] + (double)h[2] * h[2]);
     }
   }
   return u;

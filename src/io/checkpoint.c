@@ -8,7 +8,9 @@
  * tracker, src/heap/heap_checkpoint.c), each tagged and written field by field by its owner
  * with the sf_ckw_* primitives below. Parameters (species, contact laws, walls, box) come from the configuration, which
  * the resumed run reads again; the checkpoint records the time step and skin and refuses a
- * configuration that changed them.
+ * configuration that changed them. Format 7 stores the tangential springs in single
+ * precision, as they are kept (src/nbr/nbr_checkpoint.c), and no 1/I (computed from 1/m and
+ * r); formats 4-6 are still read (their 1/I skipped, their springs rounded to single).
  *
  * Format: the magic "SEGFLUX-CKPT\n", a format version, then length-prefixed blocks; the file
  * ends with the CRC-32 (zlib) of everything before it and the magic "END\n". It is written to
@@ -25,7 +27,7 @@
 #include "segflux/nbr.h"
 
 #define CK_MAGIC "SEGFLUX-CKPT\n"
-#define CK_VERSION 6u
+#define CK_VERSION 7u
 #define CK_VERSION_OLDEST 4u /* format 4: one neighbour skin for all particles */
 
 typedef struct sf_ckw {
@@ -143,13 +145,13 @@ static sf_status read_sections(ckr *r, const sf_ck_section *sec, int nsec, int e
 }
 
 static void particle_arrays(sf_particles *p, void **ptr[28], size_t esz[28], int *na) {
-  void **a[] = {(void **)&p->x,  (void **)&p->y,  (void **)&p->z,  (void **)&p->vx, (void **)&p->vy,
-                (void **)&p->vz, (void **)&p->wx, (void **)&p->wy, (void **)&p->wz, (void **)&p->fx,
-                (void **)&p->fy, (void **)&p->fz, (void **)&p->tx, (void **)&p->ty, (void **)&p->tz,
-                (void **)&p->px, (void **)&p->py, (void **)&p->pz, (void **)&p->r,  (void **)&p->m,
-                (void **)&p->invm, (void **)&p->invI, (void **)&p->x0, (void **)&p->y0, (void **)&p->z0,
-                (void **)&p->id, (void **)&p->species, (void **)&p->flags};
-  const size_t s[] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 4, 4, 4, 8, 1, 1};
+  void **a[] = {(void **)&p->x,       (void **)&p->y,    (void **)&p->z,  (void **)&p->vx, (void **)&p->vy,
+                (void **)&p->vz,      (void **)&p->wx,   (void **)&p->wy, (void **)&p->wz, (void **)&p->fx,
+                (void **)&p->fy,      (void **)&p->fz,   (void **)&p->tx, (void **)&p->ty, (void **)&p->tz,
+                (void **)&p->px,      (void **)&p->py,   (void **)&p->pz, (void **)&p->r,  (void **)&p->m,
+                (void **)&p->invm,    (void **)&p->x0,   (void **)&p->y0, (void **)&p->z0, (void **)&p->id,
+                (void **)&p->species, (void **)&p->flags};
+  const size_t s[] = {8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 4, 4, 4, 8, 1, 1};
   *na = (int)(sizeof s / sizeof s[0]);
   for (int k = 0; k < *na; k++) {
     ptr[k] = a[k];
@@ -288,7 +290,15 @@ sf_status sf_checkpoint_read(const char *path, sf_sim *sim, const sf_ck_section 
     size_t esz[28];
     int na;
     particle_arrays(p, ptr, esz, &na);
-    for (int k = 0; k < na; k++) rd_blk(&r, *ptr[k], p->n * esz[k]);
+    for (int k = 0; k < na; k++) {
+      rd_blk(&r, *ptr[k], p->n * esz[k]);
+      if (ver < 7 && ptr[k] == (void **)&p->invm) { /* formats 4-6 stored 1/I after 1/m: skipped */
+        if (rd_u64(&r) != p->n * sizeof(double) || r.n - r.pos < p->n * sizeof(double))
+          r.bad = 1;
+        else
+          r.pos += p->n * sizeof(double);
+      }
+    }
     if (r.bad) goto bad;
   }
   {

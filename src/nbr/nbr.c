@@ -71,8 +71,6 @@ void sf_nbr_destroy(sf_nbr **pnb) {
     }
   sf_free(nb->off);
   sf_free(nb->jl);
-  sf_free(nb->li);
-  sf_free(nb->lp);
   sf_free(nb->hist);
   sf_free(nb->tflag);
   sf_free(nb->slab_start);
@@ -102,14 +100,14 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   if (!nb) return 0;
   size_t b = nb->keycap * sizeof(int32_t) + nb->pcap * (4 + 4 + 8) + nb->offcap * 4 + nb->sidxcap * 4;
   for (int a = 0; a < SF_MAX_SPECIES; a++) b += nb->sg[a].startcap * 4;
-  b += nb->entcap * (4 + 4 + 1 + 24 + 1) + nb->wcap * (4 + 1 + 24);
-  for (size_t c = 0; c < nb->nchunkcap; c++) b += nb->chunks[c].cap * 4;
+  const size_t sp = 3 * sizeof(sf_spring);
+  b += nb->jlcap * 4 + nb->entcap * (sp + 1) + nb->wcap * (4 + 1 + sp);
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
   b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fg.startcap * 4;
   b += sf_nbr_history_bytes(nb); /* the spring tables of a rebuild, kept between rebuilds */
   if (nb->rl) /* the re-listing's arrays (nbr_relist.c), once used */
-    b += SF_NBR_RELIST_PARTICLES * 12 + (SF_NBR_RELIST_ENTRIES + 4) * (4 + 4 + 4 + 1 + 1 + 24) +
-         SF_NBR_RELIST_WALLS * (4 + 4 + 1 + 24) + nb->rslotcap * 4 + nb->rg.startcap * 4 + nb->ridxcap * 4;
+    b += SF_NBR_RELIST_PARTICLES * 12 + (SF_NBR_RELIST_ENTRIES + 4) * (4 + 4 + 4 + 1 + sp) +
+         SF_NBR_RELIST_WALLS * (4 + 4 + 1 + sp) + nb->rslotcap * 4 + nb->rg.startcap * 4 + nb->ridxcap * 4;
   return b;
 }
 
@@ -145,7 +143,7 @@ sf_status sf_nbr_sort(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box, 
   nb->sorted = 1;
   nb->nsorted = ord->n;
   /* the springs are in the tables now: the old spring array is free until the build */
-  ord->scratch = nb->hist && 3 * nb->entcap >= ord->n ? (void *)nb->hist : NULL;
+  ord->scratch = nb->hist && 3 * nb->entcap * sizeof(sf_spring) >= 8 * ord->n ? (void *)nb->hist : NULL;
   return SF_OK;
 }
 
@@ -181,8 +179,7 @@ sf_nbr_list sf_nbr_pairs(sf_nbr *nb) {
                        .nent = nb->nent,
                        .off = nb->off,
                        .jl = nb->jl,
-                       .li = nb->li,
-                       .lp = nb->lp,
+                       .li = NULL, /* the owner of an entry is its row */
                        .hist = nb->hist,
                        .tflag = nb->tflag,
                        .shift = (const double(*)[3])nb->shift,

@@ -182,7 +182,7 @@ sf_status sf_nbr_order_cells(sf_nbr *nb, const sf_particles *p, const sf_nbr_box
  * written after the listing: the packed positions borrow it when it is large enough. */
 static sf_status alloc_packed(sf_nbr *nb, size_t n) {
   SF_CHECK(sf_nbr_grow((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t)));
-  if (nb->hist && 3 * nb->entcap * sizeof(double) >= 4 * (n + 1) * sizeof(float)) {
+  if (nb->hist && 3 * nb->entcap * sizeof(sf_spring) >= 4 * (n + 1) * sizeof(float)) {
     nb->spos = (float *)nb->hist;
     nb->spos_owned = 0;
   } else {

@@ -6,8 +6,9 @@
  * grids (the heap feed's free-space query walks them), since format 5 the half-skin
  * class of each particle (nbr_adaptive.c; a format-4 file is read with one skin for all), and
  * since format 6 the particles re-listed since the build with their extra pair and wall lists
- * (nbr_relist.c; none in older files). The per-entry owners and
- * species pairs (li, lp) are derived, not stored.
+ * (nbr_relist.c; none in older files). Springs are stored as they are kept, in
+ * single precision (sf_spring), since format 7; the doubles of a format 4-6 file are rounded
+ * to single as they are read (a resume from such a file is not bitwise the run that wrote it).
  *
  * Format: length-prefixed blocks (a uint64 byte count, then the bytes), in the order written
  * below; reading allocates each array at its stored length and checks every length and index
@@ -38,11 +39,11 @@ sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void
   put_blk(put, ctx, nb->wslab_start, ((size_t)nb->nslab + 1) * sizeof(int32_t));
   put_blk(put, ctx, nb->off, (nb->nbuilt + 1) * sizeof(int32_t));
   put_blk(put, ctx, nb->jl, nb->nent * sizeof(uint32_t));
-  put_blk(put, ctx, nb->hist, 3 * nb->nent * sizeof(double));
+  put_blk(put, ctx, nb->hist, 3 * nb->nent * sizeof(sf_spring));
   put_blk(put, ctx, nb->tflag, nb->nent);
   put_blk(put, ctx, nb->wi, nb->nw * sizeof(int32_t));
   put_blk(put, ctx, nb->ww, nb->nw);
-  put_blk(put, ctx, nb->wh, 3 * nb->nw * sizeof(double));
+  put_blk(put, ctx, nb->wh, 3 * nb->nw * sizeof(sf_spring));
   for (int b = 0; b < nb->nspec; b++) {
     const sf_sgrid *sg = &nb->sg[b];
     const size_t nc = (size_t)sg->nc[0] * sg->nc[1] * sg->nc[2];
@@ -66,11 +67,11 @@ sf_status sf_nbr_write_state(const sf_nbr *nb, void (*put)(void *ctx, const void
   put_blk(put, ctx, any ? (const void *)nb->rl : &none, nb->nr * sizeof(int32_t));
   put_blk(put, ctx, any ? (const void *)nb->xli : &none, nb->nx * sizeof(int32_t));
   put_blk(put, ctx, any ? (const void *)nb->xjl : &none, nb->nx * sizeof(uint32_t));
-  put_blk(put, ctx, any ? (const void *)nb->xhist : &none, 3 * nb->nx * sizeof(double));
+  put_blk(put, ctx, any ? (const void *)nb->xhist : &none, 3 * nb->nx * sizeof(sf_spring));
   put_blk(put, ctx, any ? (const void *)nb->xtflag : &none, nb->nx);
   put_blk(put, ctx, any ? (const void *)nb->xwi : &none, nb->nxw * sizeof(int32_t));
   put_blk(put, ctx, any ? (const void *)nb->xww : &none, nb->nxw);
-  put_blk(put, ctx, any ? (const void *)nb->xwh : &none, 3 * nb->nxw * sizeof(double));
+  put_blk(put, ctx, any ? (const void *)nb->xwh : &none, 3 * nb->nxw * sizeof(sf_spring));
   return SF_OK;
 }
 
@@ -122,6 +123,28 @@ static void *rd_alloc(rdr *r, size_t *len, size_t elem, size_t min_elems) {
   return p;
 }
 
+/* A block of springs (a multiple of 3 components) into a new allocation (at least 3), *len
+ * components: single precision since format 7, doubles rounded to single before. */
+static sf_spring *rd_springs(rdr *r, unsigned version, size_t *len) {
+  if (version >= 7) return rd_alloc(r, len, sizeof(sf_spring), 3);
+  double *d = rd_alloc(r, len, sizeof(double), 3);
+  sf_spring *s = d ? sf_calloc(*len > 3 ? *len : 3, sizeof(sf_spring)) : NULL;
+  if (!s) r->bad = 1;
+  for (size_t k = 0; s && k < *len; k++) s[k] = (sf_spring)d[k];
+  sf_free(d);
+  return s;
+}
+/* Exactly n3 spring components into dst (see rd_springs). */
+static void rd_springs_into(rdr *r, unsigned version, sf_spring *dst, size_t n3) {
+  size_t len = 0;
+  sf_spring *s = rd_springs(r, version, &len);
+  if (!s || len != n3)
+    r->bad = 1;
+  else
+    memcpy(dst, s, n3 * sizeof(sf_spring));
+  sf_free(s);
+}
+
 #define BAD() return SF_ERROR(SF_EFORMAT, "neighbour state in the checkpoint is damaged or inconsistent")
 
 /* The slabs (and the force loop's per-slab results, not stored). */
@@ -151,7 +174,7 @@ static sf_status read_slabs(sf_nbr *nb, rdr *r) {
 }
 
 /* The pair and wall lists with their springs (nent, nw entries). */
-static sf_status read_lists(sf_nbr *nb, rdr *r, uint64_t nent, uint64_t nw) {
+static sf_status read_lists(sf_nbr *nb, rdr *r, unsigned version, uint64_t nent, uint64_t nw) {
   size_t len;
   sf_free(nb->off);
   nb->off = NULL;
@@ -165,14 +188,14 @@ static sf_status read_lists(sf_nbr *nb, rdr *r, uint64_t nent, uint64_t nw) {
   nb->hist = NULL;
   sf_free(nb->tflag);
   nb->tflag = NULL;
-  nb->nent = nb->entcap = 0;
+  nb->nent = nb->entcap = nb->jlcap = 0;
   nb->jl = rd_alloc(r, &len, sizeof(uint32_t), 1);
   if (r->bad || len != nent) BAD();
-  nb->hist = rd_alloc(r, &len, sizeof(double), 3);
+  nb->hist = rd_springs(r, version, &len);
   if (r->bad || len != 3 * nent) BAD();
   nb->tflag = rd_alloc(r, &len, 1, 1);
   if (r->bad || len != nent) BAD();
-  nb->nent = nb->entcap = nent;
+  nb->nent = nb->entcap = nb->jlcap = nent;
   sf_free(nb->wi);
   nb->wi = NULL;
   sf_free(nb->ww);
@@ -184,7 +207,7 @@ static sf_status read_lists(sf_nbr *nb, rdr *r, uint64_t nent, uint64_t nw) {
   if (r->bad || len != nw) BAD();
   nb->ww = rd_alloc(r, &len, 1, 1);
   if (r->bad || len != nw) BAD();
-  nb->wh = rd_alloc(r, &len, sizeof(double), 3);
+  nb->wh = rd_springs(r, version, &len);
   if (r->bad || len != 3 * nw) BAD();
   nb->nw = nb->wcap = nw;
   return SF_OK;
@@ -287,11 +310,11 @@ static sf_status read_relisted(sf_nbr *nb, const sf_particles *p, int nwalls, rd
   rd_blk(r, nb->rl, nr * sizeof(int32_t));
   rd_blk(r, nb->xli, nx * sizeof(int32_t));
   rd_blk(r, nb->xjl, nx * sizeof(uint32_t));
-  rd_blk(r, nb->xhist, 3 * nx * sizeof(double));
+  rd_springs_into(r, version, nb->xhist, 3 * nx);
   rd_blk(r, nb->xtflag, nx);
   rd_blk(r, nb->xwi, nxw * sizeof(int32_t));
   rd_blk(r, nb->xww, nxw);
-  rd_blk(r, nb->xwh, 3 * nxw * sizeof(double));
+  rd_springs_into(r, version, nb->xwh, 3 * nxw);
   if (r->bad) BAD();
   for (size_t k = 0; k < nr; k++) {
     const size_t i = (size_t)nb->rl[k];
@@ -302,14 +325,14 @@ static sf_status read_relisted(sf_nbr *nb, const sf_particles *p, int nwalls, rd
     const uint32_t e = nb->xjl[k], j = e & SF_NBR_INDEX_MASK;
     if (i >= nb->nbuilt || !nb->rslot[i] || j >= nb->nbuilt || (e >> SF_NBR_CODE_SHIFT) >= 27 || nb->xtflag[k] > 1)
       BAD();
-    double h[3];
+    sf_spring h[3];
     memcpy(h, nb->xhist + 3 * k, sizeof h);
-    sf_nbr_relist_add_pair(nb, i, e, (uint8_t)(SF_MAX_SPECIES * p->species[i] + p->species[j]), nb->xtflag[k], h);
+    sf_nbr_relist_add_pair(nb, i, e, nb->xtflag[k], h);
   }
   for (size_t k = 0; k < nxw; k++) {
     const size_t i = (size_t)nb->xwi[k];
     if (i >= nb->nbuilt || !nb->rslot[i] || nb->xww[k] >= nwalls) BAD();
-    double h[3];
+    sf_spring h[3];
     memcpy(h, nb->xwh + 3 * k, sizeof h);
     sf_nbr_relist_add_wall(nb, i, nb->xww[k], h);
   }
@@ -334,21 +357,11 @@ sf_status sf_nbr_read_state(sf_nbr *nb, const sf_particles *p, int nspecies, int
   rd_blk(&r, nb->glo, sizeof nb->glo);
   rd_blk(&r, &nb->fmargin, sizeof nb->fmargin);
   SF_CHECK(read_slabs(nb, &r));
-  SF_CHECK(read_lists(nb, &r, nbi[2], nbi[3]));
+  SF_CHECK(read_lists(nb, &r, version, nbi[2], nbi[3]));
   SF_CHECK(read_grids(nb, &r));
   SF_CHECK(read_half_skins(nb, p, &r, version));
   SF_CHECK(validate(nb, p, nspecies, nwalls));
   SF_CHECK(read_relisted(nb, p, nwalls, &r, version));
-  /* the per-entry owners and species pairs are derived, not stored */
-  sf_free(nb->li);
-  nb->li = NULL;
-  sf_free(nb->lp);
-  nb->lp = NULL;
-  const size_t cap = nb->entcap > 0 ? nb->entcap : 1;
-  nb->li = sf_calloc(cap, sizeof(int32_t));
-  nb->lp = sf_calloc(cap, 1);
-  if (!nb->li || !nb->lp) return SF_ERROR(SF_ENOMEM, "out of memory (neighbour list, %zu entries)", cap);
-  sf_nbr_list_owners(nb, p, 0, nb->nbuilt);
   *used = r.pos;
   return SF_OK;
 }

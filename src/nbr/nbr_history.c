@@ -44,7 +44,7 @@ void sf_nbr_history_free(sf_nbr *nb) {
 
 size_t sf_nbr_history_bytes(const sf_nbr *nb) {
   return (nb->ht.offcap + nb->wt.offcap + nb->ht.keycap + nb->wt.keycap + nb->invcap) * sizeof(int32_t) +
-         (nb->ht.hcap + nb->wt.hcap) * sizeof(double);
+         (nb->ht.hcap + nb->wt.hcap) * sizeof(sf_spring);
 }
 
 /* Room for nold rows (zeroed, as the counts below expect) and nk springs. */
@@ -56,24 +56,24 @@ static sf_status htab_rows(sf_htab *t, size_t nold) {
 }
 static sf_status htab_springs(sf_htab *t, size_t nk) {
   SF_CHECK(sf_nbr_grow((void **)&t->key, &t->keycap, nk, sizeof(int32_t)));
-  return sf_nbr_grow((void **)&t->h, &t->hcap, 3 * nk, sizeof(double));
+  return sf_nbr_grow((void **)&t->h, &t->hcap, 3 * nk, sizeof(sf_spring));
 }
 
 /* The pair list's table: rows exist for the nvalid particles of the last build; count and
  * fill in parallel (the contact flag, 1 byte, screens out the entries that have no spring). */
-static inline int has_spring(const uint8_t *tflag, const double *hist, size_t k) {
+static inline int has_spring(const uint8_t *tflag, const sf_spring *hist, size_t k) {
   return tflag[k] && sf_nbr_hist_nonzero(hist + 3 * k);
 }
 
 /* The springs of the extra pairs owned by re-listed particle i (nbr_relist.c), appended to
  * row i after its main entries when key is not NULL; returns how many. */
-static int32_t extra_springs(const sf_nbr *nb, size_t i, int32_t *key, double *h) {
+static int32_t extra_springs(const sf_nbr *nb, size_t i, int32_t *key, sf_spring *h) {
   int32_t m = 0;
   for (int32_t k = sf_nbr_xfirst(nb, i); k >= 0; k = nb->xnext[k]) {
     if (!has_spring(nb->xtflag, nb->xhist, (size_t)k)) continue;
     if (key) {
       key[m] = (int32_t)(nb->xjl[k] & SF_NBR_INDEX_MASK);
-      memcpy(h + 3 * m, nb->xhist + 3 * k, 3 * sizeof(double));
+      memcpy(h + 3 * m, nb->xhist + 3 * k, 3 * sizeof(sf_spring));
     }
     m++;
   }
@@ -83,7 +83,7 @@ static int32_t extra_springs(const sf_nbr *nb, size_t i, int32_t *key, double *h
 static sf_status htab_pairs(const sf_nbr *nb, sf_htab *t, size_t nold, size_t nvalid) {
   const int32_t *own_off = nb->off;
   const uint32_t *keys = nb->jl;
-  const double *hist = nb->hist;
+  const sf_spring *hist = nb->hist;
   const uint8_t *tflag = nb->tflag;
   int32_t *toff = t->off;
 #pragma omp parallel for schedule(static) if (nvalid >= SF_PAR_MIN)
@@ -100,7 +100,7 @@ static sf_status htab_pairs(const sf_nbr *nb, sf_htab *t, size_t nold, size_t nv
     for (int32_t k = own_off[i]; k < own_off[i + 1]; k++) {
       if (!has_spring(tflag, hist, (size_t)k)) continue;
       t->key[m] = (int32_t)(keys[k] & SF_NBR_INDEX_MASK);
-      memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
+      memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(sf_spring));
       m++;
     }
     extra_springs(nb, i, t->key + m, t->h + 3 * (size_t)m);
@@ -114,7 +114,7 @@ static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
   const size_t nent = nb->nw;
   const int32_t *own_i = nb->wi;
   const uint8_t *keys = nb->ww;
-  const double *hist = nb->wh;
+  const sf_spring *hist = nb->wh;
   size_t nk = 0;
   for (size_t k = 0; k < nent; k++)
     if (sf_nbr_hist_nonzero(hist + 3 * k)) nk++;
@@ -127,7 +127,7 @@ static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
     while (k < nent && (size_t)own_i[k] == i) {
       if (sf_nbr_hist_nonzero(hist + 3 * k)) {
         t->key[m] = keys[k];
-        memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(double));
+        memcpy(t->h + 3 * m, hist + 3 * k, 3 * sizeof(sf_spring));
         m++;
       }
       k++;
@@ -135,7 +135,7 @@ static sf_status htab_walls(const sf_nbr *nb, sf_htab *t, size_t nold) {
     for (int32_t x = sf_nbr_xwfirst(nb, i); x >= 0; x = nb->xwnext[x])
       if (sf_nbr_hist_nonzero(nb->xwh + 3 * x)) {
         t->key[m] = nb->xww[x];
-        memcpy(t->h + 3 * m, nb->xwh + 3 * x, 3 * sizeof(double));
+        memcpy(t->h + 3 * m, nb->xwh + 3 * x, 3 * sizeof(sf_spring));
         m++;
       }
   }
@@ -181,13 +181,13 @@ sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n) {
     for (int32_t m = ht->off[oi]; m < ht->off[oi + 1]; m++) {
       const int32_t b = inv[ht->key[m]];
       if (b < 0) continue;
-      const double *src = ht->h + 3 * (size_t)m;
+      const sf_spring *src = ht->h + 3 * (size_t)m;
       int32_t k = row_find(nb, a, b);
-      const double sgn = k >= 0 ? 1.0 : -1.0; /* the spring of (j, i) is minus that of (i, j) */
+      const int flip = k < 0; /* the spring of (j, i) is minus that of (i, j) */
       if (k < 0) k = row_find(nb, b, a);
       if (k < 0) continue; /* not listed any more (cannot touch: it had moved apart) */
-      double *h = nb->hist + 3 * (size_t)k;
-      for (int d = 0; d < 3; d++) h[d] = sgn > 0.0 ? src[d] : -src[d];
+      sf_spring *h = nb->hist + 3 * (size_t)k;
+      for (int d = 0; d < 3; d++) h[d] = flip ? -src[d] : src[d];
       nb->tflag[k] = 1; /* a spring implies a contact at the last evaluation (tflag in nbr_internal.h) */
     }
   }

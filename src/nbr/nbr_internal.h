@@ -20,11 +20,14 @@ typedef struct sf_sgrid {
   float *pos;   /* their x, y, z, r at the build, packed (points into sf_nbr.spos) */
 } sf_sgrid;
 
-/* Per-chunk list buffer of the one-pass build (SF_NBR_CHUNK particles per chunk). */
+/* A chunk of the one-pass build (SF_NBR_CHUNK particles): it lists into its region [start,
+ * start + room) of the list's own jl array, or, when that overflows, into a buffer of its
+ * own (j, cap; NULL between builds). n: entries listed at the last build. */
 #define SF_NBR_CHUNK 2048
 typedef struct sf_nbr_chunk {
+  size_t start, room, n;
   uint32_t *j;
-  size_t n, cap;
+  size_t cap;
 } sf_nbr_chunk;
 
 /* Geometry shared by the phases of one rebuild (the sort grid). */
@@ -40,7 +43,7 @@ typedef struct sf_htab {
   size_t nold;  /* rows */
   int32_t *off; /* nold + 1 */
   int32_t *key; /* old neighbour index, or wall index */
-  double *h;    /* 3 per entry */
+  sf_spring *h; /* 3 per entry */
   size_t offcap, keycap, hcap; /* kept from rebuild to rebuild (sf_nbr_history_drop) */
 } sf_htab;
 
@@ -74,9 +77,8 @@ struct sf_nbr {
   int32_t *off;
   size_t offcap;
   uint32_t *jl;
-  int32_t *li; /* the particle i of each entry (the flat force scan runs across particles) */
-  uint8_t *lp; /* the entry's species pair, SF_MAX_SPECIES * species[i] + species[j] */
-  double *hist;
+  size_t jlcap; /* jl's own capacity: the build's chunk regions (nbr_list.c) may need more than entcap */
+  sf_spring *hist;
   uint8_t *tflag; /* 1 when the pair touched at the last force evaluation; 0 implies hist = 0,
                    * so the force loop clears a spring only when a contact ends */
   size_t nent, entcap;
@@ -91,7 +93,7 @@ struct sf_nbr {
   /* wall candidate list, sorted by particle */
   int32_t *wi;
   uint8_t *ww;
-  double *wh;
+  sf_spring *wh;
   size_t nw, wcap;
   sf_nbr_chunk *chunks;
   size_t nchunkcap;
@@ -131,12 +133,12 @@ struct sf_nbr {
   int32_t xoff[2];         /* {0, nx}: the extra pairs as one row of a sf_nbr_list view */
   uint32_t *xjl;
   int32_t *xli;
-  uint8_t *xlp, *xtflag;
-  double *xhist;
+  uint8_t *xtflag;
+  sf_spring *xhist;
   size_t nx;
   int32_t *xwi;
   uint8_t *xww;
-  double *xwh;
+  sf_spring *xwh;
   size_t nxw;
   sf_sgrid rg; /* the re-listed particles by their new references, of the fast grid's geometry */
   int32_t *ridx;
@@ -274,7 +276,7 @@ void sf_nbr_history_drop(sf_nbr *nb);
 void sf_nbr_history_free(sf_nbr *nb);
 size_t sf_nbr_history_bytes(const sf_nbr *nb);
 sf_status sf_nbr_history_carry(sf_nbr *nb, size_t n);
-static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, double *out) {
+static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, sf_spring *out) {
   for (int32_t k = t->off[oi]; k < t->off[oi + 1]; k++) {
     if (t->key[k] == key) {
       out[0] = t->h[3 * k];
@@ -285,8 +287,8 @@ static inline int sf_nbr_htab_find(const sf_htab *t, int32_t oi, int32_t key, do
   }
   return 0;
 }
-static inline int sf_nbr_hist_nonzero(const double *h) {
-  return h[0] != 0.0 || h[1] != 0.0 || h[2] != 0.0;
+static inline int sf_nbr_hist_nonzero(const sf_spring *h) {
+  return h[0] != 0.0f || h[1] != 0.0f || h[2] != 0.0f;
 }
 
 /* nbr_cells.c: the sort grid and per-species grids, the sort permutation, the per-species
@@ -301,7 +303,6 @@ sf_status sf_nbr_stencils(sf_nbr *nb, const size_t spcount[SF_MAX_SPECIES]);
 
 /* nbr_list.c: the half list with its owners and species pairs, springs carried over. */
 sf_status sf_nbr_list_build(sf_nbr *nb, const sf_particles *p);
-void sf_nbr_list_owners(sf_nbr *nb, const sf_particles *p, size_t ia, size_t ib);
 
 /* nbr_adaptive.c: the half-skins of a build (q, the fast list, before the species cells) and
  * the listing of one fast particle (same contract as sf_nbr_list_one). */
@@ -332,8 +333,8 @@ sf_status sf_nbr_relist_grid(sf_nbr *nb, const sf_particles *p);
  * entry e, species pair lp, contact flag, spring h) or wall entry (wall w, spring h) is
  * appended to its chain. Each returns 0 when its capacity is reached. */
 int sf_nbr_relist_mark(sf_nbr *nb, size_t i);
-int sf_nbr_relist_add_pair(sf_nbr *nb, size_t i, uint32_t e, uint8_t lp, uint8_t tflag, const double h[3]);
-int sf_nbr_relist_add_wall(sf_nbr *nb, size_t i, uint8_t w, const double h[3]);
+int sf_nbr_relist_add_pair(sf_nbr *nb, size_t i, uint32_t e, uint8_t tflag, const sf_spring h[3]);
+int sf_nbr_relist_add_wall(sf_nbr *nb, size_t i, uint8_t w, const sf_spring h[3]);
 /* 1 when particle i has been re-listed since the build; its extra pair entries (owner xli = i)
  * are then k = xhead[rslot[i] - 1], xnext[k], ... until -1, its wall entries likewise. */
 static inline int sf_nbr_relisted(const sf_nbr *nb, size_t i) {

@@ -45,15 +45,14 @@ sf_status sf_nbr_relist_alloc(sf_nbr *nb) {
     nb->xjl = sf_calloc(ne, sizeof(uint32_t));
     nb->xli = sf_calloc(ne, sizeof(int32_t));
     nb->xnext = sf_calloc(ne, sizeof(int32_t));
-    nb->xlp = sf_calloc(ne, 1);
     nb->xtflag = sf_calloc(ne, 1);
-    nb->xhist = sf_calloc(3 * ne, sizeof(double));
+    nb->xhist = sf_calloc(3 * ne, sizeof(sf_spring));
     nb->xwi = sf_calloc(nw, sizeof(int32_t));
     nb->xwnext = sf_calloc(nw, sizeof(int32_t));
     nb->xww = sf_calloc(nw, 1);
-    nb->xwh = sf_calloc(3 * nw, sizeof(double));
-    if (!nb->rl || !nb->xhead || !nb->xwhead || !nb->xjl || !nb->xli || !nb->xnext || !nb->xlp || !nb->xtflag ||
-        !nb->xhist || !nb->xwi || !nb->xwnext || !nb->xww || !nb->xwh) {
+    nb->xwh = sf_calloc(3 * nw, sizeof(sf_spring));
+    if (!nb->rl || !nb->xhead || !nb->xwhead || !nb->xjl || !nb->xli || !nb->xnext || !nb->xtflag || !nb->xhist ||
+        !nb->xwi || !nb->xwnext || !nb->xww || !nb->xwh) {
       sf_nbr_relist_free(nb);
       return SF_ERROR(SF_ENOMEM, "out of memory (re-listing)");
     }
@@ -91,7 +90,7 @@ void sf_nbr_relist_free(sf_nbr *nb) {
     sf_free(*i32[k]);
     *i32[k] = NULL;
   }
-  uint8_t **u8[] = {&nb->xlp, &nb->xtflag, &nb->xww};
+  uint8_t **u8[] = {&nb->xtflag, &nb->xww};
   for (size_t k = 0; k < sizeof u8 / sizeof u8[0]; k++) {
     sf_free(*u8[k]);
     *u8[k] = NULL;
@@ -122,28 +121,27 @@ int sf_nbr_relist_mark(sf_nbr *nb, size_t i) {
   return 1;
 }
 
-int sf_nbr_relist_add_pair(sf_nbr *nb, size_t i, uint32_t e, uint8_t lp, uint8_t tflag, const double h[3]) {
+int sf_nbr_relist_add_pair(sf_nbr *nb, size_t i, uint32_t e, uint8_t tflag, const sf_spring h[3]) {
   if (nb->nx >= SF_NBR_RELIST_ENTRIES) return 0;
   const size_t x = nb->nx++;
   const int32_t s = nb->rslot[i] - 1;
   nb->xli[x] = (int32_t)i;
   nb->xjl[x] = e;
-  nb->xlp[x] = lp;
   nb->xtflag[x] = tflag;
-  memcpy(nb->xhist + 3 * x, h, 3 * sizeof(double));
+  memcpy(nb->xhist + 3 * x, h, 3 * sizeof(sf_spring));
   nb->xnext[x] = nb->xhead[s];
   nb->xhead[s] = (int32_t)x;
   nb->xoff[1] = (int32_t)nb->nx;
   return 1;
 }
 
-int sf_nbr_relist_add_wall(sf_nbr *nb, size_t i, uint8_t w, const double h[3]) {
+int sf_nbr_relist_add_wall(sf_nbr *nb, size_t i, uint8_t w, const sf_spring h[3]) {
   if (nb->nxw >= SF_NBR_RELIST_WALLS) return 0;
   const size_t x = nb->nxw++;
   const int32_t s = nb->rslot[i] - 1;
   nb->xwi[x] = (int32_t)i;
   nb->xww[x] = w;
-  memcpy(nb->xwh + 3 * x, h, 3 * sizeof(double));
+  memcpy(nb->xwh + 3 * x, h, 3 * sizeof(sf_spring));
   nb->xwnext[x] = nb->xwhead[s];
   nb->xwhead[s] = (int32_t)x;
   return 1;
@@ -155,7 +153,6 @@ sf_nbr_list sf_nbr_extra_pairs(sf_nbr *nb) {
                        .off = nb->xoff,
                        .jl = nb->xjl,
                        .li = nb->xli,
-                       .lp = nb->xlp,
                        .hist = nb->xhist,
                        .tflag = nb->xtflag,
                        .shift = (const double(*)[3])nb->shift,
@@ -292,12 +289,9 @@ static int relist_one(sf_nbr *nb, sf_particles *p, const sf_wall *walls, int nwa
   c->ncand = c->full = 0;
   find_pairs(c);
   if (c->full || !sf_nbr_relist_mark(nb, i)) return 0;
-  static const double zero[3] = {0.0, 0.0, 0.0};
-  const int a = p->species[i];
-  for (int k = 0; k < c->ncand; k++) {
-    const uint32_t j = c->cand[k] & SF_NBR_INDEX_MASK;
-    if (!sf_nbr_relist_add_pair(nb, i, c->cand[k], (uint8_t)(SF_MAX_SPECIES * a + p->species[j]), 0, zero)) return 0;
-  }
+  static const sf_spring zero[3] = {0.0f, 0.0f, 0.0f};
+  for (int k = 0; k < c->ncand; k++)
+    if (!sf_nbr_relist_add_pair(nb, i, c->cand[k], 0, zero)) return 0;
   for (int w = 0; w < nwalls; w++)
     if (sf_nbr_wall_candidate(&walls[w], p, i, 2.0 * c->hi) && !wall_listed(nb, i, w) &&
         !sf_nbr_relist_add_wall(nb, i, (uint8_t)w, zero))

@@ -17,7 +17,7 @@ static sf_status walls_reserve(sf_nbr *nb, size_t nw) {
   sf_free(nb->wh);
   nb->wi = sf_calloc(cap, sizeof(int32_t));
   nb->ww = sf_calloc(cap, 1);
-  nb->wh = sf_calloc(3 * cap, sizeof(double));
+  nb->wh = sf_calloc(3 * cap, sizeof(sf_spring));
   if (!nb->wi || !nb->ww || !nb->wh) {
     nb->wcap = 0;
     nb->nw = 0;
@@ -51,8 +51,8 @@ sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *w
       if (!(wbits[i] >> w & 1u)) continue;
       nb->wi[k] = (int32_t)i;
       nb->ww[k] = (uint8_t)w;
-      double *h = nb->wh + 3 * k;
-      h[0] = h[1] = h[2] = 0.0;
+      sf_spring *h = nb->wh + 3 * k;
+      h[0] = h[1] = h[2] = 0.0f;
       if (nb->have_ht) sf_nbr_htab_find(&nb->wt, nb->perm[i], w, h);
       k++;
     }

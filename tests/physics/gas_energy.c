@@ -120,7 +120,7 @@ static double shadow_correction(const sf_sim *sim) {
   double s = 0.0;
   for (size_t i = 0; i < p->n; i++)
     s += (p->fx[i] * p->fx[i] + p->fy[i] * p->fy[i] + p->fz[i] * p->fz[i]) * p->invm[i] +
-         (p->tx[i] * p->tx[i] + p->ty[i] * p->ty[i] + p->tz[i] * p->tz[i]) * p->invI[i];
+         (p->tx[i] * p->tx[i] + p->ty[i] * p->ty[i] + p->tz[i] * p->tz[i]) * sf_inv_inertia(p->invm[i], p->r[i]);
   return sim->dt * sim->dt / 8.0 * s;
 }
 
@@ -142,8 +142,9 @@ static void touching_pairs(const sf_sim *sim, pairset *ps) {
    * li: src/nbr/nbr_relist.c) */
   for (int x = 0; x < 2; x++) {
     const sf_nbr_list nl = x ? sf_nbr_extra_pairs(sim->nbr) : sf_nbr_pairs(sim->nbr);
+    size_t row = 0;
     for (size_t k = 0; k < nl.nent; k++) {
-      const int32_t i = nl.li[k];
+      const int32_t i = sf_nbr_owner(&nl, k, &row);
       const uint32_t j = nl.jl[k] & SF_NBR_INDEX_MASK;
       const double *sh = nl.shift[nl.jl[k] >> SF_NBR_CODE_SHIFT];
       const double dx = p->x[i] - p->x[j] - sh[0], dy = p->y[i] - p->y[j] - sh[1], dz = p->z[i] - p->z[j] - sh[2];
