@@ -101,7 +101,7 @@ static void stage(const char *fmt, ...) {
   va_end(ap);
 }
 
-static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin, int mixed) {
+static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin, int mixed, int real) {
   char path[4200];
   snprintf(path, sizeof path, "%s/heap.ini", dir);
   char tol[128] = "";
@@ -122,8 +122,8 @@ static sf_status write_heap_ini(const char *dir, const demo_scale *s, double cin
           "[output]\ndir = %s\n; in-situ coarse-graining from the steady state on\ncg_interval = %g\n"
           "; a few dumps and ParaView frames of the steady heap\ndump_interval = %g\ndump_start = steady\n"
           "vtk_interval = %g\nthermo_every = 4000\n",
-          s->name, cin, path, s->W_dl, s->T_dl, s->q_cm2, cin, s->t_after, s->t_end, s->t_after, 1 + (int)(10 * cin),
-          tol,
+          s->name, cin, path, s->W_dl, s->T_dl, s->q_cm2, cin, s->t_after, s->t_end, s->t_after,
+          100 * real + 1 + (int)(10 * cin), tol,
           mixed ? "; the opt-in single-precision contact law (segflux demo --precision mixed, docs/precision.md)\n"
                   "precision = mixed\n"
                 : "",
@@ -326,7 +326,7 @@ static void report_sl(sf_report *r, const sf_json *slf, const sf_json *slp, cons
 
 /* The options of `segflux demo`; SF_OPT_CONTINUE or the exit status. */
 static int demo_parse(int argc, char **argv, const char **out, int *threads, int *plot, int *quiet, int *scale,
-                      const char **study, int *precision) {
+                      const char **study, int *precision, int *real) {
   const sf_opt opts[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = out, .arg = "DIR", .help = "output directory (default out/demo)"},
       {.name = "--threads",
@@ -357,6 +357,14 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .choices = "double|mixed",
        .help = "the contact law's arithmetic in the heaps: double (default) or mixed, the\nopt-in "
                "single-precision law (docs/precision.md)"},
+      {.name = "--realisation",
+       .kind = SF_OPT_INT,
+       .target = real,
+       .arg = "K",
+       .lo = 0,
+       .hi = 1000000,
+       .help = "another realisation of the same heaps: the feed's seeds become 100 K + 1 +\n10 c_inlet (default "
+               "0), to measure the run-to-run scatter of the fits"},
       {.name = "--no-plot",
        .kind = SF_OPT_CLEAR,
        .target = plot,
@@ -367,7 +375,7 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
       .name = "demo",
       .synopsis =
           "usage: segflux demo [--out DIR] [--threads N] [--scale demo|reduced|paper|tiny] [--no-plot]\n"
-          "                    [--study FILE] [--precision double|mixed] [--quiet]\n",
+          "                    [--study FILE] [--precision double|mixed] [--realisation K] [--quiet]\n",
       .description =
           "Runs the whole system on a reduced bounded heap at R = 2.2 (d_s = 2 mm, d_l = 4.4 mm,\n"
           "q = 40 cm^2/s): DEM heaps for c_inlet = 0.2, 0.5 and 0.8 with in-situ coarse-graining, the\n"
@@ -394,6 +402,7 @@ typedef struct demo_run {
   const demo_scale *sc;
   int nth, plot, quiet;
   int mixed;          /* --precision mixed */
+  int real;           /* --realisation K */
   const char *q, *np; /* " --quiet" and " --no-plot", or "" */
   const char *study;  /* --study FILE or NULL */
   double t0;
@@ -419,7 +428,7 @@ static int demo_heap(demo_run *d, int k) {
   }
   if (sf_mkdir_p(d->hd[k]) != SF_OK) return sf_app_fail();
   const int resume = exists("%s/checkpoint.sfck", d->hd[k]);
-  if (!resume && write_heap_ini(d->hd[k], sc, cins[k], d->mixed) != SF_OK) return sf_app_fail();
+  if (!resume && write_heap_ini(d->hd[k], sc, cins[k], d->mixed, d->real) != SF_OK) return sf_app_fail();
   stage("stage 1/5, heap %d/3: DEM bounded heap, c_inlet = %.1f, W = %g d_l, T = %g d_l%s", k + 1, cins[k], sc->W_dl,
         sc->T_dl, resume ? " (resuming from its checkpoint)" : "");
   const double ts = sf_time_now();
@@ -797,8 +806,8 @@ static int demo_report(demo_run *d) {
 int sf_cmd_demo(int argc, char **argv) {
   const char *out = "out/demo";
   const char *study = NULL;
-  int threads = 0, plot = 1, quiet = 0, scale = 0, precision = 0;
-  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale, &study, &precision);
+  int threads = 0, plot = 1, quiet = 0, scale = 0, precision = 0, real = 0;
+  const int arc = demo_parse(argc, argv, &out, &threads, &plot, &quiet, &scale, &study, &precision, &real);
   if (arc != SF_OPT_CONTINUE) return arc;
   const demo_scale *sc = &scales[scale];
   if (sf_mkdir_p(out) != SF_OK) return sf_app_fail();
@@ -811,13 +820,16 @@ int sf_cmd_demo(int argc, char **argv) {
   d.plot = plot;
   d.quiet = quiet;
   d.mixed = precision == 1;
+  d.real = real;
   d.study = study;
   d.t0 = sf_time_now();
   d.q = quiet ? " --quiet" : "";
   d.np = plot ? "" : " --no-plot";
 
-  printf("segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), %s contact law, outputs in %s\n",
-         sc->name, d.nth, d.mixed ? "mixed-precision" : "double-precision", out);
+  printf(
+      "segflux demo: %s scale, R = 2.2, c_inlet = 0.2, 0.5, 0.8, %d thread(s), %s contact law, realisation %d, "
+      "outputs in %s\n",
+      sc->name, d.nth, d.mixed ? "mixed-precision" : "double-precision", d.real, out);
   /* measured on 2 cores; other thread counts scaled linearly (an optimistic bound: shared memory bandwidth) */
   printf(
       "segflux demo: the three DEM heaps take about %.0f min on 2 cores (%.0f min on %d thread(s) if the DEM\n"

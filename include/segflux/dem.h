@@ -181,6 +181,9 @@ struct sf_sim {
   double max_initial_overlap; /* refuse initial overlaps above this fraction of the smaller diameter */
   sf_precision precision;     /* of the particle-particle contact law */
   sf_kin32 kin32;             /* its operands (SF_PRECISION_MIXED only) */
+  int32_t *slab_done;         /* per slab: the force pass that last finished it (forces.c) */
+  int slab_done_cap;
+  int32_t force_pass; /* force passes so far (wraps) */
   double time;
   int64_t step;
   int64_t next_id;     /* id given to the next added particle without one */

@@ -7,7 +7,10 @@
  * Three phases process the slabs with s mod 3 = 0, 1, 2; within a phase the slabs write to
  * disjoint particle ranges and run concurrently. Each slab is handled by one thread in index
  * order, and the phase order is fixed, so every particle's force is summed in the same order
- * for any number of threads: results are bitwise independent of the thread count.
+ * for any number of threads: results are bitwise independent of the thread count. The phases
+ * need no barrier: a slab waits only for the slabs within two of it of an earlier phase
+ * (slab_wait), so the threads move on to the next phase's slabs away from the last ones still
+ * running.
  *
  * The contact law itself is sf_contact_eval in contact_kernel.h (shared by all backends). */
 #define _POSIX_C_SOURCE 200809L
@@ -106,6 +109,9 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->kin32.a);
   free(sim->kin32.b);
   memset(&sim->kin32, 0, sizeof sim->kin32);
+  free(sim->slab_done);
+  sim->slab_done = NULL;
+  sim->slab_done_cap = 0;
 }
 
 /* Fill the operand rows from the double-precision state (when the drift has not: at set-up
@@ -267,6 +273,28 @@ void sf_forces_setup(sf_sim *sim) {
     }
 }
 
+/* The slab a thread takes t-th in a pass: phase-major (the slabs with s mod 3 = 0 in x order,
+ * then 1, then 2). */
+static inline int slab_of(int t, int nslab) {
+  const int n0 = (nslab + 2) / 3, n1 = (nslab + 1) / 3;
+  return t < n0 ? 3 * t : (t < n0 + n1 ? 3 * (t - n0) + 1 : 3 * (t - n0 - n1) + 2);
+}
+
+/* Before slab s (phase s mod 3) runs: wait until every slab within two of it (the ones that
+ * write to the particles it writes to) with a smaller phase has finished this pass. Those
+ * were taken earlier (phase-major order), so the wait ends. */
+static void slab_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pass) {
+  const int ph = s % 3;
+  if (ph == 0) return;
+  for (int d = -2; d <= 2; d++) {
+    int q = s + d;
+    if (d == 0) continue;
+    if (wrap) q = (q + nslab) % nslab;
+    if (q < 0 || q >= nslab || q % 3 >= ph) continue;
+    while (__atomic_load_n(&sim->slab_done[q], __ATOMIC_ACQUIRE) != pass) __builtin_ia32_pause();
+  }
+}
+
 sf_status sf_forces_compute(sf_sim *sim) {
   if (sim->precision == SF_PRECISION_MIXED) {
     SF_CHECK(sf_forces_reserve(sim));
@@ -277,11 +305,31 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
   const int nslab = sl.n;
-  /* one team for the three phases (the loop's barrier separates them) */
+  if (nslab > sim->slab_done_cap) {
+    int32_t *d = calloc((size_t)nslab, sizeof *d);
+    if (!d) return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
+    free(sim->slab_done);
+    sim->slab_done = d;
+    sim->slab_done_cap = nslab;
+  }
+  /* a pass number no slab holds yet (slabs of a fresh array hold 0) */
+  const int32_t pass = sim->force_pass = sim->force_pass == INT32_MAX ? 1 : sim->force_pass + 1;
+  if (pass == 1)
+    for (int s = 0; s < sim->slab_done_cap; s++) sim->slab_done[s] = 0;
+  const int wrap = sim->periodic[0] && nslab >= 3;
+  int next = 0;
+  /* one team takes the slabs in phase-major order; each slab waits only for the slabs that
+   * share particles with it and come earlier, not for a whole phase (no barrier between
+   * phases). The additions into each particle keep the phase order: the same bits as three
+   * phases with barriers, for any number of threads. */
 #pragma omp parallel if (sim->p.n >= SF_PAR_MIN)
-  for (int phase = 0; phase < 3; phase++) {
-#pragma omp for schedule(dynamic, 1)
-    for (int s = phase; s < nslab; s += 3) slab_forces(sim, &nl, &wl, &sl, s);
+  for (;;) {
+    const int t = __atomic_fetch_add(&next, 1, __ATOMIC_RELAXED);
+    if (t >= nslab) break;
+    const int s = slab_of(t, nslab);
+    slab_wait(sim, s, nslab, wrap, pass);
+    slab_forces(sim, &nl, &wl, &sl, s);
+    __atomic_store_n(&sim->slab_done[s], pass, __ATOMIC_RELEASE);
   }
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;

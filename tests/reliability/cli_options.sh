@@ -27,6 +27,7 @@ refused() {
 for v in abc 1e3 -1 1.5 '' ' 5' 99999999999999999999; do refused run --steps "$v" x.ini; done
 for v in abc -1 0 99999999999 1.5 4097; do refused run --threads "$v" x.ini; done
 for v in abc 0 -2 99999999999; do refused demo --threads "$v"; done
+for v in abc -1 1.5 99999999999; do refused demo --realisation "$v"; done
 for v in abc 0 99999999999; do refused cg --threads "$v" d.dump --out o; done
 for v in abc 0 1e3; do refused cg --every "$v" d.dump --out o; done
 for v in abc nan inf 1e999; do refused cg --bin-dx "$v" d.dump --out o; done
