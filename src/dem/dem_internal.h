@@ -11,6 +11,16 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* A spin-wait hint (the force loop's slab waits): x86's pause, which also leaves the core's
+ * resources to its other hardware thread; nothing on other CPUs. */
+#if defined(__x86_64__) || defined(__i386__)
+static inline void sf_cpu_relax(void) {
+  __builtin_ia32_pause();
+}
+#else
+static inline void sf_cpu_relax(void) {}
+#endif
+
 sf_status sf_particles_reserve(sf_particles *p, size_t n);
 sf_status sf_particles_reserve_exact(sf_particles *p, size_t cap);
 void sf_particles_free(sf_particles *p);
@@ -26,7 +36,7 @@ sf_status sf_particles_permute(sf_particles *p, const int32_t *perm, size_t nnew
  * sf_forces_setup packs the resolved pair parameters (sim->pairp) into sim->pairtab. */
 void sf_forces_setup(sf_sim *sim);
 sf_status sf_forces_compute(sf_sim *sim);
-/* frees what sf_forces_compute allocated (the mixed-precision operand rows) */
+/* frees what sf_forces_compute allocated (the mixed-precision operand rows, the slab stamps) */
 void sf_forces_release(sf_sim *sim);
 /* 4 doubles and 4 floats as GNU C vectors: the conversion below is one instruction where the
  * target has one (vcvtpd2ps) and rounds as a cast does everywhere */

@@ -291,7 +291,7 @@ static void slab_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pas
     if (d == 0) continue;
     if (wrap) q = (q + nslab) % nslab;
     if (q < 0 || q >= nslab || q % 3 >= ph) continue;
-    while (__atomic_load_n(&sim->slab_done[q], __ATOMIC_ACQUIRE) != pass) __builtin_ia32_pause();
+    while (__atomic_load_n(&sim->slab_done[q], __ATOMIC_ACQUIRE) != pass) sf_cpu_relax();
   }
 }
 
