@@ -96,9 +96,11 @@ typedef struct cg_args {
   int has_gx, has_gz, has_yr, has_xr;
 } cg_args;
 
-static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const char **pos, int *npos) {
-  const char *types = "a type or a comma-separated list of types";
-  const sf_opt opts[] = {
+#define CG_TYPES "a type or a comma-separated list of types"
+
+/* The options of `segflux cg` up to its bins: output, species, metadata: appended to o; returns how many. */
+static int cg_opts_species(sf_opt *o, sf_cg_params *par, cg_args *ca) {
+  const sf_opt t[] = {
       {.name = "--out", .kind = SF_OPT_STR, .target = &ca->out, .arg = "DIR", .help = "output directory (created)"},
       {.name = "species (default: type 1 is species 1, type 2 species 2, other types are left out):",
        .kind = SF_OPT_HEADING},
@@ -106,7 +108,7 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .kind = SF_OPT_FUNC,
        .target = &ca->small,
        .fn = parse_types,
-       .expects = types,
+       .expects = CG_TYPES,
        .seen = &ca->size_opts,
        .label = "--small T --large T",
        .help = "types of the small (species 1) and large (species 2) particles; T is a\ntype or a comma-separated list "
@@ -116,13 +118,13 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .target = &ca->large,
        .arg = "T",
        .fn = parse_types,
-       .expects = types,
+       .expects = CG_TYPES,
        .seen = &ca->size_opts},
       {.name = "--heavy",
        .kind = SF_OPT_FUNC,
        .target = &ca->small,
        .fn = parse_types,
-       .expects = types,
+       .expects = CG_TYPES,
        .seen = &ca->dens_opts,
        .label = "--heavy T --light T",
        .help = "the same for a density mixture (density mode)"},
@@ -131,7 +133,7 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .target = &ca->large,
        .arg = "T",
        .fn = parse_types,
-       .expects = types,
+       .expects = CG_TYPES,
        .seen = &ca->dens_opts},
       {.name = "--radius-threshold",
        .kind = SF_OPT_NUM,
@@ -165,6 +167,14 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .label = "--q Q, --c-inlet C",
        .help = "metadata: 2D flow rate (m2/s) and inlet concentration"},
       {.name = "--c-inlet", .kind = SF_OPT_NUM, .target = &par->c_inlet, .arg = "C"},
+  };
+  memcpy(o, t, sizeof t);
+  return (int)(sizeof t / sizeof t[0]);
+}
+
+/* Its bins and surface options: appended to o; returns how many. */
+static int cg_opts_bins(sf_opt *o, sf_cg_params *par, cg_args *ca) {
+  const sf_opt t[] = {
       {.name = "bins:", .kind = SF_OPT_HEADING},
       {.name = "--bin-dx",
        .kind = SF_OPT_NUM,
@@ -212,6 +222,14 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .target = &par->surf_dx,
        .arg = "DX",
        .help = "bin width of the surface profile (default 2 d_l)"},
+  };
+  memcpy(o, t, sizeof t);
+  return (int)(sizeof t / sizeof t[0]);
+}
+
+/* Its frame selection and run options: appended to o; returns how many. */
+static int cg_opts_frames(sf_opt *o, sf_cg_params *par, cg_args *ca) {
+  const sf_opt t[] = {
       {.name = "frames:", .kind = SF_OPT_HEADING},
       {.name = "--t-min",
        .kind = SF_OPT_NUM,
@@ -241,7 +259,8 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .arg = "M",
        .lo = 1,
        .hi = 1e9,
-       .help = "also write DIR/cg_blocks.csv, averages over blocks of M frames (for\n`segflux fit --bootstrap`, docs/analysis.md)"},
+       .help = "also write DIR/cg_blocks.csv, averages over blocks of M frames (for\n`segflux fit --bootstrap`, "
+               "docs/analysis.md)"},
       {.name = "--threads",
        .kind = SF_OPT_INT,
        .target = &ca->threads,
@@ -250,7 +269,26 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
        .hi = 4096,
        .help = "OpenMP threads"},
       {.name = "--quiet", .kind = SF_OPT_FLAG, .target = &ca->quiet, .help = "print errors only"},
-      {.kind = SF_OPT_END}};
+  };
+  memcpy(o, t, sizeof t);
+  return (int)(sizeof t / sizeof t[0]);
+}
+
+/* The parsed ranges and mode into the coarse-graining parameters. */
+static void cg_apply(sf_cg_params *par, const cg_args *ca) {
+  if (ca->mode >= 0) par->mode = ca->mode ? SF_CG_MODE_DENSITY : SF_CG_MODE_SIZE;
+  if (ca->has_gx) par->xi_lo = ca->gx[0], par->xi_hi = ca->gx[1];
+  if (ca->has_gz) par->zeta_lo = ca->gz[0], par->zeta_hi = ca->gz[1];
+  if (ca->has_yr) par->y_lo = ca->yr[0], par->y_hi = ca->yr[1];
+  if (ca->has_xr) par->fit_x0 = ca->xr[0], par->fit_x1 = ca->xr[1];
+}
+
+static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const char **pos, int *npos) {
+  sf_opt opts[64]; /* the three sections hold 33 entries */
+  int n = cg_opts_species(opts, par, ca);
+  n += cg_opts_bins(opts + n, par, ca);
+  n += cg_opts_frames(opts + n, par, ca);
+  opts[n] = (sf_opt){.kind = SF_OPT_END};
   const sf_opt_cmd cmd = {
       .name = "cg",
       .synopsis = "usage: segflux cg DUMP... --out DIR [options]\n",
@@ -266,11 +304,7 @@ static int cg_parse(int argc, char **argv, sf_cg_params *par, cg_args *ca, const
       .opts = opts};
   const int st = sf_opt_parse(&cmd, argc, argv, pos, npos);
   if (st != SF_OPT_CONTINUE) return st;
-  if (ca->mode >= 0) par->mode = ca->mode ? SF_CG_MODE_DENSITY : SF_CG_MODE_SIZE;
-  if (ca->has_gx) par->xi_lo = ca->gx[0], par->xi_hi = ca->gx[1];
-  if (ca->has_gz) par->zeta_lo = ca->gz[0], par->zeta_hi = ca->gz[1];
-  if (ca->has_yr) par->y_lo = ca->yr[0], par->y_hi = ca->yr[1];
-  if (ca->has_xr) par->fit_x0 = ca->xr[0], par->fit_x1 = ca->xr[1];
+  cg_apply(par, ca);
   if (!*npos || !ca->out) {
     sf_app_error(2, "%s", !*npos ? "no dump files given" : "--out DIR is required");
     sf_opt_usage(&cmd, stderr);

@@ -105,6 +105,15 @@ static int list_chunks(sf_nbr *nb, const sf_particles *p, size_t n, size_t nchun
   return failed;
 }
 
+/* The chunks' buffers of their own freed (NULL between builds). */
+static void chunks_release(sf_nbr *nb, size_t nchunk) {
+  for (size_t ch = 0; ch < nchunk; ch++) {
+    free(nb->chunks[ch].j);
+    nb->chunks[ch].j = NULL;
+    nb->chunks[ch].cap = 0;
+  }
+}
+
 /* The chunks' entries moved to the front of jl in chunk order: to the left within jl when
  * every chunk kept to its region (a chunk starts at or after where its entries go); else all
  * through buffers of their own first. */
@@ -130,13 +139,11 @@ static sf_status chunks_gather(sf_nbr *nb, size_t nchunk, size_t nent) {
       memcpy(c->j, nb->jl + c->start, c->n * sizeof(uint32_t));
   }
   if (st == SF_OK) st = sf_nbr_grow((void **)&nb->jl, &nb->jlcap, nent > 0 ? nent : 1, sizeof(uint32_t));
-  for (size_t ch = 0; ch < nchunk; ch++) {
-    sf_nbr_chunk *c = &nb->chunks[ch];
-    if (st == SF_OK && c->j) memcpy(nb->jl + nb->off[ch * SF_NBR_CHUNK], c->j, c->n * sizeof(uint32_t));
-    free(c->j);
-    c->j = NULL;
-    c->cap = 0;
+  for (size_t ch = 0; ch < nchunk && st == SF_OK; ch++) {
+    const sf_nbr_chunk *c = &nb->chunks[ch];
+    if (c->j) memcpy(nb->jl + nb->off[ch * SF_NBR_CHUNK], c->j, c->n * sizeof(uint32_t));
   }
+  chunks_release(nb, nchunk);
   return st;
 }
 
@@ -177,7 +184,7 @@ sf_status sf_nbr_list_build(sf_nbr *nb, const sf_particles *p) {
   if (st == SF_OK) st = chunks_gather(nb, nchunk, nent);
   if (st == SF_OK) st = entries_reserve(nb, nent);
   if (st != SF_OK) {
-    for (size_t ch = 0; ch < nchunk; ch++) free(nb->chunks[ch].j), nb->chunks[ch].j = NULL, nb->chunks[ch].cap = 0;
+    chunks_release(nb, nchunk);
     nb->nent = 0;
     return st;
   }
