@@ -183,6 +183,11 @@ struct sf_sim {
   sf_kin32 kin32;             /* its operands (SF_PRECISION_MIXED only) */
   int32_t *slab_done;         /* per slab: the force pass that last finished it (forces.c) */
   int slab_done_cap;
+  int32_t *slab_order; /* the slabs each thread takes, thread after thread (forces.c) */
+  int *thr_slab;       /* thread t takes slab_order[thr_slab[t] .. thr_slab[t + 1]) */
+  size_t *thr_part;    /* its slabs' particles [thr_part[t], thr_part[t + 1]) (the kick-drift's) */
+  int thr_n;           /* threads of that split (0: none yet) */
+  int thr_cap;
   int32_t force_pass; /* force passes so far (wraps) */
   double time;
   int64_t step;

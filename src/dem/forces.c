@@ -12,9 +12,18 @@
  * (slab_wait), so the threads move on to the next phase's slabs away from the last ones still
  * running.
  *
+ * Which thread takes which slab does not change the bits, but it decides where the data live:
+ * each thread keeps a contiguous range of slabs of about equal work (slab_split), and the
+ * kick-drift (integrate.c) gives it the same particles, so from step to step a particle's data
+ * stay in the caches of one core. Slabs claimed from a shared counter, as before, moved about
+ * half of all particle data between the cores every step: on a 2-vCPU AMD EPYC VM that made
+ * the 2-thread kick-drift slower than the 1-thread one and the force pass only 1.3x faster
+ * (bench/README.md, session 14).
+ *
  * The contact law itself is sf_contact_eval in contact_kernel.h (shared by all backends). */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
+#include <omp.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -110,7 +119,14 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->kin32.b);
   memset(&sim->kin32, 0, sizeof sim->kin32);
   free(sim->slab_done);
+  free(sim->slab_order);
+  free(sim->thr_slab);
+  free(sim->thr_part);
   sim->slab_done = NULL;
+  sim->slab_order = NULL;
+  sim->thr_slab = NULL;
+  sim->thr_part = NULL;
+  sim->thr_n = sim->thr_cap = 0;
   sim->slab_done_cap = 0;
 }
 
@@ -280,9 +296,68 @@ static inline int slab_of(int t, int nslab) {
   return t < n0 ? 3 * t : (t < n0 + n1 ? 3 * (t - n0) + 1 : 3 * (t - n0 - n1) + 2);
 }
 
+/* Slab s's work for the split: its list entries, wall entries and particles (2 each). */
+static double slab_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
+  return (double)(nl->off[sl->start[s + 1]] - nl->off[sl->start[s]]) + (double)(sl->wstart[s + 1] - sl->wstart[s]) +
+         2.0 * (double)(sl->start[s + 1] - sl->start[s]);
+}
+
+/* The split of the slabs among nt threads: contiguous ranges of about equal work (list
+ * entries, wall entries and particles), so that each thread works on the same particles in
+ * the force pass and in the kick-drift (sim->thr_part) from step to step, and their data stay
+ * in its core's caches instead of moving between cores as slabs claimed dynamically do. Each
+ * thread takes its slabs phase by phase; within a phase it starts at the ends its neighbours
+ * wait on (for a thread between two others, or in a periodic box, alternately from both
+ * ends). The additions into each particle keep the phase order whatever the split: the same
+ * bits for any number of threads. */
+static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap) {
+  const int nslab = sl->n;
+  if (nt + 1 > sim->thr_cap) {
+    int *ts = realloc(sim->thr_slab, (size_t)(nt + 1) * sizeof *ts);
+    if (ts) sim->thr_slab = ts;
+    size_t *tp = realloc(sim->thr_part, (size_t)(nt + 1) * sizeof *tp);
+    if (tp) sim->thr_part = tp;
+    if (!ts || !tp) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
+    sim->thr_cap = nt + 1;
+  }
+  double total = 0.0;
+  for (int s = 0; s < nslab; s++) total += slab_work(nl, sl, s);
+  int cut = 0, k = 0;
+  double acc = 0.0;
+  for (int t = 0; t < nt; t++) {
+    const int c0 = cut;
+    if (t == nt - 1)
+      cut = nslab;
+    else
+      while (cut < nslab && acc + 0.5 * slab_work(nl, sl, cut) < total * (t + 1) / nt) acc += slab_work(nl, sl, cut++);
+    sim->thr_slab[t] = k;
+    sim->thr_part[t] = (size_t)sl->start[c0];
+    const int dir = wrap || (t > 0 && t < nt - 1) ? 0 : (t == 0 && nt > 1 ? -1 : 1);
+    for (int ph = 0; ph < 3; ph++) {
+      int a = c0 + ((ph - c0 % 3) + 3) % 3, b = a; /* the first and one past the last slab of phase ph */
+      while (b < cut) b += 3;
+      for (int m = 0; a < b; m++) {
+        if (dir > 0 || (dir == 0 && m % 2 == 0)) {
+          sim->slab_order[k++] = a;
+          a += 3;
+        } else {
+          b -= 3;
+          sim->slab_order[k++] = b;
+        }
+      }
+    }
+  }
+  sim->thr_slab[nt] = k;
+  sim->thr_part[nt] = (size_t)sl->start[nslab];
+  sim->thr_n = nt;
+  return SF_OK;
+}
+
 /* Before slab s (phase s mod 3) runs: wait until every slab within two of it (the ones that
- * write to the particles it writes to) with a smaller phase has finished this pass. Those
- * were taken earlier (phase-major order), so the wait ends. */
+ * write to the particles it writes to) with a smaller phase has finished this pass. The wait
+ * ends: every thread takes its slabs phase after phase (or, in a smaller team, all take them
+ * in phase-major order), so of the threads that wait, the one in the lowest phase waits for a
+ * slab of a still lower phase, whose thread is not waiting. */
 static void slab_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pass) {
   const int ph = s % 3;
   if (ph == 0) return;
@@ -306,10 +381,16 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
   const int nslab = sl.n;
   if (nslab > sim->slab_done_cap) {
-    int32_t *d = calloc((size_t)nslab, sizeof *d);
-    if (!d) return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
+    int32_t *d = calloc((size_t)nslab, sizeof *d), *o = calloc((size_t)nslab, sizeof *o);
+    if (!d || !o) {
+      free(d);
+      free(o);
+      return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
+    }
     free(sim->slab_done);
+    free(sim->slab_order);
     sim->slab_done = d;
+    sim->slab_order = o;
     sim->slab_done_cap = nslab;
   }
   /* a pass number no slab holds yet (slabs of a fresh array hold 0) */
@@ -317,20 +398,33 @@ sf_status sf_forces_compute(sf_sim *sim) {
   if (pass == 1)
     for (int s = 0; s < sim->slab_done_cap; s++) sim->slab_done[s] = 0;
   const int wrap = sim->periodic[0] && nslab >= 3;
+  const int nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;
+  SF_CHECK(slab_split(sim, &nl, &sl, nt, wrap));
   int next = 0;
-  /* one team takes the slabs in phase-major order; each slab waits only for the slabs that
+  /* each thread takes its own slabs (slab_split); each slab waits only for the slabs that
    * share particles with it and come earlier, not for a whole phase (no barrier between
    * phases). The additions into each particle keep the phase order: the same bits as three
-   * phases with barriers, for any number of threads. */
-#pragma omp parallel if (sim->p.n >= SF_PAR_MIN)
-  for (;;) {
-    const int t = __atomic_fetch_add(&next, 1, __ATOMIC_RELAXED);
-    if (t >= nslab) break;
-    const int s = slab_of(t, nslab);
-    slab_wait(sim, s, nslab, wrap, pass);
-    slab_forces(sim, &nl, &wl, &sl, s);
-    __atomic_store_n(&sim->slab_done[s], pass, __ATOMIC_RELEASE);
+   * phases with barriers, for any number of threads. A team smaller than asked for (the
+   * OpenMP runtime may give one) takes the slabs from a shared counter in phase-major order. */
+#pragma omp parallel num_threads(nt) if (nt > 1)
+  {
+    const int t = omp_get_thread_num(), own = omp_get_num_threads() == nt;
+    for (int u = own ? sim->thr_slab[t] : 0;; u++) {
+      int s;
+      if (own) {
+        if (u >= sim->thr_slab[t + 1]) break;
+        s = sim->slab_order[u];
+      } else {
+        const int c = __atomic_fetch_add(&next, 1, __ATOMIC_RELAXED);
+        if (c >= nslab) break;
+        s = slab_of(c, nslab);
+      }
+      slab_wait(sim, s, nslab, wrap, pass);
+      slab_forces(sim, &nl, &wl, &sl, s);
+      __atomic_store_n(&sim->slab_done[s], pass, __ATOMIC_RELEASE);
+    }
   }
+  if (nt > 1 && sim->thr_n != nt) sim->thr_n = 0;
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;
   for (int s = 0; s < nslab; s++) {
