@@ -47,17 +47,18 @@ typedef struct demo_scale {
 } demo_scale;
 
 static const demo_scale scales[] = {
-    /* measured 2026-12-18 on the 2-vCPU AMD EPYC machine, quiet, 2 threads (with the in-place
-     * re-listing): the three heaps 1574 s (1.28e10 particle-steps, 8.1e6 per second), the whole demo
-     * 1583 s (17 min on the Intel Xeon machine before the last speed-ups, 1.21e7 per second) */
-    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 26, 0},
-    /* 35 min measured on the Intel machine, scaled by the AMD demo's 1583 / 1001 s: an estimate */
-    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 55, 0},
+    /* measured 2026-12-18 on the 2-vCPU AMD EPYC machine (family 26), quiet, 2 threads, at cedf0bd
+     * (each thread keeps its particles): the three heaps 523 s (1.355e10 particle-steps, 2.59e7 per
+     * second), the whole demo 530 s (1583 s on the same kind of machine before the last speed-ups) */
+    {"demo", 40, 6, 40, 1.5, 6.0, 0.02, 9, 0},
+    /* 35 min measured on an Intel machine, scaled by the AMD demo's 1583 / 1001 s and then by the
+     * demo's speed-up since (1574 -> 523 s for the heaps): an estimate */
+    {"reduced", 50, 6, 40, 2.0, 8.0, 0.02, 18, 0},
     /* the paper's heap (W = 200 d_l) as examples/paper/base-size.ini: 10 s of averaging, CG every 0.05 s.
      * Estimate: `segflux sweep examples/paper/size.ini --dry-run` gives 6.85e10 + 1.36e11 + 2.04e11 =
-     * 4.09e11 particle-steps for R2.2_ds2q40; at the demo's 8.1e6 per second on the AMD machine that is
-     * 5.0e4 s = 840 min (564 min at the Intel machine's 1.21e7). */
-    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 840, 0},
+     * 4.09e11 particle-steps for R2.2_ds2q40; at the demo's 2.59e7 per second on the AMD machine that is
+     * 1.58e4 s = 263 min (bench/README.md, session 14, brackets it by 3.5-5.1 h). */
+    {"paper", 200, 6, 40, 10.0, 60.0, 0.05, 263, 0},
     /* too small for a real steady state: declared after one window with loose tolerances */
     {"tiny", 20, 4, 20, 0.4, 2.5, 0.02, 2, 10},
 };
@@ -341,8 +342,8 @@ static int demo_parse(int argc, char **argv, const char **out, int *threads, int
        .target = scale,
        .arg = "S",
        .choices = "demo|reduced|paper|tiny",
-       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 26 min on 2 cores), reduced\n(W = 50 d_l, about 1 h), "
-               "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 16 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
+       .help = "demo (default: W = 40 d_l, T = 6 d_l, about 9 min on 2 cores), reduced\n(W = 50 d_l, about 20 min), "
+               "paper (the paper's W = 200 d_l, 10 s of averaging,\nabout 4-5 h on 2 cores) or tiny (W = 20 d_l, T = 4 "
                "d_l, q = 20 cm^2/s,\na 2-minute smoke test whose fits are not meaningful)"},
       {.name = "--study",
        .kind = SF_OPT_STR,

@@ -6,8 +6,10 @@
  * gaps 0.05-0.14 mm) with random velocities up to 0.3 m/s per component (fixed seed). The
  * kernels only fork threads for at least SF_PAR_MIN particles (4096), so NZ is chosen to give
  * 10 % more (24 layers, 4608 spheres). A frictional floor, periodic in x and y (36.6 mm x
- * 24.4 mm: 15 neighbour cells along x, 6 slabs, i.e. two per phase), gravity tilted by 25 degrees along x (a chute), tc = 1 ms,
- * e = 0.5, mu = 0.5, 300 steps (thousands of contacts at any time, neighbour rebuilds). Runs: 1 thread, 1 thread again, 2 threads. Positions, velocities and angular
+ * 24.4 mm: 15 neighbour cells along x, 6 slabs, i.e. two per phase), gravity tilted by 25 degrees along x (a chute), tc
+ * = 1 ms, e = 0.5, mu = 0.5, 300 steps (thousands of contacts at any time, neighbour rebuilds). Runs: 1 thread, 1
+ * thread again, 2 threads, and 3 threads (more than this machine may have: a thread between two others in the force
+ * pass's split of the slabs, src/dem/forces.c, and two of the six slabs each). Positions, velocities and angular
  * velocities, compared by id, must be identical bit for bit, and so must the wall force,
  * the contact count and the number of rebuilds. */
 #include <math.h>
@@ -129,17 +131,20 @@ static void compare(const state *a, const state *b, const char *what) {
 
 int main(int argc, char **argv) {
   sf_test_args(argc, argv);
-  state s1 = {0}, s1b = {0}, s2 = {0};
+  state s1 = {0}, s1b = {0}, s2 = {0}, s3 = {0};
   const uint64_t seed = 777;
   SF_TEST_REQUIRE(run(1, seed, &s1), "1-thread run failed");
   SF_TEST_REQUIRE(run(1, seed, &s1b), "second 1-thread run failed");
   SF_TEST_REQUIRE(run(2, seed, &s2), "2-thread run failed");
+  SF_TEST_REQUIRE(run(3, seed, &s3), "3-thread run failed");
   sf_test_note("threads available: %d", sf_threads_get());
   sf_test(s1.contacts > 1000, "the system is dense (> 1000 contacts at the end)", "%lld contacts", (long long)s1.contacts);
   compare(&s1, &s1b, "same seed twice, 1 thread");
   compare(&s1, &s2, "1 thread vs 2 threads");
+  compare(&s1, &s3, "1 thread vs 3 threads");
   free(s1.s);
   free(s1b.s);
   free(s2.s);
+  free(s3.s);
   return sf_test_summary();
 }
