@@ -186,6 +186,10 @@ struct sf_sim {
   int32_t *slab_order; /* the slabs each thread takes, thread after thread (forces.c) */
   int *thr_slab;       /* thread t takes slab_order[thr_slab[t] .. thr_slab[t + 1]) */
   size_t *thr_part;    /* its slabs' particles [thr_part[t], thr_part[t + 1]) (the kick-drift's) */
+  double *thr_busy;    /* each thread's seconds in the last force pass */
+  double *thr_rate;    /* and its smoothed seconds per unit of slab work (0: unmeasured) */
+  double *thr_work;    /* the work of its slabs in the split */
+  int64_t thr_build;   /* the rebuild count at the split */
   int thr_n;           /* threads of that split (0: none yet) */
   int thr_cap;
   int32_t force_pass; /* force passes so far (wraps) */

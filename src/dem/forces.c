@@ -13,9 +13,13 @@
  * running.
  *
  * Which thread takes which slab does not change the bits, but it decides where the data live:
- * each thread keeps a contiguous range of slabs of about equal work (slab_split), and the
- * kick-drift (integrate.c) gives it the same particles, so from step to step a particle's data
- * stay in the caches of one core. Slabs claimed from a shared counter, as before, moved about
+ * each thread keeps a contiguous range of slabs (slab_split) that should take it as long as
+ * the others theirs: work (list entries, wall entries, particles) times the thread's measured
+ * seconds per unit of work, since the host may slow one vCPU down; the split moves only when
+ * the predicted times differ by more than 4 %. The kick-drift (integrate.c) gives each thread
+ * the same particles, so from step to step a particle's data stay in the caches of one core
+ * (the particles added since the build go to the master thread, which adds and watches them).
+ * Slabs claimed from a shared counter, as before, moved about
  * half of all particle data between the cores every step: on a 2-vCPU AMD EPYC VM that made
  * the 2-thread kick-drift slower than the 1-thread one and the force pass only 1.3x faster
  * (bench/README.md, session 14).
@@ -122,6 +126,10 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->slab_order);
   free(sim->thr_slab);
   free(sim->thr_part);
+  free(sim->thr_busy);
+  free(sim->thr_rate);
+  free(sim->thr_work);
+  sim->thr_busy = sim->thr_rate = sim->thr_work = NULL;
   sim->slab_done = NULL;
   sim->slab_order = NULL;
   sim->thr_slab = NULL;
@@ -310,28 +318,82 @@ static double slab_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
  * wait on (for a thread between two others, or in a periodic box, alternately from both
  * ends). The additions into each particle keep the phase order whatever the split: the same
  * bits for any number of threads. */
-static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap) {
-  const int nslab = sl->n;
-  if (nt + 1 > sim->thr_cap) {
-    int *ts = realloc(sim->thr_slab, (size_t)(nt + 1) * sizeof *ts);
-    if (ts) sim->thr_slab = ts;
-    size_t *tp = realloc(sim->thr_part, (size_t)(nt + 1) * sizeof *tp);
-    if (tp) sim->thr_part = tp;
-    if (!ts || !tp) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
-    sim->thr_cap = nt + 1;
+/* Room for the split of nt threads (the rates start unmeasured). */
+static sf_status split_reserve(sf_sim *sim, int nt) {
+  if (nt + 1 <= sim->thr_cap) return SF_OK;
+  const size_t m = (size_t)(nt + 1);
+  int *ts = realloc(sim->thr_slab, m * sizeof *ts);
+  if (ts) sim->thr_slab = ts;
+  size_t *tp = realloc(sim->thr_part, m * sizeof *tp);
+  if (tp) sim->thr_part = tp;
+  double *tb = realloc(sim->thr_busy, m * sizeof *tb);
+  if (tb) sim->thr_busy = tb;
+  double *tr = realloc(sim->thr_rate, m * sizeof *tr);
+  if (tr) sim->thr_rate = tr;
+  double *tw = realloc(sim->thr_work, m * sizeof *tw);
+  if (tw) sim->thr_work = tw;
+  if (!ts || !tp || !tb || !tr || !tw) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
+  for (size_t t = 0; t < m; t++) sim->thr_rate[t] = 0.0;
+  sim->thr_cap = nt + 1;
+  sim->thr_n = 0;
+  return SF_OK;
+}
+
+/* Thread t's seconds per unit of work over the team's mean: 1 until every thread is measured. */
+static double rel_rate(const sf_sim *sim, int t, int nt) {
+  double mean = 0.0;
+  for (int u = 0; u < nt; u++) {
+    if (!(sim->thr_rate[u] > 0.0)) return 1.0;
+    mean += sim->thr_rate[u] / nt;
   }
-  double total = 0.0;
+  return sim->thr_rate[t] / mean;
+}
+
+/* After a pass with the split: each thread's seconds per unit of work, smoothed over about
+ * twenty passes, so that a core the host slows down gets less work (this VM's two vCPUs were
+ * seen to differ for minutes). */
+static void rates_update(sf_sim *sim, int nt) {
+  for (int t = 0; t < nt; t++) {
+    if (!(sim->thr_busy[t] > 0.0) || !(sim->thr_work[t] > 0.0)) continue;
+    const double r = sim->thr_busy[t] / sim->thr_work[t];
+    sim->thr_rate[t] = sim->thr_rate[t] > 0.0 ? 0.95 * sim->thr_rate[t] + 0.05 * r : r;
+  }
+}
+
+/* Whether the split of the last pass still holds: the same threads and list, and its threads'
+ * predicted times (rate x work) within 4 % of their mean (moving a slab moves its particles'
+ * data to the other core: not for noise). */
+static int split_holds(const sf_sim *sim, int nt) {
+  if (sim->thr_n != nt || sim->thr_build != sim->nrebuild) return 0;
+  double tmax = 0.0, tsum = 0.0;
+  for (int t = 0; t < nt; t++) {
+    const double tt = rel_rate(sim, t, nt) * sim->thr_work[t];
+    tmax = tt > tmax ? tt : tmax;
+    tsum += tt;
+  }
+  return tmax <= 1.04 * tsum / nt;
+}
+
+static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap) {
+  SF_CHECK(split_reserve(sim, nt));
+  if (split_holds(sim, nt)) return SF_OK;
+  const int nslab = sl->n;
+  double total = 0.0, speed = 0.0;
   for (int s = 0; s < nslab; s++) total += slab_work(nl, sl, s);
+  for (int t = 0; t < nt; t++) speed += 1.0 / rel_rate(sim, t, nt);
+  const double target = total / speed; /* each thread's time, in units of the mean rate */
   int cut = 0, k = 0;
-  double acc = 0.0;
   for (int t = 0; t < nt; t++) {
     const int c0 = cut;
+    const double rt = rel_rate(sim, t, nt);
+    double acc = 0.0;
     if (t == nt - 1)
-      cut = nslab;
+      for (; cut < nslab; cut++) acc += slab_work(nl, sl, cut);
     else
-      while (cut < nslab && acc + 0.5 * slab_work(nl, sl, cut) < total * (t + 1) / nt) acc += slab_work(nl, sl, cut++);
+      while (cut < nslab && rt * (acc + 0.5 * slab_work(nl, sl, cut)) < target) acc += slab_work(nl, sl, cut++);
     sim->thr_slab[t] = k;
     sim->thr_part[t] = (size_t)sl->start[c0];
+    sim->thr_work[t] = acc;
     const int dir = wrap || (t > 0 && t < nt - 1) ? 0 : (t == 0 && nt > 1 ? -1 : 1);
     for (int ph = 0; ph < 3; ph++) {
       int a = c0 + ((ph - c0 % 3) + 3) % 3, b = a; /* the first and one past the last slab of phase ph */
@@ -350,6 +412,7 @@ static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_sla
   sim->thr_slab[nt] = k;
   sim->thr_part[nt] = (size_t)sl->start[nslab];
   sim->thr_n = nt;
+  sim->thr_build = sim->nrebuild;
   return SF_OK;
 }
 
@@ -400,6 +463,7 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const int wrap = sim->periodic[0] && nslab >= 3;
   const int nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;
   SF_CHECK(slab_split(sim, &nl, &sl, nt, wrap));
+  for (int t = 0; t < nt; t++) sim->thr_busy[t] = -1.0; /* a thread of a smaller team measures nothing */
   int next = 0;
   /* each thread takes its own slabs (slab_split); each slab waits only for the slabs that
    * share particles with it and come earlier, not for a whole phase (no barrier between
@@ -409,6 +473,7 @@ sf_status sf_forces_compute(sf_sim *sim) {
 #pragma omp parallel num_threads(nt) if (nt > 1)
   {
     const int t = omp_get_thread_num(), own = omp_get_num_threads() == nt;
+    const double t0 = sf_time_now();
     for (int u = own ? sim->thr_slab[t] : 0;; u++) {
       int s;
       if (own) {
@@ -423,7 +488,9 @@ sf_status sf_forces_compute(sf_sim *sim) {
       slab_forces(sim, &nl, &wl, &sl, s);
       __atomic_store_n(&sim->slab_done[s], pass, __ATOMIC_RELEASE);
     }
+    if (own) sim->thr_busy[t] = sf_time_now() - t0;
   }
+  if (nt > 1) rates_update(sim, nt);
   if (nt > 1 && sim->thr_n != nt) sim->thr_n = 0;
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;

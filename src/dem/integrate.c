@@ -131,12 +131,16 @@ void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {
 #pragma omp parallel reduction(max : emax) reduction(+ : nover) if (n >= SF_PAR_MIN)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-    size_t i0 = n * t / nt, i1 = n * (t + 1) / nt;
-    if (sim->thr_n == (int)nt && sim->thr_part[nt] <= n) { /* the particles of its slabs (forces.c) */
+    size_t i0 = n * t / nt, i1 = n * (t + 1) / nt, j0 = 0, j1 = 0;
+    if (sim->thr_n == (int)nt && sim->thr_part[nt] <= n) {
+      /* the particles of its slabs (forces.c), and to the master thread those added since the
+       * build: it adds them and watches them (the feed, sf_nbr_added_touch) */
       i0 = sim->thr_part[t];
-      i1 = t + 1 == nt ? n : sim->thr_part[t + 1];
+      i1 = sim->thr_part[t + 1];
+      if (t == 0) j0 = sim->thr_part[nt], j1 = n;
     }
-    const double e = kick_drift_range(sim, i0, i1, two_halves, &nover, &nidx);
+    double e = kick_drift_range(sim, i0, i1, two_halves, &nover, &nidx);
+    if (j1 > j0) e = fmax(e, kick_drift_range(sim, j0, j1, two_halves, &nover, &nidx));
     if (e > emax) emax = e;
   }
   if (sim->precision == SF_PRECISION_MIXED) sim->kin32.fresh = 1;
