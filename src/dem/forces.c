@@ -310,14 +310,23 @@ static double slab_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
          2.0 * (double)(sl->start[s + 1] - sl->start[s]);
 }
 
-/* The split of the slabs among nt threads: contiguous ranges of about equal work (list
- * entries, wall entries and particles), so that each thread works on the same particles in
- * the force pass and in the kick-drift (sim->thr_part) from step to step, and their data stay
- * in its core's caches instead of moving between cores as slabs claimed dynamically do. Each
- * thread takes its slabs phase by phase; within a phase it starts at the ends its neighbours
- * wait on (for a thread between two others, or in a periodic box, alternately from both
- * ends). The additions into each particle keep the phase order whatever the split: the same
- * bits for any number of threads. */
+/* Room for the per-slab pass stamps and claim order of nslab slabs (fresh stamps hold 0). */
+static sf_status slabs_reserve(sf_sim *sim, int nslab) {
+  if (nslab <= sim->slab_done_cap) return SF_OK;
+  int32_t *d = calloc((size_t)nslab, sizeof *d), *o = calloc((size_t)nslab, sizeof *o);
+  if (!d || !o) {
+    free(d);
+    free(o);
+    return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
+  }
+  free(sim->slab_done);
+  free(sim->slab_order);
+  sim->slab_done = d;
+  sim->slab_order = o;
+  sim->slab_done_cap = nslab;
+  return SF_OK;
+}
+
 /* Room for the split of nt threads (the rates start unmeasured). */
 static sf_status split_reserve(sf_sim *sim, int nt) {
   if (nt + 1 <= sim->thr_cap) return SF_OK;
@@ -374,6 +383,14 @@ static int split_holds(const sf_sim *sim, int nt) {
   return tmax <= 1.04 * tsum / nt;
 }
 
+/* The split of the slabs among nt threads: contiguous ranges of about equal time (slab work
+ * times each thread's rate), so that each thread works on the same particles in the force pass
+ * and in the kick-drift (sim->thr_part) from step to step, and their data stay in its core's
+ * caches instead of moving between cores as slabs claimed dynamically do. Each thread takes
+ * its slabs phase by phase; within a phase it starts at the ends its neighbours wait on (for a
+ * thread between two others, or in a periodic box, alternately from both ends). The additions
+ * into each particle keep the phase order whatever the split: the same bits for any number of
+ * threads. */
 static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap) {
   SF_CHECK(split_reserve(sim, nt));
   if (split_holds(sim, nt)) return SF_OK;
@@ -443,19 +460,7 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
   const int nslab = sl.n;
-  if (nslab > sim->slab_done_cap) {
-    int32_t *d = calloc((size_t)nslab, sizeof *d), *o = calloc((size_t)nslab, sizeof *o);
-    if (!d || !o) {
-      free(d);
-      free(o);
-      return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
-    }
-    free(sim->slab_done);
-    free(sim->slab_order);
-    sim->slab_done = d;
-    sim->slab_order = o;
-    sim->slab_done_cap = nslab;
-  }
+  SF_CHECK(slabs_reserve(sim, nslab));
   /* a pass number no slab holds yet (slabs of a fresh array hold 0) */
   const int32_t pass = sim->force_pass = sim->force_pass == INT32_MAX ? 1 : sim->force_pass + 1;
   if (pass == 1)
@@ -491,7 +496,6 @@ sf_status sf_forces_compute(sf_sim *sim) {
     if (own) sim->thr_busy[t] = sf_time_now() - t0;
   }
   if (nt > 1) rates_update(sim, nt);
-  if (nt > 1 && sim->thr_n != nt) sim->thr_n = 0;
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;
   for (int s = 0; s < nslab; s++) {
