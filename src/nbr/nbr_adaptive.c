@@ -188,12 +188,39 @@ static int32_t list_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid
   return c.cnt;
 }
 
+/* The same for species grid sg (every particle of it slow, h_j = h0), the candidates first
+ * filtered by the vector scan over the grid's packed floats (sf_nbr_fast_candidates), then
+ * tested exactly as list_one does, so the entries are those of list_grid; list_grid itself
+ * when they might not fit. */
+static int32_t list_species_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid *sg, size_t i, double rj_max,
+                                 uint32_t *restrict out, int32_t cap, int32_t cnt) {
+  const double xi[3] = {p->x[i], p->y[i], p->z[i]};
+  const double ri = p->r[i], hi = sf_nbr_half_skin(nb, i), h0 = 0.5 * nb->skin;
+  const double reach = ri + hi + rj_max + h0 + nb->fmargin;
+  int c0[3], c1[3];
+  for (int d = 0; d < 3; d++) sf_nbr_cell_range(nb, sg, nb->g.per[d], d, xi[d], reach, &c0[d], &c1[d]);
+  const int32_t m =
+      cnt < cap ? sf_nbr_fast_candidates(p, sg, i, c0, c1, nb->g.L, ri + hi + h0 + nb->fmargin, out + cnt, cap - cnt)
+                : -1;
+  if (m < 0) return list_grid(nb, p, sg, i, rj_max, -1, out, cap, cnt);
+  const uint32_t *cand = out + cnt;
+  int32_t n = cnt;
+  for (int32_t c = 0; c < m; c++) {
+    const int32_t j = (int32_t)cand[c];
+    int ok;
+    const uint32_t e = pair_entry(nb, p, i, j, ri + p->r[j] + hi + sf_nbr_half_skin(nb, (size_t)j), &ok);
+    out[n] = e; /* n <= cnt + c: never ahead of the candidate read */
+    n += ok;
+  }
+  return n;
+}
+
 int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap) {
   int32_t cnt = 0;
   double rmax = 0.0;
   for (int b = 0; b < nb->g.nspec; b++) {
     rmax = fmax(rmax, nb->rmax[b]);
-    if (nb->rmax[b] > 0.0) cnt = list_grid(nb, p, &nb->sg[b], i, nb->rmax[b], -1, out, cap, cnt);
+    if (nb->rmax[b] > 0.0) cnt = list_species_grid(nb, p, &nb->sg[b], i, nb->rmax[b], out, cap, cnt);
   }
   /* fast partners of higher index, each pair once */
   return list_grid(nb, p, &nb->fg, i, rmax, (int64_t)i, out, cap, cnt);
