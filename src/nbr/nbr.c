@@ -85,6 +85,7 @@ void sf_nbr_destroy(sf_nbr **pnb) {
   sf_free(nb->q);
   sf_free(nb->fast);
   sf_free(nb->fidx);
+  sf_free(nb->fpos);
   sf_free(nb->fg.start);
   if (nb->spos_owned) sf_free(nb->spos);
   for (size_t c = 0; c < nb->nchunkcap; c++) free(nb->chunks[c].j);
@@ -103,7 +104,7 @@ size_t sf_nbr_bytes(const sf_nbr *nb) {
   const size_t sp = 3 * sizeof(sf_spring);
   b += nb->jlcap * 4 + nb->entcap * (sp + 1) + nb->wcap * (4 + 1 + sp);
   b += (size_t)nb->slabcap * (8 + 16 + SF_MAX_WALLS * 24);
-  b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fg.startcap * 4;
+  b += nb->qcap + nb->fastcap * 4 + nb->fidxcap * 4 + nb->fposcap * 16 + nb->fg.startcap * 4;
   b += sf_nbr_history_bytes(nb); /* the spring tables of a rebuild, kept between rebuilds */
   if (nb->rl) /* the re-listing's arrays (nbr_relist.c), once used */
     b += SF_NBR_RELIST_PARTICLES * 12 + (SF_NBR_RELIST_ENTRIES + 4) * (4 + 4 + 4 + 1 + sp) +

@@ -52,6 +52,23 @@ double sf_nbr_fast_reach(const sf_nbr *nb) {
 
 static void fast_grid_geometry(sf_nbr *nb);
 
+/* The fast grid's packed floats for the build's vector scan (sf_nbr_list_fast): x, y, z and
+ * r_j + h_j of each slot, so that the scan's cut r_i + h_i + margin + (r_j + h_j) is a
+ * fast-fast pair's (the margin covers the one more rounding of the sum). */
+static sf_status fast_grid_pack(sf_nbr *nb, const sf_particles *p) {
+  SF_CHECK(sf_nbr_grow((void **)&nb->fpos, &nb->fposcap, nb->nfast + 1, 4 * sizeof(float)));
+  for (size_t k = 0; k < nb->nfast; k++) {
+    const size_t i = (size_t)nb->fg.idx[k];
+    float *q = nb->fpos + 4 * k;
+    q[0] = (float)p->x[i];
+    q[1] = (float)p->y[i];
+    q[2] = (float)p->z[i];
+    q[3] = (float)(p->r[i] + sf_nbr_half_skin(nb, i));
+  }
+  nb->fg.pos = nb->fpos;
+  return SF_OK;
+}
+
 sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p) {
   const size_t n = p->n;
   SF_CHECK(sf_nbr_grow((void **)&nb->q, &nb->qcap, n + 1, 1));
@@ -85,7 +102,8 @@ sf_status sf_nbr_half_skins(sf_nbr *nb, const sf_particles *p) {
   /* placed by their float positions, which become x0 after the build (src/dem/sim.c), so a
    * checkpoint's reader places them the same way */
   fast_grid_geometry(nb);
-  return sf_nbr_fast_grid_fill(nb, p->x, p->y, p->z, NULL, NULL, NULL);
+  SF_CHECK(sf_nbr_fast_grid_fill(nb, p->x, p->y, p->z, NULL, NULL, NULL));
+  return fast_grid_pack(nb, p);
 }
 
 /* The fast grid's cells: edge about half the largest fast-fast cutoff, over the sort grid's
@@ -188,21 +206,22 @@ static int32_t list_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid
   return c.cnt;
 }
 
-/* The same for species grid sg (every particle of it slow, h_j = h0), the candidates first
- * filtered by the vector scan over the grid's packed floats (sf_nbr_fast_candidates), then
- * tested exactly as list_one does, so the entries are those of list_grid; list_grid itself
- * when they might not fit. */
-static int32_t list_species_grid(const sf_nbr *nb, const sf_particles *p, const sf_sgrid *sg, size_t i, double rj_max,
-                                 uint32_t *restrict out, int32_t cap, int32_t cnt) {
+/* The same through the vector scan over the grid's packed floats (sf_nbr_fast_candidates):
+ * species grid sg (every particle slow, h_j = h0; packed r_j) with jmin = -1, or the fast grid
+ * (packed r_j + h_j, fast_grid_pack) with jmin = i; the candidates are then tested exactly as
+ * list_one does, so the entries are list_grid's; list_grid itself when they might not fit. */
+static int32_t list_packed(const sf_nbr *nb, const sf_particles *p, const sf_sgrid *sg, size_t i, double rj_max,
+                           int64_t jmin, uint32_t *restrict out, int32_t cap, int32_t cnt) {
   const double xi[3] = {p->x[i], p->y[i], p->z[i]};
   const double ri = p->r[i], hi = sf_nbr_half_skin(nb, i), h0 = 0.5 * nb->skin;
-  const double reach = ri + hi + rj_max + h0 + nb->fmargin;
+  const double hj = jmin < 0 ? h0 : 0.5 * sf_nbr_fast_reach(nb); /* the largest h_j */
+  const double reach = ri + hi + rj_max + hj + nb->fmargin;
   int c0[3], c1[3];
   for (int d = 0; d < 3; d++) sf_nbr_cell_range(nb, sg, nb->g.per[d], d, xi[d], reach, &c0[d], &c1[d]);
-  const int32_t m =
-      cnt < cap ? sf_nbr_fast_candidates(p, sg, i, c0, c1, nb->g.L, ri + hi + h0 + nb->fmargin, out + cnt, cap - cnt)
-                : -1;
-  if (m < 0) return list_grid(nb, p, sg, i, rj_max, -1, out, cap, cnt);
+  const double rs = ri + hi + (jmin < 0 ? h0 : 0.0) + nb->fmargin;
+  const int32_t lo_j = jmin < 0 ? 0 : (int32_t)jmin + 1;
+  const int32_t m = cnt < cap ? sf_nbr_fast_candidates(p, sg, i, c0, c1, nb->g.L, rs, lo_j, out + cnt, cap - cnt) : -1;
+  if (m < 0) return list_grid(nb, p, sg, i, rj_max, jmin, out, cap, cnt);
   const uint32_t *cand = out + cnt;
   int32_t n = cnt;
   for (int32_t c = 0; c < m; c++) {
@@ -220,10 +239,10 @@ int32_t sf_nbr_list_fast(const sf_nbr *nb, const sf_particles *p, size_t i, uint
   double rmax = 0.0;
   for (int b = 0; b < nb->g.nspec; b++) {
     rmax = fmax(rmax, nb->rmax[b]);
-    if (nb->rmax[b] > 0.0) cnt = list_species_grid(nb, p, &nb->sg[b], i, nb->rmax[b], out, cap, cnt);
+    if (nb->rmax[b] > 0.0) cnt = list_packed(nb, p, &nb->sg[b], i, nb->rmax[b], -1, out, cap, cnt);
   }
   /* fast partners of higher index, each pair once */
-  return list_grid(nb, p, &nb->fg, i, rmax, (int64_t)i, out, cap, cnt);
+  return list_packed(nb, p, &nb->fg, i, rmax, (int64_t)i, out, cap, cnt);
 }
 
 /* 1 when particle j is closer than cut + r_j to the sphere at x (minimum image). */

@@ -121,6 +121,8 @@ struct sf_nbr {
                         * by their float positions of the build (= x0, so a checkpoint rebuilds it) */
   int32_t *fidx;
   size_t fidxcap;
+  float *fpos; /* the fast grid's packed x, y, z, r + h per slot at the build (fg.pos) */
+  size_t fposcap;
   /* in-place re-listing between builds (nbr_relist.c): the particles re-listed since the
    * build (rl, in the order re-listed; rslot maps a particle to its place), whose x0 and q were renewed, and
    * the pairs and wall candidates they gained, in extra lists evaluated after the slabs */
@@ -357,11 +359,11 @@ sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *w
  * All give the same entries. */
 int32_t sf_nbr_list_one(const sf_nbr *nb, const sf_particles *p, size_t i, uint32_t *restrict out, int32_t cap);
 
-/* The candidates of fast particle i in species grid sg (nbr_list_one.h, with the same scan as
- * sf_nbr_list_one): the particles of the cells c0..c1 whose packed floats pass the scan's
- * test with cut rs + r_j, in cell order, into out; -1 when they might not fit in cap. A
+/* The candidates of fast particle i in grid sg (nbr_list_one.h, with the same scan as
+ * sf_nbr_list_one): the particles j >= lo_j of the cells c0..c1 whose packed floats pass the
+ * scan's test with cut rs + (the slot's fourth float), in cell order, into out; -1 when they might not fit in cap. A
  * superset of the pairs within the cut: the caller tests each exactly (nbr_adaptive.c). */
 int32_t sf_nbr_fast_candidates(const sf_particles *p, const sf_sgrid *sg, size_t i, const int c0[3], const int c1[3],
-                               const double L[3], double rs, uint32_t *restrict out, int32_t cap);
+                               const double L[3], double rs, int32_t lo_j, uint32_t *restrict out, int32_t cap);
 
 #endif

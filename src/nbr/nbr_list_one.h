@@ -169,19 +169,20 @@ static inline __attribute__((always_inline)) int32_t sf_nbr_list_one_impl(const 
 
 /* The candidates of fast particle i (nbr_adaptive.c) in species grid sg: every slot in the
  * cells c0..c1 (ranges from sf_nbr_cell_range), in cell order (x, y, then z with the wrapped
- * pieces as sf_nbr_row_slots gives them), that the scan passes with cut rs + r_q; their
+ * pieces as sf_nbr_row_slots gives them) with j >= lo_j that the scan passes with cut rs plus
+ * the slot's packed fourth float; their
  * particle indices (image bits cleared) go to out, and the count is returned; -1 when a span
  * would not fit in cap. The scan's test is on the packed floats with the margin, so it keeps a
  * superset of the pairs within r_i + r_j + h_i + h_j: the caller tests each exactly. */
 static inline __attribute__((always_inline)) int32_t sf_nbr_fast_candidates_impl(
     const sf_particles *p, const sf_sgrid *sg, size_t i, const int c0[3], const int c1[3], const double L[3], double rs,
-    uint32_t *restrict out, int32_t cap, sf_nbr_scan_fn scan) {
+    int32_t lo_j, uint32_t *restrict out, int32_t cap, sf_nbr_scan_fn scan) {
   sf_nbr_span sp;
   sp.pos = sg->pos;
   sp.idx = sg->idx;
   sp.pf = p->flags;
   sp.rs = rs;
-  sp.lo_j = 0;
+  sp.lo_j = lo_j;
   sp.fixi = 0; /* a fast particle is never fixed (sf_nbr_half_skins) */
   sp.tag = 0;
   const int nz = sg->nc[2];
@@ -220,7 +221,7 @@ static inline __attribute__((always_inline)) int32_t sf_nbr_fast_candidates_impl
         sp.zs = p->z[i] - wz[piece] * L[2];
         sp.k0 = k0[piece];
         sp.k1 = k1[piece];
-        sp.own_end = k0[piece];
+        sp.own_end = k1[piece]; /* every candidate must have j >= lo_j */
         cnt += scan(&sp, out + cnt);
       }
     }

@@ -64,6 +64,6 @@ int32_t sf_nbr_list_one(const sf_nbr *nb, const sf_particles *p, size_t i, uint3
 }
 
 int32_t sf_nbr_fast_candidates(const sf_particles *p, const sf_sgrid *sg, size_t i, const int c0[3], const int c1[3],
-                               const double L[3], double rs, uint32_t *restrict out, int32_t cap) {
-  return sf_nbr_fast_candidates_impl(p, sg, i, c0, c1, L, rs, out, cap, scan);
+                               const double L[3], double rs, int32_t lo_j, uint32_t *restrict out, int32_t cap) {
+  return sf_nbr_fast_candidates_impl(p, sg, i, c0, c1, L, rs, lo_j, out, cap, scan);
 }
