@@ -113,13 +113,13 @@ static double kick_drift_range(sf_sim *sim, size_t i0, size_t i1, int two_halves
         if (slot < SF_RELIST_MAX) sim->over_idx[slot] = (int32_t)i;
       }
     }
+    /* the mixed-precision law's operand rows (the same values kin32_fill in forces.c would
+     * write), block by block while the block's values are in L1 */
+    if (ka)
+      for (size_t i = b0; i < b1; i++)
+        sf_kin32_row(ka + 8 * i, sim->kin32.b + 4 * i, p->vx[i], p->vy[i], p->vz[i], p->px[i], p->py[i], p->pz[i],
+                     p->wx[i], p->wy[i], p->wz[i], p->r[i], p->invm[i]);
   }
-  /* the mixed-precision law's operand rows (the same values kin32_fill in forces.c would
-   * write) */
-  if (ka)
-    for (size_t i = i0; i < i1; i++)
-      sf_kin32_row(ka + 8 * i, sim->kin32.b + 4 * i, p->vx[i], p->vy[i], p->vz[i], p->px[i], p->py[i], p->pz[i],
-                   p->wx[i], p->wy[i], p->wz[i], p->r[i], p->invm[i]);
   *nover_out += nover;
   return emax;
 }
