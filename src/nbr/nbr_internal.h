@@ -200,22 +200,27 @@ static inline int sf_nbr_wrap(int c, int n) {
 }
 
 /* The slots of grid sg in the cells (cx, cy, c0z..c1z), a range from cell_range: a z-row is
- * contiguous in the x-major cell order, so one range of slots, two where it wraps. */
-static inline int sf_nbr_row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, int c1z, int32_t k0[3], int32_t k1[3]) {
+ * contiguous in the x-major cell order, so one range of slots, two where it wraps; wz (when not
+ * NULL) gets each range's z image (-1: wrapped from below 0, 0, +1: from above the top). */
+static inline int sf_nbr_row_slots(const sf_sgrid *sg, int cx, int cy, int c0z, int c1z, int32_t k0[3], int32_t k1[3],
+                                   int wz[3]) {
   const int nz = sg->nc[2];
   const size_t base = ((size_t)sf_nbr_wrap(cx, sg->nc[0]) * sg->nc[1] + sf_nbr_wrap(cy, sg->nc[1])) * nz;
   int n = 0;
   if (c0z < 0) {
+    if (wz) wz[n] = -1;
     k0[n] = sg->start[base + c0z + nz];
     k1[n++] = sg->start[base + nz];
     c0z = 0;
   }
   const int hi = c1z < nz ? c1z : nz - 1;
   if (c0z <= hi) {
+    if (wz) wz[n] = 0;
     k0[n] = sg->start[base + c0z];
     k1[n++] = sg->start[base + hi + 1];
   }
   if (c1z >= nz) {
+    if (wz) wz[n] = 1;
     k0[n] = sg->start[base];
     k1[n++] = sg->start[base + c1z - nz + 1];
   }
@@ -231,7 +236,7 @@ static inline __attribute__((always_inline)) int sf_nbr_cells_visit(const sf_sgr
   for (int cx = c0[0]; cx <= c1[0]; cx++)
     for (int cy = c0[1]; cy <= c1[1]; cy++) {
       int32_t k0[3], k1[3];
-      const int nr = sf_nbr_row_slots(sg, cx, cy, c0[2], c1[2], k0, k1);
+      const int nr = sf_nbr_row_slots(sg, cx, cy, c0[2], c1[2], k0, k1, NULL);
       for (int r = 0; r < nr; r++)
         for (int32_t k = k0[r]; k < k1[r]; k++)
           if (!visit(ctx, (size_t)sg->idx[k])) return 0;

@@ -167,13 +167,13 @@ static inline __attribute__((always_inline)) int32_t sf_nbr_list_one_impl(const 
   return cnt;
 }
 
-/* The candidates of fast particle i (nbr_adaptive.c) in species grid sg: every slot in the
- * cells c0..c1 (ranges from sf_nbr_cell_range), in cell order (x, y, then z with the wrapped
- * pieces as sf_nbr_row_slots gives them) with j >= lo_j that the scan passes with cut rs plus
- * the slot's packed fourth float; their
- * particle indices (image bits cleared) go to out, and the count is returned; -1 when a span
- * would not fit in cap. The scan's test is on the packed floats with the margin, so it keeps a
- * superset of the pairs within r_i + r_j + h_i + h_j: the caller tests each exactly. */
+/* The candidates of fast particle i (nbr_adaptive.c) in grid sg (a species grid, or the fast
+ * grid): the slots of the cells c0..c1 (ranges from sf_nbr_cell_range) in cell order, a z-row's
+ * wrapped pieces as sf_nbr_row_slots gives them, whose particle j >= lo_j passes the scan with
+ * cut rs plus the slot's packed fourth float. Their particle indices (image bits cleared) go to
+ * out and the count is returned; -1 when a piece would not fit in cap. The scan tests the packed
+ * floats with the margin, so it keeps a superset of the pairs within r_i + r_j + h_i + h_j: the
+ * caller tests each exactly. */
 static inline __attribute__((always_inline)) int32_t sf_nbr_fast_candidates_impl(
     const sf_particles *p, const sf_sgrid *sg, size_t i, const int c0[3], const int c1[3], const double L[3], double rs,
     int32_t lo_j, uint32_t *restrict out, int32_t cap, sf_nbr_scan_fn scan) {
@@ -185,39 +185,19 @@ static inline __attribute__((always_inline)) int32_t sf_nbr_fast_candidates_impl
   sp.lo_j = lo_j;
   sp.fixi = 0; /* a fast particle is never fixed (sf_nbr_half_skins) */
   sp.tag = 0;
-  const int nz = sg->nc[2];
   int32_t cnt = 0;
   for (int cx = c0[0]; cx <= c1[0]; cx++) {
-    const int wx = cx < 0 ? -1 : cx >= sg->nc[0] ? 1 : 0;
+    /* x_i minus the shift of the wrapped cell (the image of the cell, not yet of the pair: the
+     * caller takes the minimum image) */
+    sp.xs = p->x[i] - (cx < 0 ? -1 : cx >= sg->nc[0] ? 1 : 0) * L[0];
     for (int cy = c0[1]; cy <= c1[1]; cy++) {
-      const int wy = cy < 0 ? -1 : cy >= sg->nc[1] ? 1 : 0;
-      const size_t base = ((size_t)sf_nbr_wrap(cx, sg->nc[0]) * sg->nc[1] + sf_nbr_wrap(cy, sg->nc[1])) * nz;
-      int32_t k0[3], k1[3], wz[3], np = 0;
-      int za = c0[2];
-      if (za < 0) {
-        k0[np] = sg->start[base + za + nz];
-        k1[np] = sg->start[base + nz];
-        wz[np++] = -1;
-        za = 0;
-      }
-      const int hi = c1[2] < nz ? c1[2] : nz - 1;
-      if (za <= hi) {
-        k0[np] = sg->start[base + za];
-        k1[np] = sg->start[base + hi + 1];
-        wz[np++] = 0;
-      }
-      if (c1[2] >= nz) {
-        k0[np] = sg->start[base];
-        k1[np] = sg->start[base + c1[2] - nz + 1];
-        wz[np++] = 1;
-      }
+      sp.ys = p->y[i] - (cy < 0 ? -1 : cy >= sg->nc[1] ? 1 : 0) * L[1];
+      int32_t k0[3], k1[3];
+      int wz[3];
+      const int np = sf_nbr_row_slots(sg, cx, cy, c0[2], c1[2], k0, k1, wz);
       for (int piece = 0; piece < np; piece++) {
         if (k0[piece] == k1[piece]) continue;
         if (cnt + (k1[piece] - k0[piece]) > cap) return -1;
-        /* x_i minus the shift of the wrapped cell (the image of the cell, not yet of the
-         * pair: the caller takes the minimum image) */
-        sp.xs = p->x[i] - wx * L[0];
-        sp.ys = p->y[i] - wy * L[1];
         sp.zs = p->z[i] - wz[piece] * L[2];
         sp.k0 = k0[piece];
         sp.k1 = k1[piece];
