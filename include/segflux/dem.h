@@ -20,6 +20,9 @@
 
 /* Particle flags. */
 #define SF_PFLAG_FIXED 1u /* not integrated (frozen or stuck to a sticking wall) */
+/* internal, only during a fused force pass (src/dem/forces.c): the particle has forces still to
+ * come from the extra pairs of the re-listed particles; kicked and drifted after them */
+#define SF_PFLAG_DEFER 2u
 
 /* Particle store, struct of arrays. Arrays are 64-byte aligned and hold cap elements.
  * Index order changes at every neighbour rebuild (particles are sorted by cell); use id to
@@ -137,6 +140,19 @@ typedef struct sf_sim_hook {
   void (*free_ctx)(void *ctx);
 } sf_sim_hook;
 
+/* Look-ahead hook (sf_sim_set_lookahead), which lets sf_sim_run fuse the next step's kick-drift
+ * into a force pass although a pre-step hook is installed: ready(sim, ctx) says whether the
+ * next step's pre-step hook (at sim->step + 1) only needs what plan prepares; plan(sim, ctx,
+ * t_next) then runs at the start of the force pass, before any particle moves, by one thread
+ * while the others compute forces: it may read the particles' positions and radii and the
+ * neighbour lists, and must change neither (the heap feed's placement tries, src/heap/feed.c);
+ * the next pre-step hook applies what it prepared. */
+typedef struct sf_sim_lookahead {
+  int (*ready)(const sf_sim *sim, void *ctx);
+  sf_sim_prestep_fn plan;
+  void *ctx; /* not owned (the pre-step hook's, typically) */
+} sf_sim_lookahead;
+
 /* Per-phase timers (seconds, cumulative). */
 typedef struct sf_timers {
   double force, integrate, rebuild, other;
@@ -180,11 +196,17 @@ struct sf_sim {
   double fast_steps;   /* a particle is fast when it would cross skin/2 in fewer steps (0: 40) */
   double max_initial_overlap; /* refuse initial overlaps above this fraction of the smaller diameter */
   sf_precision precision;     /* of the particle-particle contact law */
+  int fuse;                   /* 1 (default): a step's kick-drift fused into the force pass before it */
+  int fuse_now;               /* set by sf_sim_run for the force pass that does so */
+  int64_t fused_steps;        /* steps whose kick-drift a force pass did (not checkpointed) */
   sf_kin32 kin32;             /* its operands (SF_PRECISION_MIXED only) */
   int32_t *slab_done;         /* per slab: the force pass that last finished it (forces.c) */
+  int32_t *slab_kick;         /* per slab: the force pass that last kicked and drifted its particles */
   int slab_done_cap;
   int32_t *slab_order; /* the slabs each thread takes, thread after thread (forces.c) */
   int *thr_slab;       /* thread t takes slab_order[thr_slab[t] .. thr_slab[t + 1]) */
+  int *thr_cut;        /* which are the slabs [thr_cut[t], thr_cut[t + 1]) (src/dem/slabs.c) */
+  int thr_diagonal;    /* 1: in the diagonal order; 0: phase by phase */
   size_t *thr_part;    /* its slabs' particles [thr_part[t], thr_part[t + 1]) (the kick-drift's) */
   double *thr_busy;    /* each thread's seconds in the last force pass */
   double *thr_rate;    /* and its smoothed seconds per unit of slab work (0: unmeasured) */
@@ -206,6 +228,8 @@ struct sf_sim {
   int need_rebuild;
   sf_nbr *nbr;
   sf_sim_hook prestep; /* optional (sf_sim_set_prestep) */
+  sf_sim_lookahead lookahead; /* optional (sf_sim_set_lookahead) */
+  sf_status lookahead_st;     /* what its plan returned in the last force pass */
   sf_timers timers;
   sf_rebuild_causes causes;
   int64_t nover; /* particles beyond their half-skin after the last drift */
@@ -223,6 +247,9 @@ void sf_particle_set_fixed(sf_particles *p, size_t i);
 
 /* Install the pre-step hook (replacing and freeing any earlier one). */
 void sf_sim_set_prestep(sf_sim *sim, sf_sim_prestep_fn fn, void *ctx, void (*free_ctx)(void *ctx));
+/* Install the look-ahead hook (sf_sim_lookahead); without one, a step after which a pre-step
+ * hook runs is not fused. */
+void sf_sim_set_lookahead(sf_sim *sim, int (*ready)(const sf_sim *sim, void *ctx), sf_sim_prestep_fn plan, void *ctx);
 /* Add a species; returns its index in *idx. */
 sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx);
 /* Override the contact law for one species pair (symmetric). */

@@ -43,12 +43,20 @@ typedef struct sf_feed {
   double next_d;     /* its diameter */
   gsl_rng *rng;
   struct sf_nbr_region *region; /* the zone's free-space queries of one step (scratch) */
+  /* the next step's placements, prepared during the force pass (sf_feed_plan): the feed's
+   * state after them (rng in prng) and the particles to insert, valid for plan_t only */
+  struct sf_feed_plan *plan;
 } sf_feed;
 
 sf_status sf_feed_create(sf_feed **out, uint64_t seed);
 void sf_feed_destroy(sf_feed **f);
 /* Insert every particle due by time t_next (the heap's pre-step hook runs it before each step). */
 sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next);
+/* The placements sf_feed_step(sim, f, t_next) would make, prepared without changing the
+ * particles or the feed (the DEM's look-ahead hook runs it during the force pass of the step
+ * before); the sf_feed_step with that t_next then inserts them and takes the feed's state after
+ * them: the same particles and the same state as without the plan. */
+sf_status sf_feed_plan(const sf_sim *sim, sf_feed *f, double t_next);
 /* Requested fed volume at time t. */
 double sf_feed_target(const sf_feed *f, double t);
 

@@ -62,6 +62,10 @@ sf_status sf_forces_reserve(sf_sim *sim);
 /* integrate.c: velocity Verlet pieces: a half-kick (two when the previous step's closing
  * half-kick is fused in) plus the drift, and a closing half-kick. */
 void sf_integrate_kick_drift(sf_sim *sim, int two_halves);
+/* The kick-drift (both halves) of particles [i0, i1) only, for the fused force pass: the
+ * largest excess into *emax, those beyond their half-skins added to *nover and, the first
+ * SF_RELIST_MAX of them, to sim->over_idx through the shared counter *nidx. */
+void sf_integrate_kick_drift_part(sf_sim *sim, size_t i0, size_t i1, double *emax, int64_t *nover, int64_t *nidx);
 void sf_integrate_kick(sf_sim *sim);
 
 #endif

@@ -1,28 +1,32 @@
 /* Force evaluation: particle-particle contacts over the half neighbour list and
  * particle-wall contacts over the wall candidate list, then over the extra lists of the
- * particles re-listed since the build (src/nbr/nbr_relist.c), serially.
+ * particles re-listed since the build (src/nbr/nbr_relist.c), serially; and, fused into the
+ * same pass, the next step's kick-drift (integrate.c).
  *
  * Race freedom without atomics or per-thread buffers: the neighbour build cuts x into slabs
  * at least one cutoff wide, so pair (i, j) listed under i in slab s has j in s-1, s or s+1.
- * Three phases process the slabs with s mod 3 = 0, 1, 2; within a phase the slabs write to
- * disjoint particle ranges and run concurrently. Each slab is handled by one thread in index
- * order, and the phase order is fixed, so every particle's force is summed in the same order
- * for any number of threads: results are bitwise independent of the thread count. The phases
- * need no barrier: a slab waits only for the slabs within two of it of an earlier phase
- * (slab_wait), so the threads move on to the next phase's slabs away from the last ones still
- * running.
+ * Slab s belongs to phase s mod 3 and waits only for the slabs within two of it of a smaller
+ * phase, which write to the particles it writes to (no barrier between phases). Each slab is
+ * handled by one thread in index order, so every particle's force is summed in the same order
+ * for any number of threads: results are bitwise independent of the thread count. Which thread
+ * takes which slab, and in which order, is src/dem/slabs.c: each thread keeps a contiguous
+ * range (its particles' data stay in its core's caches from step to step; slabs claimed from a
+ * shared counter moved half of all particle data between the cores every step on a 2-vCPU AMD
+ * EPYC VM, bench/README.md, session 14) and takes it in a diagonal order.
  *
- * Which thread takes which slab does not change the bits, but it decides where the data live:
- * each thread keeps a contiguous range of slabs (slab_split) that should take it as long as
- * the others theirs: work (list entries, wall entries, particles) times the thread's measured
- * seconds per unit of work, since the host may slow one vCPU down; the split moves only when
- * the predicted times differ by more than 4 %. The kick-drift (integrate.c) gives each thread
- * the same particles, so from step to step a particle's data stay in the caches of one core
- * (the particles added since the build go to the master thread, which adds and watches them).
- * Slabs claimed from a shared counter, as before, moved about
- * half of all particle data between the cores every step: on a 2-vCPU AMD EPYC VM that made
- * the 2-thread kick-drift slower than the 1-thread one and the force pass only 1.3x faster
- * (bench/README.md, session 14).
+ * Fused kick-drift (sim->fuse_now, set by sf_sim_run for every step but the last of a call and
+ * those after which a pre-step hook needs the state the pass leaves: the heap's freeze). Slab q
+ * is complete when q-1, q and q+1 are done: every force on its particles is added and no slab
+ * left reads them. Then whichever thread finds it so first (a compare-and-swap on its stamp)
+ * kicks and drifts its particles for the next step, one to five slabs after it was computed in
+ * the diagonal order, while they are still in the core's caches: one streaming pass over the
+ * particle arrays per step less. The same operations on each particle as the separate pass, so
+ * the same bits. Three things wait: the look-ahead hook's plan (the heap feed's placement tries
+ * for the next step, which read the positions before they move) runs first, on thread 0, and no
+ * slab is kicked before it is done; the particles of the extra pairs and wall entries keep
+ * SF_PFLAG_DEFER through the pass and are kicked after the extra forces; the particles added
+ * since the build (in no slab) are kicked by thread 0 at the end. The particles the next
+ * pre-step hook inserts are kicked and drifted by sf_sim_run after it.
  *
  * The contact law itself is sf_contact_eval in contact_kernel.h (shared by all backends). */
 #define _POSIX_C_SOURCE 200809L
@@ -123,16 +127,18 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->kin32.b);
   memset(&sim->kin32, 0, sizeof sim->kin32);
   free(sim->slab_done);
+  free(sim->slab_kick);
   free(sim->slab_order);
   free(sim->thr_slab);
+  free(sim->thr_cut);
   free(sim->thr_part);
   free(sim->thr_busy);
   free(sim->thr_rate);
   free(sim->thr_work);
   sim->thr_busy = sim->thr_rate = sim->thr_work = NULL;
-  sim->slab_done = NULL;
+  sim->slab_done = sim->slab_kick = NULL;
   sim->slab_order = NULL;
-  sim->thr_slab = NULL;
+  sim->thr_slab = sim->thr_cut = NULL;
   sim->thr_part = NULL;
   sim->thr_n = sim->thr_cap = 0;
   sim->slab_done_cap = 0;
@@ -297,156 +303,121 @@ void sf_forces_setup(sf_sim *sim) {
     }
 }
 
-/* The slab a thread takes t-th in a pass: phase-major (the slabs with s mod 3 = 0 in x order,
- * then 1, then 2). */
-static inline int slab_of(int t, int nslab) {
-  const int n0 = (nslab + 2) / 3, n1 = (nslab + 1) / 3;
-  return t < n0 ? 3 * t : (t < n0 + n1 ? 3 * (t - n0) + 1 : 3 * (t - n0 - n1) + 2);
-}
+/* The state of one force pass shared by its threads. */
+typedef struct pass_ctx {
+  const sf_nbr_list *nl;
+  const sf_nbr_wlist *wl;
+  const sf_nbr_slabs *sl;
+  int nslab, wrap, nt;
+  int32_t pass;
+  int fuse;     /* kick and drift each slab's particles in the pass */
+  int planned;  /* the look-ahead's plan has run (positions may move) */
+  int next;     /* the shared counter of a smaller team */
+  int small;    /* a thread found the team smaller than the split's: no kicks in the pass */
+  int64_t nidx; /* the shared count of particles beyond their half-skins */
+} pass_ctx;
 
-/* Slab s's work for the split: its list entries, wall entries and particles (2 each). */
-static double slab_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
-  return (double)(nl->off[sl->start[s + 1]] - nl->off[sl->start[s]]) + (double)(sl->wstart[s + 1] - sl->wstart[s]) +
-         2.0 * (double)(sl->start[s + 1] - sl->start[s]);
-}
-
-/* Room for the per-slab pass stamps and claim order of nslab slabs (fresh stamps hold 0). */
-static sf_status slabs_reserve(sf_sim *sim, int nslab) {
-  if (nslab <= sim->slab_done_cap) return SF_OK;
-  int32_t *d = calloc((size_t)nslab, sizeof *d), *o = calloc((size_t)nslab, sizeof *o);
-  if (!d || !o) {
-    free(d);
-    free(o);
-    return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
+/* Whether slab q's particles may be kicked and drifted: q - 1, q and q + 1 done (every force
+ * on them added, and no slab left that reads them). */
+static int slab_complete(const sf_sim *sim, const pass_ctx *c, int q) {
+  for (int d = -1; d <= 1; d++) {
+    int r = q + d;
+    if (c->wrap) r = (r + c->nslab) % c->nslab;
+    if (r < 0 || r >= c->nslab) continue;
+    if (__atomic_load_n(&sim->slab_done[r], __ATOMIC_SEQ_CST) != c->pass) return 0;
   }
-  free(sim->slab_done);
-  free(sim->slab_order);
-  sim->slab_done = d;
-  sim->slab_order = o;
-  sim->slab_done_cap = nslab;
-  return SF_OK;
+  return 1;
 }
 
-/* Room for the split of nt threads (the rates start unmeasured). */
-static sf_status split_reserve(sf_sim *sim, int nt) {
-  if (nt + 1 <= sim->thr_cap) return SF_OK;
-  const size_t m = (size_t)(nt + 1);
-  int *ts = realloc(sim->thr_slab, m * sizeof *ts);
-  if (ts) sim->thr_slab = ts;
-  size_t *tp = realloc(sim->thr_part, m * sizeof *tp);
-  if (tp) sim->thr_part = tp;
-  double *tb = realloc(sim->thr_busy, m * sizeof *tb);
-  if (tb) sim->thr_busy = tb;
-  double *tr = realloc(sim->thr_rate, m * sizeof *tr);
-  if (tr) sim->thr_rate = tr;
-  double *tw = realloc(sim->thr_work, m * sizeof *tw);
-  if (tw) sim->thr_work = tw;
-  if (!ts || !tp || !tb || !tr || !tw) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
-  for (size_t t = 0; t < m; t++) sim->thr_rate[t] = 0.0;
-  sim->thr_cap = nt + 1;
-  sim->thr_n = 0;
-  return SF_OK;
-}
-
-/* Thread t's seconds per unit of work over the team's mean: 1 until every thread is measured. */
-static double rel_rate(const sf_sim *sim, int t, int nt) {
-  double mean = 0.0;
-  for (int u = 0; u < nt; u++) {
-    if (!(sim->thr_rate[u] > 0.0)) return 1.0;
-    mean += sim->thr_rate[u] / nt;
+/* Kick and drift slab q's particles if it is complete (or, with wait, once it is) and no thread
+ * has claimed it yet this pass. */
+static void slab_kick(sf_sim *sim, pass_ctx *c, int q, int wait, double *emax, int64_t *nover) {
+  if (c->wrap) q = (q + c->nslab) % c->nslab;
+  if (q < 0 || q >= c->nslab) return;
+  int32_t old = __atomic_load_n(&sim->slab_kick[q], __ATOMIC_RELAXED);
+  if (old == c->pass) return;
+  while (!slab_complete(sim, c, q)) {
+    if (!wait) return;
+    sf_cpu_relax();
   }
-  return sim->thr_rate[t] / mean;
+  if (!__atomic_compare_exchange_n(&sim->slab_kick[q], &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED)) return;
+  sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[q], (size_t)c->sl->start[q + 1], emax, nover, &c->nidx);
 }
 
-/* After a pass with the split: each thread's seconds per unit of work, smoothed over about
- * twenty passes, so that a core the host slows down gets less work (this VM's two vCPUs were
- * seen to differ for minutes). */
-static void rates_update(sf_sim *sim, int nt) {
-  for (int t = 0; t < nt; t++) {
-    if (!(sim->thr_busy[t] > 0.0) || !(sim->thr_work[t] > 0.0)) continue;
-    const double r = sim->thr_busy[t] / sim->thr_work[t];
-    sim->thr_rate[t] = sim->thr_rate[t] > 0.0 ? 0.95 * sim->thr_rate[t] + 0.05 * r : r;
+/* The look-ahead's plan for the next step (sf_sim_lookahead), by thread 0 before its slabs:
+ * the particles do not move until it is done. */
+static void run_plan(sf_sim *sim, pass_ctx *c) {
+  if (sim->lookahead.plan) {
+    const double t_next = (double)(sim->step + 1) * sim->dt + sim->dt; /* sf_sim_run's, next step */
+    sim->lookahead_st = sim->lookahead.plan(sim, sim->lookahead.ctx, t_next);
   }
+  __atomic_store_n(&c->planned, 1, __ATOMIC_RELEASE);
 }
 
-/* Whether the split of the last pass still holds: the same threads and list, and its threads'
- * predicted times (rate x work) within 4 % of their mean (moving a slab moves its particles'
- * data to the other core: not for noise). */
-static int split_holds(const sf_sim *sim, int nt) {
-  if (sim->thr_n != nt || sim->thr_build != sim->nrebuild) return 0;
-  double tmax = 0.0, tsum = 0.0;
-  for (int t = 0; t < nt; t++) {
-    const double tt = rel_rate(sim, t, nt) * sim->thr_work[t];
-    tmax = tt > tmax ? tt : tmax;
-    tsum += tt;
-  }
-  return tmax <= 1.04 * tsum / nt;
-}
-
-/* The split of the slabs among nt threads: contiguous ranges of about equal time (slab work
- * times each thread's rate), so that each thread works on the same particles in the force pass
- * and in the kick-drift (sim->thr_part) from step to step, and their data stay in its core's
- * caches instead of moving between cores as slabs claimed dynamically do. Each thread takes
- * its slabs phase by phase; within a phase it starts at the ends its neighbours wait on (for a
- * thread between two others, or in a periodic box, alternately from both ends). The additions
- * into each particle keep the phase order whatever the split: the same bits for any number of
- * threads. */
-static sf_status slab_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap) {
-  SF_CHECK(split_reserve(sim, nt));
-  if (split_holds(sim, nt)) return SF_OK;
-  const int nslab = sl->n;
-  double total = 0.0, speed = 0.0;
-  for (int s = 0; s < nslab; s++) total += slab_work(nl, sl, s);
-  for (int t = 0; t < nt; t++) speed += 1.0 / rel_rate(sim, t, nt);
-  const double target = total / speed; /* each thread's time, in units of the mean rate */
-  int cut = 0, k = 0;
-  for (int t = 0; t < nt; t++) {
-    const int c0 = cut;
-    const double rt = rel_rate(sim, t, nt);
-    double acc = 0.0;
-    if (t == nt - 1)
-      for (; cut < nslab; cut++) acc += slab_work(nl, sl, cut);
-    else
-      while (cut < nslab && rt * (acc + 0.5 * slab_work(nl, sl, cut)) < target) acc += slab_work(nl, sl, cut++);
-    sim->thr_slab[t] = k;
-    sim->thr_part[t] = (size_t)sl->start[c0];
-    sim->thr_work[t] = acc;
-    const int dir = wrap || (t > 0 && t < nt - 1) ? 0 : (t == 0 && nt > 1 ? -1 : 1);
-    for (int ph = 0; ph < 3; ph++) {
-      int a = c0 + ((ph - c0 % 3) + 3) % 3, b = a; /* the first and one past the last slab of phase ph */
-      while (b < cut) b += 3;
-      for (int m = 0; a < b; m++) {
-        if (dir > 0 || (dir == 0 && m % 2 == 0)) {
-          sim->slab_order[k++] = a;
-          a += 3;
-        } else {
-          b -= 3;
-          sim->slab_order[k++] = b;
-        }
-      }
+/* Thread t's part of the pass: its slabs in its order (sf_slabs_split), each after the slabs it
+ * waits for; fused, after each slab the complete ones among it and its neighbours are kicked
+ * and drifted (once the plan has run), and at the end every slab of its range and the two
+ * beside it, waiting where needed (each slab by whichever thread gets it first). A team smaller
+ * than the split's takes the slabs from a shared counter in phase-major order and kicks none. */
+static void pass_thread(sf_sim *sim, pass_ctx *c, int t, int own, double *emax, int64_t *nover) {
+  const double t0 = sf_time_now();
+  double waited = 0.0;
+  if (c->fuse && t == 0) run_plan(sim, c);
+  if (!own) __atomic_store_n(&c->small, 1, __ATOMIC_RELAXED);
+  for (int u = own ? sim->thr_slab[t] : 0;; u++) {
+    int s;
+    if (own) {
+      if (u >= sim->thr_slab[t + 1]) break;
+      s = sim->slab_order[u];
+    } else {
+      const int k = __atomic_fetch_add(&c->next, 1, __ATOMIC_RELAXED);
+      if (k >= c->nslab) break;
+      s = sf_slabs_phase_major(k, c->nslab);
     }
+    waited += sf_slabs_wait(sim, s, c->nslab, c->wrap, c->pass);
+    slab_forces(sim, c->nl, c->wl, c->sl, s);
+    __atomic_store_n(&sim->slab_done[s], c->pass, __ATOMIC_SEQ_CST); /* before slab_complete's loads */
+    if (c->fuse && own && __atomic_load_n(&c->planned, __ATOMIC_ACQUIRE))
+      for (int d = -1; d <= 1; d++) slab_kick(sim, c, s + d, 0, emax, nover);
   }
-  sim->thr_slab[nt] = k;
-  sim->thr_part[nt] = (size_t)sl->start[nslab];
-  sim->thr_n = nt;
-  sim->thr_build = sim->nrebuild;
-  return SF_OK;
+  if (c->fuse && own) {
+    while (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) sf_cpu_relax();
+    /* the particles added since the build: in no slab, no forces (the master adds them) */
+    if (t == 0 && (size_t)c->sl->start[c->nslab] < sim->p.n)
+      sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[c->nslab], sim->p.n, emax, nover, &c->nidx);
+    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, emax, nover);
+  }
+  /* the time the split balances: without the waits for other threads' slabs (which would
+   * make a thread that waits look slow, give it fewer slabs, and make it wait longer) */
+  if (own) sim->thr_busy[t] = sf_time_now() - t0 - waited;
+  if (c->fuse && own)
+    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 1, emax, nover);
 }
 
-/* Before slab s (phase s mod 3) runs: wait until every slab within two of it (the ones that
- * write to the particles it writes to) with a smaller phase has finished this pass. The wait
- * ends: every thread takes its slabs phase after phase (or, in a smaller team, all take them
- * in phase-major order), so of the threads that wait, the one in the lowest phase waits for a
- * slab of a still lower phase, whose thread is not waiting. */
-static void slab_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pass) {
-  const int ph = s % 3;
-  if (ph == 0) return;
-  for (int d = -2; d <= 2; d++) {
-    int q = s + d;
-    if (d == 0) continue;
-    if (wrap) q = (q + nslab) % nslab;
-    if (q < 0 || q >= nslab || q % 3 >= ph) continue;
-    while (__atomic_load_n(&sim->slab_done[q], __ATOMIC_ACQUIRE) != pass) sf_cpu_relax();
+/* Mark the particles of the extra pairs and wall entries (the re-listed ones and their
+ * partners): a fused pass leaves their kick-drift until after extra_forces. */
+static void defer_mark(sf_sim *sim, uint8_t flag) {
+  uint8_t *fl = sim->p.flags;
+  const sf_nbr_list xl = sf_nbr_extra_pairs(sim->nbr);
+  const sf_nbr_wlist xw = sf_nbr_extra_walls(sim->nbr);
+  for (size_t k = 0; k < xl.nent; k++) {
+    fl[xl.li[k]] |= flag;
+    fl[xl.jl[k] & SF_NBR_INDEX_MASK] |= flag;
+  }
+  for (size_t k = 0; k < xw.n; k++) fl[xw.wi[k]] |= flag;
+}
+
+/* The deferred particles' kick-drift (each once: the flag is cleared first). */
+static void defer_kick(sf_sim *sim, pass_ctx *c, double *emax, int64_t *nover) {
+  uint8_t *fl = sim->p.flags;
+  const sf_nbr_list xl = sf_nbr_extra_pairs(sim->nbr);
+  const sf_nbr_wlist xw = sf_nbr_extra_walls(sim->nbr);
+  for (size_t k = 0; k < 2 * xl.nent + xw.n; k++) {
+    const size_t i = k < 2 * xl.nent ? (k % 2 ? xl.jl[k / 2] & SF_NBR_INDEX_MASK : (uint32_t)xl.li[k / 2])
+                                     : (size_t)xw.wi[k - 2 * xl.nent];
+    if (!(fl[i] & SF_PFLAG_DEFER)) continue;
+    fl[i] &= (uint8_t)~SF_PFLAG_DEFER;
+    if (!c->small) sf_integrate_kick_drift_part(sim, i, i + 1, emax, nover, &c->nidx);
   }
 }
 
@@ -460,42 +431,28 @@ sf_status sf_forces_compute(sf_sim *sim) {
   const sf_nbr_wlist wl = sf_nbr_wall_list(sim->nbr);
   const sf_nbr_slabs sl = sf_nbr_slab_view(sim->nbr);
   const int nslab = sl.n;
-  SF_CHECK(slabs_reserve(sim, nslab));
+  SF_CHECK(sf_slabs_reserve(sim, nslab));
   /* a pass number no slab holds yet (slabs of a fresh array hold 0) */
   const int32_t pass = sim->force_pass = sim->force_pass == INT32_MAX ? 1 : sim->force_pass + 1;
   if (pass == 1)
-    for (int s = 0; s < sim->slab_done_cap; s++) sim->slab_done[s] = 0;
-  const int wrap = sim->periodic[0] && nslab >= 3;
-  const int nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;
-  SF_CHECK(slab_split(sim, &nl, &sl, nt, wrap));
+    for (int s = 0; s < sim->slab_done_cap; s++) sim->slab_done[s] = sim->slab_kick[s] = 0;
+  pass_ctx c = {.nl = &nl, .wl = &wl, .sl = &sl, .nslab = nslab, .pass = pass, .fuse = sim->fuse_now};
+  c.wrap = sim->periodic[0] && nslab >= 3;
+  c.nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;
+  const int nt = c.nt;
+  SF_CHECK(sf_slabs_split(sim, &nl, &sl, nt, c.wrap));
   for (int t = 0; t < nt; t++) sim->thr_busy[t] = -1.0; /* a thread of a smaller team measures nothing */
-  int next = 0;
-  /* each thread takes its own slabs (slab_split); each slab waits only for the slabs that
+  sim->lookahead_st = SF_OK;
+  if (c.fuse) defer_mark(sim, SF_PFLAG_DEFER);
+  double emax = -HUGE_VAL;
+  int64_t nover = 0;
+  /* each thread takes its own slabs (sf_slabs_split); each slab waits only for the slabs that
    * share particles with it and come earlier, not for a whole phase (no barrier between
    * phases). The additions into each particle keep the phase order: the same bits as three
-   * phases with barriers, for any number of threads. A team smaller than asked for (the
-   * OpenMP runtime may give one) takes the slabs from a shared counter in phase-major order. */
-#pragma omp parallel num_threads(nt) if (nt > 1)
-  {
-    const int t = omp_get_thread_num(), own = omp_get_num_threads() == nt;
-    const double t0 = sf_time_now();
-    for (int u = own ? sim->thr_slab[t] : 0;; u++) {
-      int s;
-      if (own) {
-        if (u >= sim->thr_slab[t + 1]) break;
-        s = sim->slab_order[u];
-      } else {
-        const int c = __atomic_fetch_add(&next, 1, __ATOMIC_RELAXED);
-        if (c >= nslab) break;
-        s = slab_of(c, nslab);
-      }
-      slab_wait(sim, s, nslab, wrap, pass);
-      slab_forces(sim, &nl, &wl, &sl, s);
-      __atomic_store_n(&sim->slab_done[s], pass, __ATOMIC_RELEASE);
-    }
-    if (own) sim->thr_busy[t] = sf_time_now() - t0;
-  }
-  if (nt > 1) rates_update(sim, nt);
+   * phases with barriers, for any number of threads. */
+#pragma omp parallel num_threads(nt) if (nt > 1) reduction(max : emax) reduction(+ : nover)
+  pass_thread(sim, &c, omp_get_thread_num(), omp_get_num_threads() == nt, &emax, &nover);
+  if (nt > 1) sf_slabs_rates_update(sim, nt);
   int64_t nc = 0, nwc = 0;
   for (int w = 0; w < sim->nwalls; w++) sim->walls[w].force[0] = sim->walls[w].force[1] = sim->walls[w].force[2] = 0.0;
   for (int s = 0; s < nslab; s++) {
@@ -508,5 +465,15 @@ sf_status sf_forces_compute(sf_sim *sim) {
   extra_forces(sim, &nc, &nwc);
   sim->contacts = nc;
   sim->wall_contacts = nwc;
-  return SF_OK;
+  if (c.fuse) {
+    defer_kick(sim, &c, &emax, &nover);
+    if (c.small) { /* nothing was kicked: the separate pass */
+      sf_integrate_kick_drift(sim, 1);
+    } else {
+      if (sim->precision == SF_PRECISION_MIXED) sim->kin32.fresh = 1;
+      sf_nbr_note_excess(sim->nbr, emax);
+      sim->nover = nover;
+    }
+  }
+  return sim->lookahead_st;
 }

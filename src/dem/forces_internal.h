@@ -62,4 +62,25 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k
  * particles, whose one row holds several owners) passes li. */
 int64_t sf_forces_scan_rows(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
 
+/* slabs.c: the schedule of the force pass (see there). */
+/* Room for the per-slab stamps (done, kicked) and the order of nslab slabs (fresh stamps hold 0). */
+sf_status sf_slabs_reserve(sf_sim *sim, int nslab);
+/* The split of the slabs among nt threads (sim->thr_cut, thr_part, thr_slab, slab_order) and
+ * their order within each range (sim->thr_diagonal: 1 diagonal, 0 phase-major); kept while the
+ * threads' predicted times stay within 4 % of one another. */
+sf_status sf_slabs_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap);
+/* Each thread's seconds per unit of work, from the pass's sim->thr_busy. */
+void sf_slabs_rates_update(sf_sim *sim, int nt);
+/* The slab a team smaller than the split's takes t-th (phase-major). */
+int sf_slabs_phase_major(int t, int nslab);
+/* The slabs slab s waits for (within two of it, of a smaller phase) into q; returns how many. */
+int sf_slabs_waits(int s, int nslab, int wrap, int q[4]);
+/* Wait until every slab s waits for holds the stamp pass; returns the seconds waited. */
+double sf_slabs_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pass);
+/* The slabs [a, b) in the diagonal order, ascending or descending, into out; returns b - a. */
+int sf_slabs_diagonal(int a, int b, int ascending, int32_t *out);
+/* 1 when nt threads, thread t taking order[first[t] .. first[t + 1]), can finish every slab
+ * with the waits of sf_slabs_waits (no deadlock); done (nslab) and head (nt) are scratch. */
+int sf_slabs_order_ok(int nslab, int wrap, int nt, const int *first, const int32_t *order, int32_t *done, int *head);
+
 #endif

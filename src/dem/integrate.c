@@ -12,7 +12,12 @@
  * squared half-skin (src/nbr/nbr_adaptive.c), with the first SF_RELIST_MAX particles beyond it (in
  * any order: the caller sorts them), and, for the mixed-precision contact law, writes
  * each particle's single-precision operand rows (sf_kin32). Fixed particles are not integrated. Gravity enters as an
- * acceleration here, not as a force. */
+ * acceleration here, not as a force.
+ *
+ * Within a sf_sim_run call the force pass usually does the next step's kick-drift itself, slab
+ * by slab as each slab's forces are complete (forces.c, sf_integrate_kick_drift_part): the
+ * same operations on each particle, so the same bits; sf_integrate_kick_drift is the separate
+ * pass for the other steps. */
 #include <math.h>
 #include <omp.h>
 
@@ -45,7 +50,7 @@ static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, 
   const double *restrict lim2 = lim.lim2;
 #pragma omp simd
   for (size_t i = i0; i < i1; i++) {
-    const int freep = !(fl[i] & SF_PFLAG_FIXED);
+    const int freep = !(fl[i] & (SF_PFLAG_FIXED | SF_PFLAG_DEFER)), keep = (fl[i] & SF_PFLAG_DEFER) != 0;
     const double im = invm[i], iI = sf_inv_inertia(im, r[i]);
     const double ax = fx[i] * im + gx, ay = fy[i] * im + gy, az = fz[i] * im + gz;
     const double ux = hdt * ax, uy = hdt * ay, uz = hdt * az;
@@ -72,8 +77,13 @@ static inline __attribute__((always_inline)) void kick_drift_block(sf_sim *sim, 
     py[i] = freep ? uy : py[i];
     pz[i] = freep ? uz : pz[i];
     eb[i - i0] = freep ? e : -HUGE_VAL;
-    fx[i] = fy[i] = fz[i] = 0.0;
-    tx[i] = ty[i] = tz[i] = 0.0;
+    /* a deferred particle (a fused pass, forces.c) keeps its sums for the forces still to come */
+    fx[i] = keep ? fx[i] : 0.0;
+    fy[i] = keep ? fy[i] : 0.0;
+    fz[i] = keep ? fz[i] : 0.0;
+    tx[i] = keep ? tx[i] : 0.0;
+    ty[i] = keep ? ty[i] : 0.0;
+    tz[i] = keep ? tz[i] : 0.0;
   }
 }
 
@@ -122,6 +132,11 @@ static double kick_drift_range(sf_sim *sim, size_t i0, size_t i1, int two_halves
   }
   *nover_out += nover;
   return emax;
+}
+
+void sf_integrate_kick_drift_part(sf_sim *sim, size_t i0, size_t i1, double *emax, int64_t *nover, int64_t *nidx) {
+  const double e = kick_drift_range(sim, i0, i1, 1, nover, nidx);
+  if (e > *emax) *emax = e;
 }
 
 void sf_integrate_kick_drift(sf_sim *sim, int two_halves) {

@@ -65,6 +65,7 @@ sf_status sf_sim_create(sf_sim **out) {
   sim->max_initial_overlap = 0.1;
   sim->next_id = 1;
   sim->relist = -1;
+  sim->fuse = 1;
   for (int d = 0; d < 3; d++) {
     sim->lo[d] = 0.0;
     sim->hi[d] = 1.0;
@@ -84,11 +85,18 @@ void sf_sim_destroy(sf_sim **psim) {
   *psim = NULL;
 }
 
+void sf_sim_set_lookahead(sf_sim *sim, int (*ready)(const sf_sim *sim, void *ctx), sf_sim_prestep_fn plan, void *ctx) {
+  sim->lookahead.ready = ready;
+  sim->lookahead.plan = plan;
+  sim->lookahead.ctx = ctx;
+}
+
 void sf_sim_set_prestep(sf_sim *sim, sf_sim_prestep_fn fn, void *ctx, void (*free_ctx)(void *ctx)) {
   if (sim->prestep.free_ctx && sim->prestep.ctx != ctx) sim->prestep.free_ctx(sim->prestep.ctx);
   sim->prestep.fn = fn;
   sim->prestep.ctx = ctx;
   sim->prestep.free_ctx = free_ctx;
+  memset(&sim->lookahead, 0, sizeof sim->lookahead); /* it served the hook replaced */
 }
 
 sf_status sf_sim_add_species(sf_sim *sim, const sf_species *sp, int *idx) {
@@ -378,8 +386,18 @@ static sf_status update_lists(sf_sim *sim) {
   return SF_OK;
 }
 
+/* Whether the force pass of this step, the k-th of nsteps, may do the next step's kick-drift:
+ * the next step is in this call, no rebuild is asked for before it, and its pre-step hook, if
+ * any, only needs what the look-ahead hook prepares during the pass (sf_sim_lookahead). */
+static int fuse_next(const sf_sim *sim, int64_t k, int64_t nsteps) {
+  if (!sim->fuse || k + 1 >= nsteps || sim->need_rebuild) return 0;
+  if (!sim->prestep.fn) return 1;
+  return sim->lookahead.ready && sim->lookahead.ready(sim, sim->lookahead.ctx);
+}
+
 sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
   if (!sim->is_setup) return SF_ERROR(SF_EINVAL, "sf_sim_run called before sf_sim_setup");
+  int fused = 0; /* the last force pass did this step's kick-drift */
   for (int64_t k = 0; k < nsteps; k++) {
     double t0 = sf_time_now();
     if (sim->need_rebuild && sim->half_pending) {
@@ -387,15 +405,28 @@ sf_status sf_sim_run(sf_sim *sim, int64_t nsteps) {
       sf_integrate_kick(sim);
       sim->half_pending = 0;
     }
+    const size_t n0 = sim->p.n;
     if (sim->prestep.fn) SF_CHECK(sim->prestep.fn(sim, sim->prestep.ctx, sim->time + sim->dt));
     if (sim->precision == SF_PRECISION_MIXED) SF_CHECK(sf_forces_reserve(sim));
-    sf_integrate_kick_drift(sim, sim->half_pending);
+    if (fused) { /* only the particles the pre-step hook inserted are left (no excess: unlisted) */
+      sim->fused_steps++;
+      double e = -HUGE_VAL;
+      int64_t no = 0, ni = 0;
+      if (sim->p.n > n0) sf_integrate_kick_drift_part(sim, n0, sim->p.n, &e, &no, &ni);
+    } else {
+      sf_integrate_kick_drift(sim, sim->half_pending);
+    }
     double t1 = sf_time_now();
     sim->timers.integrate += t1 - t0;
     SF_CHECK(update_lists(sim));
     double t2 = sf_time_now();
     sim->timers.rebuild += t2 - t1;
-    SF_CHECK(sf_forces_compute(sim));
+    /* after this pass half_pending is 1: a fused kick-drift takes both halves */
+    sim->fuse_now = fuse_next(sim, k, nsteps);
+    sf_status st = sf_forces_compute(sim);
+    fused = sim->fuse_now;
+    sim->fuse_now = 0;
+    SF_CHECK(st);
     sim->timers.force += sf_time_now() - t2;
     sim->half_pending = 1;
     sim->step++;

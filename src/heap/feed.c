@@ -59,8 +59,11 @@ sf_status sf_feed_create(sf_feed **out, uint64_t seed) {
   return SF_OK;
 }
 
+static void plan_free(struct sf_feed_plan *pl);
+
 void sf_feed_destroy(sf_feed **pf) {
   if (!pf || !*pf) return;
+  plan_free((*pf)->plan);
   gsl_rng_free((*pf)->rng);
   sf_nbr_region_destroy(&(*pf)->region);
   free(*pf);
@@ -128,7 +131,59 @@ static void zone_box(const sf_sim *sim, const sf_feed *f, double lo[3], double h
   hi[2] = zmax + f->drop + 2.0 * *rmax + f->band;
 }
 
-sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
+/* The placements of one step, prepared ahead (sf_feed_plan): the bookkeeping and the
+ * generator's state after them, and the particles (x, y, z, r and species). */
+typedef struct sf_feed_plan {
+  int valid;
+  int64_t step; /* the step whose pre-step hook may use it */
+  double t;     /* and its t_next */
+  gsl_rng *rng;
+  double vol_fed, vol_sp[2];
+  int64_t n_fed, n_sp[2], blocked;
+  int next_sp;
+  double next_d;
+  size_t n, cap;
+  double *xr; /* 4 per particle */
+  int *sp;
+} feed_plan;
+
+/* 1 when none of the planned spheres is within cut + r_j of x: the arithmetic of `within` in
+ * nbr_adaptive.c (a non-periodic box), so the same booleans as with the particles inserted. */
+static int plan_clear(const feed_plan *pl, const double x[3], double cut) {
+  if (!pl) return 1;
+  for (size_t k = 0; k < pl->n; k++) {
+    const double *q = pl->xr + 4 * k;
+    const double dx = x[0] - q[0], dy = x[1] - q[1], dz = x[2] - q[2];
+    const double c = cut + q[3];
+    if (dx * dx + dy * dy + dz * dz < c * c) return 0;
+  }
+  return 1;
+}
+
+static sf_status plan_push(feed_plan *pl, const double x[3], double r, int sp) {
+  if (pl->n == pl->cap) {
+    const size_t cap = 2 * pl->cap + 16;
+    double *xr = realloc(pl->xr, 4 * cap * sizeof *xr);
+    if (!xr) return SF_ERROR(SF_ENOMEM, "out of memory (feed plan)");
+    pl->xr = xr;
+    int *s = realloc(pl->sp, cap * sizeof *s);
+    if (!s) return SF_ERROR(SF_ENOMEM, "out of memory (feed plan)");
+    pl->sp = s;
+    pl->cap = cap;
+  }
+  double *q = pl->xr + 4 * pl->n;
+  q[0] = x[0];
+  q[1] = x[1];
+  q[2] = x[2];
+  q[3] = r;
+  pl->sp[pl->n++] = sp;
+  return SF_OK;
+}
+
+/* The placement tries of one step on feed state f: each accepted particle is inserted into
+ * msim, or, with msim NULL, appended to the plan pl (and then blocks the later tries as an
+ * inserted one would). */
+static sf_status feed_tries(const sf_sim *sim, sf_sim *msim, sf_feed *f, double t_next, feed_plan *pl) {
   if (f->next_sp < 0) draw_next(sim, f);
   const double target = sf_feed_target(f, t_next);
   const double clearance = 0.25 * sim->skin; /* fewer rebuilds forced by sf_nbr_added_touch */
@@ -154,12 +209,17 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
       SF_CHECK(sf_nbr_region_setup(f->region, sim, lo, hi, rmax + clearance));
       snapshot = 1;
     }
-    if (!(snapshot ? sf_nbr_region_is_free(f->region, sim, x, r, clearance) : sf_nbr_is_free(sim, x, r, clearance))) {
+    if (!(snapshot ? sf_nbr_region_is_free(f->region, sim, x, r, clearance) : sf_nbr_is_free(sim, x, r, clearance)) ||
+        !plan_clear(msim ? NULL : pl, x, r + clearance)) {
       f->blocked++;
       continue;
     }
-    const double v[3] = {0.0, 0.0, -f->vin};
-    SF_CHECK(sf_sim_insert_particle(sim, f->species[f->next_sp], x, v, r));
+    if (msim) {
+      const double v[3] = {0.0, 0.0, -f->vin};
+      SF_CHECK(sf_sim_insert_particle(msim, f->species[f->next_sp], x, v, r));
+    } else {
+      SF_CHECK(plan_push(pl, x, r, f->species[f->next_sp]));
+    }
     const double vol = sphere_volume(f->next_d);
     f->vol_fed += vol;
     f->vol_sp[f->next_sp] += vol;
@@ -168,4 +228,72 @@ sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
     draw_next(sim, f);
   }
   return SF_OK;
+}
+
+sf_status sf_feed_plan(const sf_sim *sim, sf_feed *f, double t_next) {
+  if (!f->plan) {
+    f->plan = calloc(1, sizeof *f->plan);
+    if (!f->plan) return SF_ERROR(SF_ENOMEM, "out of memory (feed plan)");
+  }
+  feed_plan *pl = f->plan;
+  pl->valid = 0;
+  if (!pl->rng) {
+    pl->rng = gsl_rng_clone(f->rng);
+    if (!pl->rng) return SF_ERROR(SF_ENOMEM, "out of memory (feed plan)");
+  } else {
+    gsl_rng_memcpy(pl->rng, f->rng);
+  }
+  sf_feed g = *f; /* the tries run on a copy: f is left as it was */
+  g.rng = pl->rng;
+  pl->n = 0;
+  SF_CHECK(feed_tries(sim, NULL, &g, t_next, pl));
+  pl->vol_fed = g.vol_fed;
+  pl->vol_sp[0] = g.vol_sp[0];
+  pl->vol_sp[1] = g.vol_sp[1];
+  pl->n_fed = g.n_fed;
+  pl->n_sp[0] = g.n_sp[0];
+  pl->n_sp[1] = g.n_sp[1];
+  pl->blocked = g.blocked;
+  pl->next_sp = g.next_sp;
+  pl->next_d = g.next_d;
+  pl->step = sim->step + 1;
+  pl->t = t_next;
+  pl->valid = 1;
+  return SF_OK;
+}
+
+/* The planned particles inserted and the plan's state taken. */
+static sf_status plan_commit(sf_sim *sim, sf_feed *f) {
+  feed_plan *pl = f->plan;
+  pl->valid = 0;
+  const double v[3] = {0.0, 0.0, -f->vin};
+  for (size_t k = 0; k < pl->n; k++)
+    SF_CHECK(sf_sim_insert_particle(sim, pl->sp[k], pl->xr + 4 * k, v, pl->xr[4 * k + 3]));
+  gsl_rng_memcpy(f->rng, pl->rng);
+  f->vol_fed = pl->vol_fed;
+  f->vol_sp[0] = pl->vol_sp[0];
+  f->vol_sp[1] = pl->vol_sp[1];
+  f->n_fed = pl->n_fed;
+  f->n_sp[0] = pl->n_sp[0];
+  f->n_sp[1] = pl->n_sp[1];
+  f->blocked = pl->blocked;
+  f->next_sp = pl->next_sp;
+  f->next_d = pl->next_d;
+  return SF_OK;
+}
+
+sf_status sf_feed_step(sf_sim *sim, sf_feed *f, double t_next) {
+  if (f->plan && f->plan->valid) {
+    if (f->plan->step == sim->step && f->plan->t == t_next) return plan_commit(sim, f);
+    f->plan->valid = 0; /* not this step's */
+  }
+  return feed_tries(sim, sim, f, t_next, NULL);
+}
+
+static void plan_free(feed_plan *pl) {
+  if (!pl) return;
+  if (pl->rng) gsl_rng_free(pl->rng);
+  free(pl->xr);
+  free(pl->sp);
+  free(pl);
 }

@@ -19,6 +19,19 @@ static sf_status heap_prestep(sf_sim *sim, void *ctx, double t_next) {
   return sf_feed_step(sim, h->feed, t_next);
 }
 
+/* The look-ahead hook (sf_sim_lookahead): the next step's pre-step hook needs only the feed's
+ * placements, prepared during this step's force pass, unless the deposit freeze runs then (it
+ * reads the velocities and flags as they are after the force pass). */
+static int heap_ready(const sf_sim *sim, void *ctx) {
+  const sf_heap *h = ctx;
+  return !(h->cfg.freeze_depth > 0 && h->surf_every > 0 && (sim->step + 1) % h->surf_every == 0);
+}
+
+static sf_status heap_plan(sf_sim *sim, void *ctx, double t_next) {
+  sf_heap *h = ctx;
+  return sf_feed_plan(sim, h->feed, t_next);
+}
+
 static void heap_free(void *ctx) {
   sf_heap *h = ctx;
   sf_feed_destroy(&h->feed);
@@ -124,6 +137,7 @@ sf_status sf_heap_create(sf_heap **out, const sf_heap_config *hc, sf_sim *sim) {
   s->tol_t = hc->steady_tol_t;
   s->window = (int)fmin(SF_SURF_WINDOW, fmax(4.0, round(1.0 / hc->surface_interval)));
   sf_sim_set_prestep(sim, heap_prestep, h, heap_free);
+  sf_sim_set_lookahead(sim, heap_ready, heap_plan, h);
   *out = h;
   return SF_OK;
 }

@@ -88,6 +88,7 @@ static const sf_ini_key keys_run[] = {
     K("fast_steps", SF_INI_T_NUM, "steps", "40", ">= 1", "a flowing layer crosses skin/2 in about as many steps"),
     K("relist", SF_INI_T_INT, "particles", "32", "integer in [0, 64]",
       "a heap's rebuilds are set off by 1-3 splashed grains"),
+    K("fuse", SF_INI_T_INT, "—", "1", "0 or 1", "the same bits, one pass over the particles less per step"),
     K("precision", SF_INI_T_WORD, "—", "double", "double or mixed", "bitwise the results of earlier versions"),
     K("threads", SF_INI_T_INT, "—", "OMP_NUM_THREADS", "integer >= 0", "results do not depend on it"),
     K("seed", SF_INI_T_INT, "—", "1", "integer >= 0", "reproducible runs"),
@@ -410,7 +411,8 @@ static sf_status load_walls(const cfg *cp, sf_sim *sim) {
 }
 
 /* [run] fast_skin and fast_steps: the adaptive skin (src/nbr/nbr_adaptive.c); relist: the
- * in-place re-listing of a few particles (src/nbr/nbr_relist.c). */
+ * in-place re-listing of a few particles (src/nbr/nbr_relist.c); fuse: the kick-drift done by
+ * the force pass before it (src/dem/forces.c). */
 static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
   double v = sim->fast_skin >= 1.0 ? sim->fast_skin : 1.0; /* a heap sets its own default */
   SF_CHECK(sf_ini_num(cp, "run", "fast_skin", SF_INI_POS, &v));
@@ -423,6 +425,9 @@ static sf_status load_fast_skin(const cfg *cp, sf_sim *sim) {
   long long rl = sim->relist >= 0 ? sim->relist : SF_RELIST_DEFAULT;
   SF_CHECK(sf_ini_int(cp, "run", "relist", 0, SF_RELIST_MAX, &rl));
   sim->relist = (int)rl;
+  long long fu = sim->fuse;
+  SF_CHECK(sf_ini_int(cp, "run", "fuse", 0, 1, &fu));
+  sim->fuse = (int)fu;
   return SF_OK;
 }
 

@@ -11,7 +11,8 @@
  * thread again, 2 threads, and 3 threads (more than this machine may have: a thread between two others in the force
  * pass's split of the slabs, src/dem/forces.c, and two of the six slabs each). Positions, velocities and angular
  * velocities, compared by id, must be identical bit for bit, and so must the wall force,
- * the contact count and the number of rebuilds. */
+ * the contact count and the number of rebuilds; and the same with the kick-drift as a separate
+ * pass (sim->fuse = 0) instead of fused into the force pass (forces.c), with 1 and 2 threads. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -46,13 +47,14 @@ typedef struct state {
   size_t n;
   double *s; /* 9 doubles per id (1-based ids) */
   double wall[3];
-  int64_t contacts, rebuilds;
+  int64_t contacts, rebuilds, fused, relisted;
 } state;
 
-static int run(int threads, uint64_t seed, state *out) {
+static int run(int threads, uint64_t seed, int fuse, state *out) {
   sf_threads_set(threads);
   sf_sim *sim = NULL;
   if (sf_sim_create(&sim) != SF_OK) return 0;
+  sim->fuse = fuse;
   sim->precision = (sf_precision)sf_test_precision;
   const double th = 25.0 * 3.14159265358979323846 / 180.0;
   sim->g[0] = 9.81 * sin(th);
@@ -103,10 +105,14 @@ static int run(int threads, uint64_t seed, state *out) {
   memcpy(out->wall, sim->walls[0].force, sizeof out->wall);
   out->contacts = sim->contacts;
   out->rebuilds = sim->nrebuild;
-  sf_test_note("%d thread(s): %zu particles, %d steps in %.2f s: %lld contacts, %lld wall contacts, %lld rebuilds, "
-               "%d slabs",
-               threads, sim->p.n, NSTEPS, t1 - t0, (long long)sim->contacts, (long long)sim->wall_contacts,
-               (long long)sim->nrebuild, sf_nbr_slab_view(sim->nbr).n);
+  out->fused = sim->fused_steps;
+  out->relisted = sim->causes.relisted;
+  sf_test_note(
+      "%d thread(s)%s: %zu particles, %d steps in %.2f s: %lld contacts, %lld wall contacts, %lld rebuilds, "
+      "%lld particles re-listed, %d slabs, %lld steps fused",
+      threads, fuse ? "" : " (kick-drift not fused)", sim->p.n, NSTEPS, t1 - t0, (long long)sim->contacts,
+      (long long)sim->wall_contacts, (long long)sim->nrebuild, (long long)sim->causes.relisted,
+      sf_nbr_slab_view(sim->nbr).n, (long long)sim->fused_steps);
   sf_sim_destroy(&sim);
   return ok;
 }
@@ -131,17 +137,31 @@ static void compare(const state *a, const state *b, const char *what) {
 
 int main(int argc, char **argv) {
   sf_test_args(argc, argv);
-  state s1 = {0}, s1b = {0}, s2 = {0}, s3 = {0};
+  state s1 = {0}, s1b = {0}, s2 = {0}, s3 = {0}, s1u = {0}, s2u = {0};
   const uint64_t seed = 777;
-  SF_TEST_REQUIRE(run(1, seed, &s1), "1-thread run failed");
-  SF_TEST_REQUIRE(run(1, seed, &s1b), "second 1-thread run failed");
-  SF_TEST_REQUIRE(run(2, seed, &s2), "2-thread run failed");
-  SF_TEST_REQUIRE(run(3, seed, &s3), "3-thread run failed");
+  SF_TEST_REQUIRE(run(1, seed, 1, &s1), "1-thread run failed");
+  SF_TEST_REQUIRE(run(1, seed, 1, &s1b), "second 1-thread run failed");
+  SF_TEST_REQUIRE(run(2, seed, 1, &s2), "2-thread run failed");
+  SF_TEST_REQUIRE(run(3, seed, 1, &s3), "3-thread run failed");
+  SF_TEST_REQUIRE(run(1, seed, 0, &s1u), "1-thread run without fusion failed");
+  SF_TEST_REQUIRE(run(2, seed, 0, &s2u), "2-thread run without fusion failed");
   sf_test_note("threads available: %d", sf_threads_get());
   sf_test(s1.contacts > 1000, "the system is dense (> 1000 contacts at the end)", "%lld contacts", (long long)s1.contacts);
+  /* the fused pass defers the re-listed particles and their partners: make sure there were some */
+  sf_test(s1.relisted > 0, "particles were re-listed in place (their extra pairs defer their kick-drift)",
+          "%lld re-listed", (long long)s1.relisted);
+  sf_test(
+      s1.fused == NSTEPS - 1 && s2.fused == NSTEPS - 1 && s3.fused == NSTEPS - 1 && s1u.fused == 0 && s2u.fused == 0,
+      "every step but the first of the call fused when fuse = 1, none when fuse = 0",
+      "fused steps %lld, %lld, %lld (fuse = 1), %lld, %lld (fuse = 0) of %d", (long long)s1.fused, (long long)s2.fused,
+      (long long)s3.fused, (long long)s1u.fused, (long long)s2u.fused, NSTEPS);
   compare(&s1, &s1b, "same seed twice, 1 thread");
   compare(&s1, &s2, "1 thread vs 2 threads");
   compare(&s1, &s3, "1 thread vs 3 threads");
+  compare(&s1, &s1u, "fused vs separate kick-drift, 1 thread");
+  compare(&s1, &s2u, "fused (1 thread) vs separate kick-drift (2 threads)");
+  free(s1u.s);
+  free(s2u.s);
   free(s1.s);
   free(s1b.s);
   free(s2.s);
