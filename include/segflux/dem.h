@@ -200,8 +200,9 @@ struct sf_sim {
   int fuse_now;               /* set by sf_sim_run for the force pass that does so */
   int64_t fused_steps;        /* steps whose kick-drift a force pass did (not checkpointed) */
   sf_kin32 kin32;             /* its operands (SF_PRECISION_MIXED only) */
-  int32_t *slab_done;         /* per slab: the force pass that last finished it (forces.c) */
-  int32_t *slab_kick;         /* per slab: the force pass that last kicked and drifted its particles */
+  /* per slab, one cache line each (SF_SLAB_DONE, SF_SLAB_KICK in src/dem/forces_internal.h):
+   * the force pass that last finished it, and that last kicked and drifted its particles */
+  int32_t *slab_done;
   int slab_done_cap;
   int32_t *slab_order; /* the slabs each thread takes, thread after thread (forces.c) */
   int *thr_slab;       /* thread t takes slab_order[thr_slab[t] .. thr_slab[t + 1]) */
@@ -211,6 +212,10 @@ struct sf_sim {
   double *thr_busy;    /* each thread's seconds in the last force pass */
   double *thr_rate;    /* and its smoothed seconds per unit of slab work (0: unmeasured) */
   double *thr_work;    /* the work of its slabs in the split */
+  double *thr_did;     /* the work of the slabs it computed in the last pass (some taken over) */
+  int *thr_head;       /* where it is in its slab order during a pass (16 ints per thread) */
+  double plan_time;    /* thread 0's seconds in the look-ahead's plan, last pass and smoothed */
+  double plan_mean;
   int64_t thr_build;   /* the rebuild count at the split */
   int thr_n;           /* threads of that split (0: none yet) */
   int thr_cap;

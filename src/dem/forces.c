@@ -127,7 +127,6 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->kin32.b);
   memset(&sim->kin32, 0, sizeof sim->kin32);
   free(sim->slab_done);
-  free(sim->slab_kick);
   free(sim->slab_order);
   free(sim->thr_slab);
   free(sim->thr_cut);
@@ -135,8 +134,12 @@ void sf_forces_release(sf_sim *sim) {
   free(sim->thr_busy);
   free(sim->thr_rate);
   free(sim->thr_work);
+  free(sim->thr_did);
+  free(sim->thr_head);
+  sim->thr_did = NULL;
+  sim->thr_head = NULL;
   sim->thr_busy = sim->thr_rate = sim->thr_work = NULL;
-  sim->slab_done = sim->slab_kick = NULL;
+  sim->slab_done = NULL;
   sim->slab_order = NULL;
   sim->thr_slab = sim->thr_cut = NULL;
   sim->thr_part = NULL;
@@ -324,7 +327,7 @@ static int slab_complete(const sf_sim *sim, const pass_ctx *c, int q) {
     int r = q + d;
     if (c->wrap) r = (r + c->nslab) % c->nslab;
     if (r < 0 || r >= c->nslab) continue;
-    if (__atomic_load_n(&sim->slab_done[r], __ATOMIC_SEQ_CST) != c->pass) return 0;
+    if (__atomic_load_n(&SF_SLAB_DONE(sim, r), __ATOMIC_SEQ_CST) != c->pass) return 0;
   }
   return 1;
 }
@@ -334,13 +337,13 @@ static int slab_complete(const sf_sim *sim, const pass_ctx *c, int q) {
 static void slab_kick(sf_sim *sim, pass_ctx *c, int q, int wait, double *emax, int64_t *nover) {
   if (c->wrap) q = (q + c->nslab) % c->nslab;
   if (q < 0 || q >= c->nslab) return;
-  int32_t old = __atomic_load_n(&sim->slab_kick[q], __ATOMIC_RELAXED);
+  int32_t old = __atomic_load_n(&SF_SLAB_KICK(sim, q), __ATOMIC_RELAXED);
   if (old == c->pass) return;
   while (!slab_complete(sim, c, q)) {
     if (!wait) return;
     sf_cpu_relax();
   }
-  if (!__atomic_compare_exchange_n(&sim->slab_kick[q], &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED)) return;
+  if (!__atomic_compare_exchange_n(&SF_SLAB_KICK(sim, q), &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED)) return;
   sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[q], (size_t)c->sl->start[q + 1], emax, nover, &c->nidx);
 }
 
@@ -354,44 +357,122 @@ static void run_plan(sf_sim *sim, pass_ctx *c) {
   __atomic_store_n(&c->planned, 1, __ATOMIC_RELEASE);
 }
 
-/* Thread t's part of the pass: its slabs in its order (sf_slabs_split), each after the slabs it
- * waits for; fused, after each slab the complete ones among it and its neighbours are kicked
- * and drifted (once the plan has run), and at the end every slab of its range and the two
- * beside it, waiting where needed (each slab by whichever thread gets it first). A team smaller
- * than the split's takes the slabs from a shared counter in phase-major order and kicks none. */
+/* Whether thread 0 may run the plan now: once the slabs other threads wait for at its upper
+ * boundary (the two below thr_cut[1]) are done, so that they do not wait through the plan; at
+ * once with one thread or a smaller team. */
+static int plan_due(const sf_sim *sim, const pass_ctx *c, int own) {
+  if (!own || c->nt == 1) return 1;
+  for (int q = sim->thr_cut[1] - 2; q < sim->thr_cut[1]; q++)
+    if (q >= 0 && __atomic_load_n(&SF_SLAB_DONE(sim, q), __ATOMIC_ACQUIRE) != c->pass) return 0;
+  return 1;
+}
+
+/* The kicks of a fused pass after slab s of thread t (s < 0: none): once the plan has run, the
+ * complete ones among s and its neighbours, and, the first time the thread sees the plan done,
+ * every complete slab of its range (those completed while it ran). */
+static void kicks_after(sf_sim *sim, pass_ctx *c, int t, int s, int *seen, double *emax, int64_t *nover) {
+  if (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) return;
+  if (!*seen) {
+    *seen = 1;
+    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, emax, nover);
+  } else if (s >= 0) {
+    for (int d = -1; d <= 1; d++) slab_kick(sim, c, s + d, 0, emax, nover);
+  }
+}
+
+/* The per-thread tallies of a pass. */
+typedef struct thread_acc {
+  double waited, plan, did; /* seconds waited for other threads, in the plan; work computed */
+  double emax;
+  int64_t nover;
+  int seen; /* the thread has seen the plan done */
+} thread_acc;
+
+/* Slab s by thread t: its waits, its forces, its stamp, and in a fused pass the kicks. */
+static void slab_run(sf_sim *sim, pass_ctx *c, int t, int own, int s, thread_acc *a) {
+  a->waited += sf_slabs_wait(sim, s, c->nslab, c->wrap, c->pass);
+  slab_forces(sim, c->nl, c->wl, c->sl, s);
+  a->did += sf_slabs_work(c->nl, c->sl, s);
+  __atomic_store_n(&SF_SLAB_DONE(sim, s), c->pass, __ATOMIC_SEQ_CST); /* before slab_complete's loads */
+  if (c->fuse && own) kicks_after(sim, c, t, s, &a->seen, &a->emax, &a->nover);
+}
+
+/* Claim slab s for this pass (0 when another thread has). */
+static int slab_claim(sf_sim *sim, const pass_ctx *c, int s) {
+  int32_t old = __atomic_load_n(&SF_SLAB_CLAIM(sim, s), __ATOMIC_RELAXED);
+  return old != c->pass &&
+         __atomic_compare_exchange_n(&SF_SLAB_CLAIM(sim, s), &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED);
+}
+
+/* After its own slabs, thread t takes over the second half of what its partner t ^ 1 has left
+ * of its order, in that order (the partner skips what is claimed). Free of deadlocks: the
+ * partner's order is one whose waits go to earlier slabs, both threads claim forward, so every
+ * slab a thread waits for is done or claimed by a thread that only waits for earlier ones. Which
+ * thread computes a slab does not change the bits. */
+static void steal(sf_sim *sim, pass_ctx *c, int t, thread_acc *a) {
+  const int v = t ^ 1;
+  if (v >= c->nt) return;
+  const int end = sim->thr_slab[v + 1], head = __atomic_load_n(&SF_THR_HEAD(sim, v), __ATOMIC_ACQUIRE);
+  for (int u = head + (end - head + 1) / 2; u < end; u++)
+    if (slab_claim(sim, c, sim->slab_order[u])) slab_run(sim, c, t, 1, sim->slab_order[u], a);
+}
+
+/* Thread t's slabs in its order (sf_slabs_split), those not taken over (steal), then its share of
+ * its partner's. A team smaller than the split's takes the slabs from a shared counter in
+ * phase-major order and kicks none. Fused: the look-ahead's plan on thread 0 (plan_due). */
+static void pass_slabs(sf_sim *sim, pass_ctx *c, int t, int own, thread_acc *a) {
+  int plan = c->fuse && t == 0;
+  if (!own) {
+    __atomic_store_n(&c->small, 1, __ATOMIC_RELAXED);
+    if (plan) run_plan(sim, c);
+    for (int k; (k = __atomic_fetch_add(&c->next, 1, __ATOMIC_RELAXED)) < c->nslab;)
+      slab_run(sim, c, t, 0, sf_slabs_phase_major(k, c->nslab), a);
+    return;
+  }
+  for (int u = sim->thr_slab[t]; u < sim->thr_slab[t + 1]; u++) {
+    if (plan && plan_due(sim, c, own)) {
+      const double tp = sf_time_now();
+      run_plan(sim, c);
+      a->plan += sf_time_now() - tp;
+      plan = 0;
+    }
+    __atomic_store_n(&SF_THR_HEAD(sim, t), u, __ATOMIC_RELEASE);
+    if (slab_claim(sim, c, sim->slab_order[u])) slab_run(sim, c, t, 1, sim->slab_order[u], a);
+  }
+  __atomic_store_n(&SF_THR_HEAD(sim, t), sim->thr_slab[t + 1], __ATOMIC_RELEASE);
+  if (plan) run_plan(sim, c); /* thread 0 without slabs */
+  steal(sim, c, t, a);
+}
+
+/* Thread t's part of the pass: its slabs (pass_slabs); fused, the particles added since the
+ * build (thread 0) and at the end every slab of its range and the two beside it, waiting where
+ * needed (each slab by whichever thread gets it first). */
 static void pass_thread(sf_sim *sim, pass_ctx *c, int t, int own, double *emax, int64_t *nover) {
   const double t0 = sf_time_now();
-  double waited = 0.0;
-  if (c->fuse && t == 0) run_plan(sim, c);
-  if (!own) __atomic_store_n(&c->small, 1, __ATOMIC_RELAXED);
-  for (int u = own ? sim->thr_slab[t] : 0;; u++) {
-    int s;
-    if (own) {
-      if (u >= sim->thr_slab[t + 1]) break;
-      s = sim->slab_order[u];
-    } else {
-      const int k = __atomic_fetch_add(&c->next, 1, __ATOMIC_RELAXED);
-      if (k >= c->nslab) break;
-      s = sf_slabs_phase_major(k, c->nslab);
-    }
-    waited += sf_slabs_wait(sim, s, c->nslab, c->wrap, c->pass);
-    slab_forces(sim, c->nl, c->wl, c->sl, s);
-    __atomic_store_n(&sim->slab_done[s], c->pass, __ATOMIC_SEQ_CST); /* before slab_complete's loads */
-    if (c->fuse && own && __atomic_load_n(&c->planned, __ATOMIC_ACQUIRE))
-      for (int d = -1; d <= 1; d++) slab_kick(sim, c, s + d, 0, emax, nover);
-  }
+  thread_acc a = {.emax = -HUGE_VAL};
+  pass_slabs(sim, c, t, own, &a);
   if (c->fuse && own) {
-    while (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) sf_cpu_relax();
+    if (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) { /* a wait for thread 0 */
+      const double tw = sf_time_now();
+      while (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) sf_cpu_relax();
+      a.waited += sf_time_now() - tw;
+    }
     /* the particles added since the build: in no slab, no forces (the master adds them) */
     if (t == 0 && (size_t)c->sl->start[c->nslab] < sim->p.n)
-      sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[c->nslab], sim->p.n, emax, nover, &c->nidx);
-    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, emax, nover);
+      sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[c->nslab], sim->p.n, &a.emax, &a.nover, &c->nidx);
+    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, &a.emax, &a.nover);
   }
   /* the time the split balances: without the waits for other threads' slabs (which would
    * make a thread that waits look slow, give it fewer slabs, and make it wait longer) */
-  if (own) sim->thr_busy[t] = sf_time_now() - t0 - waited;
+  if (own) {
+    sim->thr_busy[t] = sf_time_now() - t0 - a.waited;
+    sim->thr_did[t] = a.did;
+  }
+  if (t == 0) sim->plan_time = a.plan;
   if (c->fuse && own)
-    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 1, emax, nover);
+    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 1, &a.emax, &a.nover);
+  *emax = a.emax > *emax ? a.emax : *emax;
+  *nover += a.nover;
 }
 
 /* Mark the particles of the extra pairs and wall entries (the re-listed ones and their
@@ -435,7 +516,8 @@ sf_status sf_forces_compute(sf_sim *sim) {
   /* a pass number no slab holds yet (slabs of a fresh array hold 0) */
   const int32_t pass = sim->force_pass = sim->force_pass == INT32_MAX ? 1 : sim->force_pass + 1;
   if (pass == 1)
-    for (int s = 0; s < sim->slab_done_cap; s++) sim->slab_done[s] = sim->slab_kick[s] = 0;
+    for (int s = 0; s < sim->slab_done_cap; s++)
+      SF_SLAB_DONE(sim, s) = SF_SLAB_KICK(sim, s) = SF_SLAB_CLAIM(sim, s) = 0;
   pass_ctx c = {.nl = &nl, .wl = &wl, .sl = &sl, .nslab = nslab, .pass = pass, .fuse = sim->fuse_now};
   c.wrap = sim->periodic[0] && nslab >= 3;
   c.nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;

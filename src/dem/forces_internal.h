@@ -62,14 +62,24 @@ int64_t sf_forces_scan(sf_sim *sim, const sf_nbr_list *nl, int32_t k0, int32_t k
  * particles, whose one row holds several owners) passes li. */
 int64_t sf_forces_scan_rows(sf_sim *sim, const sf_nbr_list *nl, int32_t i0, int32_t i1, sf_cbatch *restrict b);
 
-/* slabs.c: the schedule of the force pass (see there). */
+/* slabs.c: the schedule of the force pass (see there). Each slab's stamps have a cache line of
+ * their own: the threads write them in turn and read their neighbours', and with the stamps of
+ * many slabs in one line every store made the other core's next load miss (a handoff between
+ * the cores took ~200 ns on the 2-vCPU AMD EPYC host, bench/cpu-probe). */
+#define SF_SLAB_STRIDE 16 /* int32 per slab: 64 bytes */
+#define SF_SLAB_DONE(sim, s) ((sim)->slab_done[SF_SLAB_STRIDE * (size_t)(s)])
+#define SF_SLAB_KICK(sim, s) ((sim)->slab_done[SF_SLAB_STRIDE * (size_t)(s) + 1])
+#define SF_SLAB_CLAIM(sim, s) ((sim)->slab_done[SF_SLAB_STRIDE * (size_t)(s) + 2]) /* computed by */
+#define SF_THR_HEAD(sim, t) ((sim)->thr_head[SF_SLAB_STRIDE * (size_t)(t)])
+/* Slab s's work for the split: its list entries, wall entries and particles (2 each). */
+double sf_slabs_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s);
 /* Room for the per-slab stamps (done, kicked) and the order of nslab slabs (fresh stamps hold 0). */
 sf_status sf_slabs_reserve(sf_sim *sim, int nslab);
 /* The split of the slabs among nt threads (sim->thr_cut, thr_part, thr_slab, slab_order) and
  * their order within each range (sim->thr_diagonal: 1 diagonal, 0 phase-major); kept while the
  * threads' predicted times stay within 4 % of one another. */
 sf_status sf_slabs_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs *sl, int nt, int wrap);
-/* Each thread's seconds per unit of work, from the pass's sim->thr_busy. */
+/* Each thread's seconds per unit of work, from the pass's sim->thr_busy and thr_did. */
 void sf_slabs_rates_update(sf_sim *sim, int nt);
 /* The slab a team smaller than the split's takes t-th (phase-major). */
 int sf_slabs_phase_major(int t, int nslab);

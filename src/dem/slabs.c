@@ -10,9 +10,12 @@
  * waits: the bits do not depend on the thread count.
  *
  * Split. Each thread keeps a contiguous range of slabs of about equal time (slab work times the
- * thread's measured seconds per unit of work, since the host may slow one vCPU down; the split
- * moves only when the predicted times differ by more than 4 %), so that from step to step a
- * particle's data stay in one core's caches (bench/README.md, session 14).
+ * thread's measured seconds per unit of work, since the host may slow one vCPU down, plus work
+ * that does not move with the split: thread 0's look-ahead plan, the heap feed's tries, whose
+ * seconds are measured apart; the split moves only when the predicted times differ by more than
+ * 4 %), so that from step to step a particle's data stay in one core's caches (bench/README.md,
+ * session 14). The times exclude the waits for other threads' slabs: counted in, a thread that
+ * waits looks slow, gets fewer slabs and waits longer.
  *
  * Order. Within its range a thread takes the slabs in a diagonal order: ascending, the slabs
  * sorted by s + 2 (s mod 3), the smaller phase first at a tie (0; 3, 1; 6, 4, 2; 9, 7, 5; ...:
@@ -29,7 +32,9 @@
  * periodic x and threads of one to three slabs it may not, and such a split takes its slabs
  * phase by phase instead (phase-major order, whose waits end: of the waiting threads, the one in
  * the lowest phase waits for a slab of a still lower phase, whose thread is not waiting). */
+#define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
+#include <string.h>
 
 #include "forces_internal.h"
 
@@ -40,28 +45,26 @@ int sf_slabs_phase_major(int t, int nslab) {
   return t < n0 ? 3 * t : (t < n0 + n1 ? 3 * (t - n0) + 1 : 3 * (t - n0 - n1) + 2);
 }
 
-/* Slab s's work for the split: its list entries, wall entries and particles (2 each). */
-static double slab_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
+double sf_slabs_work(const sf_nbr_list *nl, const sf_nbr_slabs *sl, int s) {
   return (double)(nl->off[sl->start[s + 1]] - nl->off[sl->start[s]]) + (double)(sl->wstart[s + 1] - sl->wstart[s]) +
          2.0 * (double)(sl->start[s + 1] - sl->start[s]);
 }
 
 sf_status sf_slabs_reserve(sf_sim *sim, int nslab) {
   if (nslab <= sim->slab_done_cap) return SF_OK;
-  int32_t *d = calloc((size_t)nslab, sizeof *d), *o = calloc((size_t)nslab, sizeof *o);
-  int32_t *k = calloc((size_t)nslab, sizeof *k);
-  if (!d || !o || !k) {
+  const size_t bytes = (size_t)nslab * SF_SLAB_STRIDE * sizeof(int32_t);
+  int32_t *d = NULL, *o = calloc((size_t)nslab, sizeof *o);
+  if (posix_memalign((void **)&d, 64, bytes) != 0) d = NULL;
+  if (!d || !o) {
     free(d);
     free(o);
-    free(k);
     return SF_ERROR(SF_ENOMEM, "out of memory (%d slabs)", nslab);
   }
+  memset(d, 0, bytes);
   free(sim->slab_done);
   free(sim->slab_order);
-  free(sim->slab_kick);
   sim->slab_done = d;
   sim->slab_order = o;
-  sim->slab_kick = k;
   sim->slab_done_cap = nslab;
   return SF_OK;
 }
@@ -82,11 +85,33 @@ static sf_status split_reserve(sf_sim *sim, int nt) {
   if (tr) sim->thr_rate = tr;
   double *tw = realloc(sim->thr_work, m * sizeof *tw);
   if (tw) sim->thr_work = tw;
-  if (!ts || !tc || !tp || !tb || !tr || !tw) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
+  double *td = realloc(sim->thr_did, m * sizeof *td);
+  if (td) sim->thr_did = td;
+  int *th = realloc(sim->thr_head, m * SF_SLAB_STRIDE * sizeof *th);
+  if (th) sim->thr_head = th;
+  if (!ts || !tc || !tp || !tb || !tr || !tw || !td || !th)
+    return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
   for (size_t t = 0; t < m; t++) sim->thr_rate[t] = 0.0;
   sim->thr_cap = nt + 1;
   sim->thr_n = 0;
   return SF_OK;
+}
+
+/* The mean of the threads' seconds per unit of work (0 until every thread is measured). */
+static double mean_rate(const sf_sim *sim, int nt) {
+  double mean = 0.0;
+  for (int u = 0; u < nt; u++) {
+    if (!(sim->thr_rate[u] > 0.0)) return 0.0;
+    mean += sim->thr_rate[u] / nt;
+  }
+  return mean;
+}
+
+/* Thread t's work that does not move with the split, in units of work at the mean rate: thread
+ * 0's look-ahead plan (forces.c). */
+static double fixed_work(const sf_sim *sim, int t, int nt) {
+  const double mean = mean_rate(sim, nt);
+  return t == 0 && mean > 0.0 ? sim->plan_mean / mean : 0.0;
 }
 
 /* Thread t's seconds per unit of work over the team's mean: 1 until every thread is measured. */
@@ -103,9 +128,11 @@ static double rel_rate(const sf_sim *sim, int t, int nt) {
  * twenty passes, so that a core the host slows down gets less work (this VM's two vCPUs were
  * seen to differ for minutes). */
 void sf_slabs_rates_update(sf_sim *sim, int nt) {
+  sim->plan_mean = 0.95 * sim->plan_mean + 0.05 * sim->plan_time;
   for (int t = 0; t < nt; t++) {
-    if (!(sim->thr_busy[t] > 0.0) || !(sim->thr_work[t] > 0.0)) continue;
-    const double r = sim->thr_busy[t] / sim->thr_work[t];
+    const double busy = sim->thr_busy[t] - (t == 0 ? sim->plan_time : 0.0);
+    if (!(busy > 0.0) || !(sim->thr_did[t] > 0.0)) continue;
+    const double r = busy / sim->thr_did[t];
     sim->thr_rate[t] = sim->thr_rate[t] > 0.0 ? 0.95 * sim->thr_rate[t] + 0.05 * r : r;
   }
 }
@@ -117,7 +144,7 @@ static int split_holds(const sf_sim *sim, int nt) {
   if (sim->thr_n != nt || sim->thr_build != sim->nrebuild) return 0;
   double tmax = 0.0, tsum = 0.0;
   for (int t = 0; t < nt; t++) {
-    const double tt = rel_rate(sim, t, nt) * sim->thr_work[t];
+    const double tt = rel_rate(sim, t, nt) * sim->thr_work[t] + fixed_work(sim, t, nt);
     tmax = tt > tmax ? tt : tmax;
     tsum += tt;
   }
@@ -143,7 +170,7 @@ double sf_slabs_wait(const sf_sim *sim, int s, int nslab, int wrap, int32_t pass
   const int n = sf_slabs_waits(s, nslab, wrap, q);
   double t0 = 0.0;
   for (int k = 0; k < n; k++)
-    while (__atomic_load_n(&sim->slab_done[q[k]], __ATOMIC_ACQUIRE) != pass) {
+    while (__atomic_load_n(&SF_SLAB_DONE(sim, q[k]), __ATOMIC_ACQUIRE) != pass) {
       if (t0 == 0.0) t0 = sf_time_now(); /* the clock only when waiting */
       sf_cpu_relax();
     }
@@ -241,18 +268,23 @@ sf_status sf_slabs_split(sf_sim *sim, const sf_nbr_list *nl, const sf_nbr_slabs 
   if (split_holds(sim, nt)) return SF_OK;
   const int nslab = sl->n;
   double total = 0.0, speed = 0.0;
-  for (int s = 0; s < nslab; s++) total += slab_work(nl, sl, s);
-  for (int t = 0; t < nt; t++) speed += 1.0 / rel_rate(sim, t, nt);
-  const double target = total / speed; /* each thread's time, in units of the mean rate */
+  for (int s = 0; s < nslab; s++) total += sf_slabs_work(nl, sl, s);
+  /* each thread's time rate x work + fixed work, in units of the mean rate, made equal */
+  for (int t = 0; t < nt; t++) {
+    speed += 1.0 / rel_rate(sim, t, nt);
+    total += fixed_work(sim, t, nt) / rel_rate(sim, t, nt);
+  }
+  const double target = total / speed;
   int cut = 0;
   for (int t = 0; t < nt; t++) {
     const int c0 = cut;
     const double rt = rel_rate(sim, t, nt);
     double acc = 0.0;
     if (t == nt - 1)
-      for (; cut < nslab; cut++) acc += slab_work(nl, sl, cut);
+      for (; cut < nslab; cut++) acc += sf_slabs_work(nl, sl, cut);
     else
-      while (cut < nslab && rt * (acc + 0.5 * slab_work(nl, sl, cut)) < target) acc += slab_work(nl, sl, cut++);
+      while (cut < nslab && rt * (acc + 0.5 * sf_slabs_work(nl, sl, cut)) + fixed_work(sim, t, nt) < target)
+        acc += sf_slabs_work(nl, sl, cut++);
     sim->thr_cut[t] = c0;
     sim->thr_part[t] = (size_t)sl->start[c0];
     sim->thr_work[t] = acc;
