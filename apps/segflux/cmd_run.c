@@ -365,6 +365,11 @@ static void print_summary(const sf_sim *sim, const sf_heap *heap, const sf_run_c
       "rebuild %.2f s, %lld rebuilds)\n",
       (long long)steps, wall, ptps, particle_steps, sim->timers.force, sim->timers.integrate, sim->timers.rebuild,
       (long long)sim->nrebuild);
+  if (sim->fused_steps > 0)
+    printf(
+        "segflux run: the force pass did the kick-drift of %lld of these steps (its time is in 'force'; [run] fuse "
+        "= 0 does it as a pass of its own)\n",
+        (long long)sim->fused_steps);
   const sf_rebuild_causes *c = &sim->causes;
   printf(
       "segflux run: this run's rebuilds were triggered by: a particle beyond its half-skin %lld times (%lld of them "
