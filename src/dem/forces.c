@@ -523,7 +523,12 @@ sf_status sf_forces_compute(sf_sim *sim) {
   c.nt = sim->p.n >= SF_PAR_MIN ? omp_get_max_threads() : 1;
   const int nt = c.nt;
   SF_CHECK(sf_slabs_split(sim, &nl, &sl, nt, c.wrap));
-  for (int t = 0; t < nt; t++) sim->thr_busy[t] = -1.0; /* a thread of a smaller team measures nothing */
+  /* a thread of a smaller team measures nothing; steal reads the head of a thread that has
+   * not started yet as its first slab (the heads are uninitialised memory before the first pass) */
+  for (int t = 0; t < nt; t++) {
+    sim->thr_busy[t] = -1.0;
+    SF_THR_HEAD(sim, t) = sim->thr_slab[t];
+  }
   sim->lookahead_st = SF_OK;
   if (c.fuse) defer_mark(sim, SF_PFLAG_DEFER);
   double emax = -HUGE_VAL;
