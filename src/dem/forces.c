@@ -119,6 +119,7 @@ sf_status sf_forces_reserve(sf_sim *sim) {
   k->a = a;
   k->b = b;
   k->cap = cap;
+  k->fresh = 0; /* the rows a fused drift wrote are gone with the old arrays: refill */
   return SF_OK;
 }
 

@@ -5,8 +5,9 @@
  *
  * The text is every "section:key = value" line of the configuration in file order (iniparser
  * lower-cases names and trims values), except the keys that only say how long to run or what
- * to write: all of [output], [run] steps, time, threads, health_every and max_overlap, and
- * [heap] t_end and t_after_steady (a resumed run may be given more time). The hash is 64-bit
+ * to write or how to schedule the same arithmetic: all of [output], [run] steps, time, threads,
+ * fuse (the same bits either way), health_every and max_overlap, and [heap] t_end and
+ * t_after_steady (a resumed run may be given more time). The hash is 64-bit
  * FNV-1a of the text. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
@@ -16,7 +17,7 @@
 #include "segflux/io.h"
 
 static int run_length_key(const char *sec, const char *key) {
-  static const char *const run_keys[] = {"steps", "time", "threads", "health_every", "max_overlap", NULL};
+  static const char *const run_keys[] = {"steps", "time", "threads", "fuse", "health_every", "max_overlap", NULL};
   if (!strcmp(sec, "output")) return 1;
   if (!strcmp(sec, "run"))
     for (const char *const *k = run_keys; *k; k++)

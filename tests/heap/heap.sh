@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Bounded-heap checks (issue 3), one PASS/FAIL line each:
-#  - a tiny heap runs; no particle leaves the box;
+#  - a tiny heap runs; no particle leaves the box; in mixed precision the fused and the separate
+#    kick-drift give the same bits;
 #  - the fed volume stays within one large-particle volume of q T t at every thermo line, and
 #    the fed volume of the sinking species within one large-particle volume of c_inlet times it;
 #  - a run stopped part-way (by --steps, and by SIGINT) and resumed is bitwise identical to an
@@ -50,6 +51,23 @@ check "fed volume within one large particle of q T t at every thermo line" \
   awk -F, -v vl="$vl" 'NR>1 { d = $10 - $12; if (d < 0) d = -d; if (d > vl) bad=1 } END {exit bad}' "$tmp/a/thermo.csv"
 check "fed concentration within one large particle volume of c_inlet at every thermo line" \
   awk -F, -v vl="$vl" 'NR>1 { d = $11 - 0.3 * $10; if (d < 0) d = -d; if (d > vl) bad=1 } END {exit bad}' "$tmp/a/thermo.csv"
+
+# 1b. the mixed-precision law with the fused kick-drift: the feed grows the particle store past
+# the operand rows' capacity, whose reallocation once lost the rows a fused drift had written
+# (garbage velocities; particles thrown out of the box). Fused and separate kick-drift must
+# give the same bits.
+for fu in 0 1; do
+  mkcfg "m$fu" ""
+  sed -i "s/^max_overlap = 0.3$/max_overlap = 0.3\nprecision = mixed\nfuse = $fu/" "$tmp/m$fu.ini"
+  "$bin" run "$tmp/m$fu.ini" --quiet > "$tmp/m$fu.log" 2>&1
+  check "mixed precision, fuse = $fu: the tiny heap runs to its end time" test $? -eq 0
+done
+check "mixed precision: no particle left the box (fused)" awk -F, 'NR>1 && $9 != 0 {bad=1} END {exit bad}' "$tmp/m1/thermo.csv"
+same=1
+for f in "$tmp"/m0/dump.*.lammpstrj; do cmp -s "$f" "$tmp/m1/$(basename "$f")" || same=0; done
+check "mixed precision: fused and separate kick-drift give bitwise the same dumps" test $same -eq 1
+check "mixed precision: and the same thermo (all but the PTPS column)" \
+  cmp -s <(cut -d, -f1-12 "$tmp/m0/thermo.csv") <(cut -d, -f1-12 "$tmp/m1/thermo.csv")
 
 # 2. resume by --steps: 0..4000 then --resume to 10000, against 0..10000 straight
 mkcfg b ""
