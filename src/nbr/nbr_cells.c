@@ -6,6 +6,7 @@
  * species' self cutoff 2 r_max + skin, so wide size ratios do not fill every cell with small
  * particles. Each species also has its own grid with edge 2 r_max + skin of that species,
  * which its stencils walk. A grid with more than 8 cells per particle is coarsened by 1.25x.
+ * The extent and the largest radius of each species come from one parallel pass (reductions).
  *
  * Sort: keys in parallel (cells in x-major order, so memory order follows space and each
  * x-slab is a contiguous index range), then a serial histogram and a stable counting scatter
@@ -51,11 +52,28 @@ sf_status sf_nbr_grids(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
   const double *pos[3] = {p->x, p->y, p->z};
   double L[3];
   for (int d = 0; d < 3; d++) L[d] = box->hi[d] - box->lo[d];
-  /* the largest radius of each species present */
-  for (int a = 0; a < SF_MAX_SPECIES; a++) nb->rmax[a] = 0.0;
+  /* in one parallel pass: the largest radius and the count of each species present, and the
+   * particles' extent on every axis (min and max are exact in any order; a NaN is skipped, as
+   * fmin and fmax skip it) */
+  double rm[SF_MAX_SPECIES] = {0.0}, mn3[3] = {INFINITY, INFINITY, INFINITY},
+         mx3[3] = {-INFINITY, -INFINITY, -INFINITY};
+  size_t cnt[SF_MAX_SPECIES] = {0};
+  const double *restrict r = p->r;
+  const uint8_t *restrict spc = p->species;
+#pragma omp parallel for schedule(static) if (nold >= SF_PAR_MIN) reduction(max : rm[:SF_MAX_SPECIES], mx3[:3]) \
+    reduction(min : mn3[:3]) reduction(+ : cnt[:SF_MAX_SPECIES])
   for (size_t i = 0; i < nold; i++) {
-    if (p->r[i] > nb->rmax[p->species[i]]) nb->rmax[p->species[i]] = p->r[i];
-    spcount[p->species[i]]++;
+    if (r[i] > rm[spc[i]]) rm[spc[i]] = r[i];
+    cnt[spc[i]]++;
+    for (int d = 0; d < 3; d++) {
+      const double v = pos[d][i];
+      if (v < mn3[d]) mn3[d] = v;
+      if (v > mx3[d]) mx3[d] = v;
+    }
+  }
+  for (int a = 0; a < SF_MAX_SPECIES; a++) {
+    nb->rmax[a] = rm[a];
+    spcount[a] += cnt[a];
   }
   /* the box on periodic axes, the particles' extent on the others */
   double Lg[3], glo[3];
@@ -63,12 +81,7 @@ sf_status sf_nbr_grids(sf_nbr *nb, const sf_particles *p, const sf_nbr_box *box,
     glo[d] = box->lo[d];
     Lg[d] = L[d];
     if (box->periodic[d] || nold == 0) continue;
-    double mn = INFINITY, mx = -INFINITY;
-    const double *q = pos[d];
-    for (size_t i = 0; i < nold; i++) {
-      mn = fmin(mn, q[i]);
-      mx = fmax(mx, q[i]);
-    }
+    double mn = mn3[d], mx = mx3[d];
     mn = fmax(mn, box->lo[d]);
     mx = fmin(mx, box->hi[d]);
     if (!(mx > mn)) mx = mn + 1e-9;
