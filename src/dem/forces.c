@@ -321,6 +321,12 @@ typedef struct pass_ctx {
   int64_t nidx; /* the shared count of particles beyond their half-skins */
 } pass_ctx;
 
+/* Set a slab's stamp to this pass unless it holds it already; 1 for the one thread that set it. */
+static int stamp_take(int32_t *stamp, int32_t pass) {
+  int32_t old = __atomic_load_n(stamp, __ATOMIC_RELAXED);
+  return old != pass && __atomic_compare_exchange_n(stamp, &old, pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED);
+}
+
 /* Whether slab q's particles may be kicked and drifted: q - 1, q and q + 1 done (every force
  * on them added, and no slab left that reads them). */
 static int slab_complete(const sf_sim *sim, const pass_ctx *c, int q) {
@@ -338,18 +344,23 @@ static int slab_complete(const sf_sim *sim, const pass_ctx *c, int q) {
 static void slab_kick(sf_sim *sim, pass_ctx *c, int q, int wait, double *emax, int64_t *nover) {
   if (c->wrap) q = (q + c->nslab) % c->nslab;
   if (q < 0 || q >= c->nslab) return;
-  int32_t old = __atomic_load_n(&SF_SLAB_KICK(sim, q), __ATOMIC_RELAXED);
-  if (old == c->pass) return;
+  if (__atomic_load_n(&SF_SLAB_KICK(sim, q), __ATOMIC_RELAXED) == c->pass) return;
   while (!slab_complete(sim, c, q)) {
     if (!wait) return;
     sf_cpu_relax();
   }
-  if (!__atomic_compare_exchange_n(&SF_SLAB_KICK(sim, q), &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED)) return;
+  if (!stamp_take(&SF_SLAB_KICK(sim, q), c->pass)) return;
   sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[q], (size_t)c->sl->start[q + 1], emax, nover, &c->nidx);
 }
 
-/* The look-ahead's plan for the next step (sf_sim_lookahead), by thread 0 before its slabs:
- * the particles do not move until it is done. */
+/* The kicks of every slab of thread t's range and the two beside it (slab_kick). */
+static void kick_range(sf_sim *sim, pass_ctx *c, int t, int wait, double *emax, int64_t *nover) {
+  for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, wait, emax, nover);
+}
+
+/* The look-ahead's plan for the next step (sf_sim_lookahead), by thread 0 once the slabs other
+ * threads wait for are done (plan_due), or first in a smaller team: the particles do not move
+ * until it is done. */
 static void run_plan(sf_sim *sim, pass_ctx *c) {
   if (sim->lookahead.plan) {
     const double t_next = (double)(sim->step + 1) * sim->dt + sim->dt; /* sf_sim_run's, next step */
@@ -375,7 +386,7 @@ static void kicks_after(sf_sim *sim, pass_ctx *c, int t, int s, int *seen, doubl
   if (!__atomic_load_n(&c->planned, __ATOMIC_ACQUIRE)) return;
   if (!*seen) {
     *seen = 1;
-    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, emax, nover);
+    kick_range(sim, c, t, 0, emax, nover);
   } else if (s >= 0) {
     for (int d = -1; d <= 1; d++) slab_kick(sim, c, s + d, 0, emax, nover);
   }
@@ -400,9 +411,7 @@ static void slab_run(sf_sim *sim, pass_ctx *c, int t, int own, int s, thread_acc
 
 /* Claim slab s for this pass (0 when another thread has). */
 static int slab_claim(sf_sim *sim, const pass_ctx *c, int s) {
-  int32_t old = __atomic_load_n(&SF_SLAB_CLAIM(sim, s), __ATOMIC_RELAXED);
-  return old != c->pass &&
-         __atomic_compare_exchange_n(&SF_SLAB_CLAIM(sim, s), &old, c->pass, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED);
+  return stamp_take(&SF_SLAB_CLAIM(sim, s), c->pass);
 }
 
 /* After its own slabs, thread t takes over the second half of what its partner t ^ 1 has left
@@ -461,7 +470,7 @@ static void pass_thread(sf_sim *sim, pass_ctx *c, int t, int own, double *emax, 
     /* the particles added since the build: in no slab, no forces (the master adds them) */
     if (t == 0 && (size_t)c->sl->start[c->nslab] < sim->p.n)
       sf_integrate_kick_drift_part(sim, (size_t)c->sl->start[c->nslab], sim->p.n, &a.emax, &a.nover, &c->nidx);
-    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 0, &a.emax, &a.nover);
+    kick_range(sim, c, t, 0, &a.emax, &a.nover);
   }
   /* the time the split balances: without the waits for other threads' slabs (which would
    * make a thread that waits look slow, give it fewer slabs, and make it wait longer) */
@@ -470,8 +479,7 @@ static void pass_thread(sf_sim *sim, pass_ctx *c, int t, int own, double *emax, 
     sim->thr_did[t] = a.did;
   }
   if (t == 0) sim->plan_time = a.plan;
-  if (c->fuse && own)
-    for (int q = sim->thr_cut[t] - 1; q <= sim->thr_cut[t + 1]; q++) slab_kick(sim, c, q, 1, &a.emax, &a.nover);
+  if (c->fuse && own) kick_range(sim, c, t, 1, &a.emax, &a.nover);
   *emax = a.emax > *emax ? a.emax : *emax;
   *nover += a.nover;
 }

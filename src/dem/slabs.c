@@ -73,24 +73,24 @@ sf_status sf_slabs_reserve(sf_sim *sim, int nslab) {
 static sf_status split_reserve(sf_sim *sim, int nt) {
   if (nt + 1 <= sim->thr_cap) return SF_OK;
   const size_t m = (size_t)(nt + 1);
-  int *ts = realloc(sim->thr_slab, m * sizeof *ts);
-  if (ts) sim->thr_slab = ts;
-  int *tc = realloc(sim->thr_cut, m * sizeof *tc);
-  if (tc) sim->thr_cut = tc;
-  size_t *tp = realloc(sim->thr_part, m * sizeof *tp);
-  if (tp) sim->thr_part = tp;
-  double *tb = realloc(sim->thr_busy, m * sizeof *tb);
-  if (tb) sim->thr_busy = tb;
-  double *tr = realloc(sim->thr_rate, m * sizeof *tr);
-  if (tr) sim->thr_rate = tr;
-  double *tw = realloc(sim->thr_work, m * sizeof *tw);
-  if (tw) sim->thr_work = tw;
-  double *td = realloc(sim->thr_did, m * sizeof *td);
-  if (td) sim->thr_did = td;
-  int *th = realloc(sim->thr_head, m * SF_SLAB_STRIDE * sizeof *th);
-  if (th) sim->thr_head = th;
-  if (!ts || !tc || !tp || !tb || !tr || !tw || !td || !th)
-    return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
+  int ok = 1;
+  /* each array grown to count elements, kept as it was when out of memory */
+#define REGROW(ptr, count)                              \
+  do {                                                  \
+    void *q_ = realloc((ptr), (count) * sizeof *(ptr)); \
+    if (q_) (ptr) = q_;                                 \
+    ok &= q_ != NULL;                                   \
+  } while (0)
+  REGROW(sim->thr_slab, m);
+  REGROW(sim->thr_cut, m);
+  REGROW(sim->thr_part, m);
+  REGROW(sim->thr_busy, m);
+  REGROW(sim->thr_rate, m);
+  REGROW(sim->thr_work, m);
+  REGROW(sim->thr_did, m);
+  REGROW(sim->thr_head, m * SF_SLAB_STRIDE);
+#undef REGROW
+  if (!ok) return SF_ERROR(SF_ENOMEM, "out of memory (%d threads)", nt);
   for (size_t t = 0; t < m; t++) sim->thr_rate[t] = 0.0;
   sim->thr_cap = nt + 1;
   sim->thr_n = 0;

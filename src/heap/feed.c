@@ -138,14 +138,25 @@ typedef struct sf_feed_plan {
   int64_t step; /* the step whose pre-step hook may use it */
   double t;     /* and its t_next */
   gsl_rng *rng;
-  double vol_fed, vol_sp[2];
-  int64_t n_fed, n_sp[2], blocked;
-  int next_sp;
-  double next_d;
+  sf_feed after; /* the bookkeeping after the tries (feed_counts_copy; not its pointers) */
   size_t n, cap;
   double *xr; /* 4 per particle */
   int *sp;
 } feed_plan;
+
+/* The bookkeeping the placement tries change (what was fed, the next particle drawn), from src
+ * to dst; the generator's state goes separately. */
+static void feed_counts_copy(sf_feed *dst, const sf_feed *src) {
+  dst->vol_fed = src->vol_fed;
+  dst->vol_sp[0] = src->vol_sp[0];
+  dst->vol_sp[1] = src->vol_sp[1];
+  dst->n_fed = src->n_fed;
+  dst->n_sp[0] = src->n_sp[0];
+  dst->n_sp[1] = src->n_sp[1];
+  dst->blocked = src->blocked;
+  dst->next_sp = src->next_sp;
+  dst->next_d = src->next_d;
+}
 
 /* 1 when none of the planned spheres is within cut + r_j of x: the arithmetic of `within` in
  * nbr_adaptive.c (a non-periodic box), so the same booleans as with the particles inserted. */
@@ -247,15 +258,7 @@ sf_status sf_feed_plan(const sf_sim *sim, sf_feed *f, double t_next) {
   g.rng = pl->rng;
   pl->n = 0;
   SF_CHECK(feed_tries(sim, NULL, &g, t_next, pl));
-  pl->vol_fed = g.vol_fed;
-  pl->vol_sp[0] = g.vol_sp[0];
-  pl->vol_sp[1] = g.vol_sp[1];
-  pl->n_fed = g.n_fed;
-  pl->n_sp[0] = g.n_sp[0];
-  pl->n_sp[1] = g.n_sp[1];
-  pl->blocked = g.blocked;
-  pl->next_sp = g.next_sp;
-  pl->next_d = g.next_d;
+  feed_counts_copy(&pl->after, &g);
   pl->step = sim->step + 1;
   pl->t = t_next;
   pl->valid = 1;
@@ -270,15 +273,7 @@ static sf_status plan_commit(sf_sim *sim, sf_feed *f) {
   for (size_t k = 0; k < pl->n; k++)
     SF_CHECK(sf_sim_insert_particle(sim, pl->sp[k], pl->xr + 4 * k, v, pl->xr[4 * k + 3]));
   gsl_rng_memcpy(f->rng, pl->rng);
-  f->vol_fed = pl->vol_fed;
-  f->vol_sp[0] = pl->vol_sp[0];
-  f->vol_sp[1] = pl->vol_sp[1];
-  f->n_fed = pl->n_fed;
-  f->n_sp[0] = pl->n_sp[0];
-  f->n_sp[1] = pl->n_sp[1];
-  f->blocked = pl->blocked;
-  f->next_sp = pl->next_sp;
-  f->next_d = pl->next_d;
+  feed_counts_copy(f, &pl->after);
   return SF_OK;
 }
 
