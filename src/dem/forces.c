@@ -89,9 +89,11 @@ static inline __attribute__((always_inline)) void scatter(sf_sim *sim, sf_cbatch
 }
 
 void sf_forces_flush(sf_sim *sim, sf_cbatch *restrict b) {
+  if (b->n == 0) return;
+  const int np = sf_cbatch_pad(b, 8);
   if (!sim->pairtab.uniform) { /* the species pairs, for the law's parameter gathers */
     const uint8_t *restrict sp = sim->p.species;
-    for (int c = 0; c < b->n; c++) b->pp[c] = SF_MAX_SPECIES * sp[b->i[c]] + sp[b->j[c]];
+    for (int c = 0; c < np; c++) b->pp[c] = SF_MAX_SPECIES * sp[b->i[c]] + sp[b->j[c]];
   }
   if (sim->precision == SF_PRECISION_MIXED) {
     sf_forces_eval_mixed(sim, &sim->pairtab, b);

@@ -139,7 +139,7 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
   const __m256d slide = _mm256_cmp_pd(ft2, MUL(fmax, fmax), _CMP_GT_OQ);
   /* the Coulomb truncation only where a lane slides: with none, the scale would be 1 and the
    * blends would keep the spring, so skipping them gives the same bits */
-  if (_mm256_movemask_pd(slide)) {
+  {
     const __m256d scale =
         _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
     ftx = MUL(ftx, scale);
@@ -163,9 +163,8 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
 
 static inline __attribute__((always_inline)) void eval_all(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
                                                            sf_cbatch *restrict b, int uniform) {
-  const int n4 = b->n & ~3;
+  const int n4 = (b->n + 3) & ~3; /* the pads of sf_forces_flush */
   for (int c = 0; c < n4; c += 4) eval4(sim, pt, b, c, uniform);
-  sf_forces_eval_body(sim, pt, b, n4, uniform);
 }
 
 void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
@@ -341,9 +340,8 @@ static inline __attribute__((always_inline)) void eval8(const sf_sim *restrict s
 
 static inline __attribute__((always_inline)) void eval_all_f(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
                                                              sf_cbatch *restrict b, int uniform) {
-  const int n8 = b->n & ~7;
+  const int n8 = (b->n + 7) & ~7; /* the pads of sf_forces_flush */
   for (int c = 0; c < n8; c += 8) eval8(sim, pt, b, c, uniform);
-  sf_forces_eval_body_f(sim, pt, b, n8, uniform);
 }
 
 void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {

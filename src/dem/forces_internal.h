@@ -9,7 +9,7 @@
 /* Touching contacts are evaluated in batches of SF_BATCH; SF_BATCH_CAP leaves room for the
  * vector scan, which appends up to 4 entries to a batch of SF_BATCH - 1 (and stores whole
  * 4-lane vectors). */
-#define SF_BATCH 64
+#define SF_BATCH 256
 #define SF_BATCH_CAP (SF_BATCH + 8)
 
 typedef struct sf_cbatch {
@@ -28,8 +28,29 @@ typedef struct sf_cbatch {
   sf_spring *hist; /* the list's springs (entry k: hist[3k..3k+2]) */
 } sf_cbatch;
 
-/* The contact law for every contact of the batch: force, torque per unit radius and spring
- * into the batch's arrays (forces_eval_scalar.c, forces_eval_avx2.c or forces_eval_avx512.c,
+/* Pad the batch's operands (pair, entry, geometry) up to a multiple of mult with copies of its
+ * last contact (sf_forces_flush pads to 8 before the law), so that a vector law takes every
+ * contact in whole vectors instead of leaving the last n mod 4 or 8 to the scalar loop; b->n
+ * stays, so the pads' results are never scattered, and every lane gives its own contact's bits
+ * (the lanes do not interact). SF_BATCH_CAP leaves room: a flushed batch holds at most
+ * SF_BATCH + 3 contacts. Returns the padded count (n > 0). */
+static inline int sf_cbatch_pad(sf_cbatch *b, int mult) {
+  const int n = b->n, m = (n + mult - 1) / mult * mult;
+  for (int c = n; c < m; c++) {
+    b->i[c] = b->i[n - 1];
+    b->j[c] = b->j[n - 1];
+    b->k[c] = b->k[n - 1];
+    b->dx[c] = b->dx[n - 1];
+    b->dy[c] = b->dy[n - 1];
+    b->dz[c] = b->dz[n - 1];
+    b->r2[c] = b->r2[n - 1];
+  }
+  return m;
+}
+
+/* The contact law for every contact of the batch (b->n > 0, padded to a multiple of 8 by
+ * sf_cbatch_pad, whose lanes a vector law may evaluate too): force, torque per unit radius and
+ * spring into the batch's arrays (forces_eval_scalar.c, forces_eval_avx2.c or forces_eval_avx512.c,
  * chosen by CMake; all give the same bits). */
 void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
 
