@@ -137,8 +137,9 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
   const __m256d ft2 = dot3(ftx, ftx, fty, fty, ftz, ftz);
   const __m256d fmax = MUL(mu, _mm256_blendv_pd(zero, fn, _mm256_cmp_pd(fn, zero, _CMP_GT_OQ)));
   const __m256d slide = _mm256_cmp_pd(ft2, MUL(fmax, fmax), _CMP_GT_OQ);
-  /* the Coulomb truncation only where a lane slides: with none, the scale would be 1 and the
-   * blends would keep the spring, so skipping them gives the same bits */
+  /* the Coulomb truncation, blended in where a lane slides; always computed: a branch on
+   * whether any lane slides was mispredicted often in a flowing heap (bench/README.md, session
+   * 18), and where no lane slides the blends keep every value, so the same bits */
   {
     const __m256d scale =
         _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
