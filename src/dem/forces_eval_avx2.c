@@ -13,6 +13,7 @@
 #include <float.h>
 #include <immintrin.h>
 
+#include "forces_avx2_owners.h"
 #include "forces_eval_body.h"
 
 #if !defined(__AVX2__)
@@ -24,15 +25,27 @@ static inline __m256d ld4(const double *restrict a, const int32_t *restrict idx)
   return _mm256_setr_pd(a[idx[0]], a[idx[1]], a[idx[2]], a[idx[3]]);
 }
 
+/* The lanes' first particles: 4 consecutive ones (forces_avx2_owners.h) or any. */
+typedef struct own4 {
+  const int32_t *i; /* the lanes' indices */
+  int32_t i0;       /* with cons: i[0], and sel the lanes' permutation */
+  __m256i sel;
+} own4;
+
+/* a[i] per lane for the lanes' first particles o */
+static inline __m256d ldi4(const double *restrict a, const own4 *o, const int cons) {
+  return cons ? sf_owners4(a, o->i0, o->sel) : ld4(a, o->i);
+}
+
 /* a[i] - a[j] per lane */
-static inline __m256d diff4(const double *restrict a, const int32_t *restrict i, const int32_t *restrict j) {
-  return _mm256_sub_pd(ld4(a, i), ld4(a, j));
+static inline __m256d diff4(const double *restrict a, const own4 *i, const int32_t *restrict j, const int cons) {
+  return _mm256_sub_pd(ldi4(a, i, cons), ld4(a, j));
 }
 
 /* ri a[i] + rj a[j] per lane */
-static inline __m256d spin4(const double *restrict a, const int32_t *restrict i, const int32_t *restrict j, __m256d ri,
-                            __m256d rj) {
-  return _mm256_add_pd(_mm256_mul_pd(ri, ld4(a, i)), _mm256_mul_pd(rj, ld4(a, j)));
+static inline __m256d spin4(const double *restrict a, const own4 *i, const int32_t *restrict j, __m256d ri, __m256d rj,
+                            const int cons) {
+  return _mm256_add_pd(_mm256_mul_pd(ri, ldi4(a, i, cons)), _mm256_mul_pd(rj, ld4(a, j)));
 }
 
 /* one spring (3 floats, 4-byte aligned) as the low lanes of a vector, lane 3 zero: an
@@ -91,17 +104,19 @@ static inline pp4 params4(const sf_pairtab *restrict pt, const int32_t *restrict
 /* Contacts c .. c + 3 of the batch: sf_forces_eval_body's lane code and sf_contact_eval,
  * operation by operation. */
 static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
-                                                        sf_cbatch *restrict b, int c, int uniform) {
+                                                        sf_cbatch *restrict b, int c, int uniform, const own4 *i,
+                                                        const int cons) {
   const sf_particles *p = &sim->p;
-  const int32_t *restrict i = b->i + c, *restrict j = b->j + c;
+  const int32_t *restrict j = b->j + c;
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), sign = _mm256_set1_pd(-0.0);
-  const __m256d im = ADD(ld4(p->invm, i), ld4(p->invm, j));
+  const __m256d im = ADD(ldi4(p->invm, i, cons), ld4(p->invm, j));
   const __m256d ok = _mm256_cmp_pd(im, zero, _CMP_GT_OQ);
-  const __m256d ri = ld4(p->r, i), rj = ld4(p->r, j);
+  const __m256d ri = ldi4(p->r, i, cons), rj = ld4(p->r, j);
   const __m256d dx = _mm256_loadu_pd(b->dx + c), dy = _mm256_loadu_pd(b->dy + c), dz = _mm256_loadu_pd(b->dz + c);
-  const __m256d vx = diff4(p->vx, i, j), vy = diff4(p->vy, i, j), vz = diff4(p->vz, i, j);
-  const __m256d px = diff4(p->px, i, j), py = diff4(p->py, i, j), pz = diff4(p->pz, i, j);
-  const __m256d sx = spin4(p->wx, i, j, ri, rj), sy = spin4(p->wy, i, j, ri, rj), sz = spin4(p->wz, i, j, ri, rj);
+  const __m256d vx = diff4(p->vx, i, j, cons), vy = diff4(p->vy, i, j, cons), vz = diff4(p->vz, i, j, cons);
+  const __m256d px = diff4(p->px, i, j, cons), py = diff4(p->py, i, j, cons), pz = diff4(p->pz, i, j, cons);
+  const __m256d sx = spin4(p->wx, i, j, ri, rj, cons), sy = spin4(p->wy, i, j, ri, rj, cons);
+  const __m256d sz = spin4(p->wz, i, j, ri, rj, cons);
   const __m256d rsum = ADD(ri, rj);
   const __m256d invm = _mm256_blendv_pd(one, im, ok);
   const pp4 pp = params4(pt, b->pp + c, uniform);
@@ -165,7 +180,18 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
 static inline __attribute__((always_inline)) void eval_all(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
                                                            sf_cbatch *restrict b, int uniform) {
   const int n4 = (b->n + 3) & ~3; /* the pads of sf_forces_flush */
-  for (int c = 0; c < n4; c += 4) eval4(sim, pt, b, c, uniform);
+  const size_t n = sim->p.n;
+  for (int c = 0; c < n4; c += 4) {
+    own4 o = {.i = b->i + c, .i0 = b->i[c]};
+    const __m128i d = sf_owners_offsets(_mm_loadu_si128((const __m128i *)(b->i + c)), _mm_set1_epi32(-1));
+    if (sf_owners_ok(d, o.i0, n)) {
+      o.sel = sf_owners_sel(d);
+      eval4(sim, pt, b, c, uniform, &o, 1);
+    } else {
+      o.sel = _mm256_setzero_si256();
+      eval4(sim, pt, b, c, uniform, &o, 0);
+    }
+  }
 }
 
 void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {

@@ -17,6 +17,7 @@
 #include <immintrin.h>
 #include <string.h>
 
+#include "forces_avx2_owners.h"
 #include "forces_internal.h"
 
 #if !defined(__AVX2__)
@@ -56,6 +57,7 @@ static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_
                                                           const int per) {
   const sf_particles *p = &sim->p;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z, *restrict r = p->r;
+  const size_t n = p->n;
   const uint32_t *restrict jl = nl->jl;
   sf_spring *restrict hist = nl->hist;
   uint8_t *restrict tflag = nl->tflag;
@@ -67,23 +69,36 @@ static inline __attribute__((always_inline)) int64_t scan(sf_sim *sim, const sf_
   const __m256d Lz = _mm256_set1_pd(nl->shift[26][2]);
   for (int32_t k = k0; k < k1; k += 4) {
     const int left = k1 - k;
-    __m128i iv, e;
+    __m128i iv, e, valid = _mm_set1_epi32(-1);
     unsigned lanes;
     if (left >= 4) {
       iv = _mm_loadu_si128((const __m128i *)(own + (k - k0)));
       e = _mm_loadu_si128((const __m128i *)(jl + k));
       lanes = 0xfu;
     } else { /* the last group: lanes >= left read nothing and hold index 0 */
-      const __m128i m = _mm_cmpgt_epi32(_mm_set1_epi32(left), iota);
-      iv = _mm_maskload_epi32(own + (k - k0), m);
-      e = _mm_maskload_epi32((const int *)(jl + k), m);
+      valid = _mm_cmpgt_epi32(_mm_set1_epi32(left), iota);
+      iv = _mm_maskload_epi32(own + (k - k0), valid);
+      e = _mm_maskload_epi32((const int *)(jl + k), valid);
       lanes = (1u << left) - 1u;
     }
     const __m128i jv = _mm_and_si128(e, idxmask);
     int32_t ia[4], ja[4];
     _mm_storeu_si128((__m128i *)ia, iv);
     _mm_storeu_si128((__m128i *)ja, jv);
-    const __m256d xi = gather4(x, ia), yi = gather4(y, ia), zi = gather4(z, ia), ri = gather4(r, ia);
+    __m256d xi, yi, zi, ri;
+    const __m128i d = sf_owners_offsets(iv, valid); /* forces_avx2_owners.h */
+    if (sf_owners_ok(d, ia[0], n)) {
+      const __m256i sel = sf_owners_sel(d);
+      xi = sf_owners4(x, ia[0], sel);
+      yi = sf_owners4(y, ia[0], sel);
+      zi = sf_owners4(z, ia[0], sel);
+      ri = sf_owners4(r, ia[0], sel);
+    } else {
+      xi = gather4(x, ia);
+      yi = gather4(y, ia);
+      zi = gather4(z, ia);
+      ri = gather4(r, ia);
+    }
     const __m256d xj = gather4(x, ja), yj = gather4(y, ja), zj = gather4(z, ja), rj = gather4(r, ja);
     __m256d dx = _mm256_sub_pd(xi, xj), dy = _mm256_sub_pd(yi, yj), dz = _mm256_sub_pd(zi, zj);
     if (per) {
