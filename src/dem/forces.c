@@ -162,60 +162,78 @@ static void kin32_fill(sf_sim *sim) {
                  p->wz[i], p->r[i], p->invm[i]);
 }
 
+/* The wall batch's law, then its forces, torques, springs and the walls' reactions added in
+ * batch order; empties the batch. */
+static void wall_flush(sf_sim *sim, const sf_nbr_wlist *wl, sf_wbatch *restrict b, double *restrict wf) {
+  const int n = b->n;
+  if (n == 0) return;
+  for (int c = n; c < ((n + 3) & ~3); c++) { /* pads for the vector law: copies of the last */
+    b->i[c] = b->i[n - 1];
+    b->w[c] = b->w[n - 1];
+    b->k[c] = b->k[n - 1];
+    b->delta[c] = b->delta[n - 1];
+  }
+  sf_forces_eval_walls(sim, wl->wh, b);
+  sf_particles *p = &sim->p;
+  for (int c = 0; c < n; c++) {
+    const int32_t i = b->i[c], w = b->w[c];
+    sf_spring *hs = wl->wh + 3 * (size_t)b->k[c];
+    hs[0] = (sf_spring)b->hx[c];
+    hs[1] = (sf_spring)b->hy[c];
+    hs[2] = (sf_spring)b->hz[c];
+    p->fx[i] += b->fx[c];
+    p->fy[i] += b->fy[c];
+    p->fz[i] += b->fz[c];
+    p->tx[i] += p->r[i] * b->qx[c];
+    p->ty[i] += p->r[i] * b->qy[c];
+    p->tz[i] += p->r[i] * b->qz[c];
+    wf[3 * w] -= b->fx[c];
+    wf[3 * w + 1] -= b->fy[c];
+    wf[3 * w + 2] -= b->fz[c];
+  }
+  b->n = 0;
+}
+
 /* The wall contacts of wall entries [k0, k1) in order, the walls' reaction into wf (nwalls x 3,
- * zeroed here); returns how many touch. */
+ * zeroed here); returns how many touch. Touching entries go through a wall batch
+ * (sf_forces_eval_walls, 4 at a time with AVX2); one with a sticking wall empties the batch
+ * first and is added at once, since it fixes its particle, whose later entries then see it
+ * fixed, as one entry at a time would. */
 static int64_t wall_forces(sf_sim *sim, const sf_nbr_wlist *wl, int32_t k0, int32_t k1, double *wf) {
   sf_particles *p = &sim->p;
-  const double dt = sim->dt;
   const double *restrict x = p->x, *restrict y = p->y, *restrict z = p->z;
-  const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
-  const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
-  const double *restrict px = p->px, *restrict py = p->py, *restrict pz = p->pz;
   const double *restrict r = p->r, *restrict invm = p->invm;
-  double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
-  double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
   memset(wf, 0, (size_t)sim->nwalls * 3 * sizeof(double));
+  sf_wbatch b;
+  b.n = 0;
   int64_t nwc = 0;
   for (int32_t k = k0; k < k1; k++) {
     const int32_t i = wl->wi[k];
     const int w = wl->ww[k];
     const sf_wall *wall = &sim->walls[w];
-    sf_spring *hs = wl->wh + 3 * (size_t)k;
     int inside;
     const double d = sf_wall_distance(wall, x[i], y[i], z[i], &inside);
     const double delta = r[i] - d;
     if (!inside || delta <= 0.0 || invm[i] == 0.0) {
+      sf_spring *hs = wl->wh + 3 * (size_t)k;
       hs[0] = hs[1] = hs[2] = 0.0f;
       continue;
     }
-    sf_kin kin;
-    kin.dx = kin.dy = kin.dz = 0.0;
-    kin.vx = vx[i];
-    kin.vy = vy[i];
-    kin.vz = vz[i];
-    kin.px = px[i];
-    kin.py = py[i];
-    kin.pz = pz[i];
-    kin.sx = r[i] * wx[i];
-    kin.sy = r[i] * wy[i];
-    kin.sz = r[i] * wz[i];
-    kin.rsum = r[i];
-    kin.invm = invm[i];
-    double h[3] = {hs[0], hs[1], hs[2]}, f[3], tq[3];
-    sf_contact_eval(&kin, wall->n[0], wall->n[1], wall->n[2], delta, &sim->wallp[w], dt, h, f, tq);
-    for (int a = 0; a < 3; a++) hs[a] = (sf_spring)h[a];
-    fx[i] += f[0];
-    fy[i] += f[1];
-    fz[i] += f[2];
-    tx[i] += r[i] * tq[0];
-    ty[i] += r[i] * tq[1];
-    tz[i] += r[i] * tq[2];
-    wf[3 * w] -= f[0];
-    wf[3 * w + 1] -= f[1];
-    wf[3 * w + 2] -= f[2];
+    if (wall->sticking) wall_flush(sim, wl, &b, wf);
+    b.i[b.n] = i;
+    b.w[b.n] = w;
+    b.k[b.n] = k;
+    b.delta[b.n] = delta;
+    b.n++;
     nwc++;
-    if (wall->sticking) sf_particle_set_fixed(p, (size_t)i);
+    if (wall->sticking) {
+      wall_flush(sim, wl, &b, wf);
+      sf_particle_set_fixed(p, (size_t)i);
+    } else if (b.n == SF_WBATCH) {
+      wall_flush(sim, wl, &b, wf);
+    }
   }
+  wall_flush(sim, wl, &b, wf);
   return nwc;
 }
 

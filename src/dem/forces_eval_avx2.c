@@ -101,6 +101,70 @@ static inline pp4 params4(const sf_pairtab *restrict pt, const int32_t *restrict
   return p;
 }
 
+/* sf_contact_eval on 4 lanes, operation by operation (its inputs as vectors: the pair's
+ * relative velocity v, predictor increment difference p, spin sum s, the lanes' 1/m_eff, the
+ * parameters, the normal, overlap and spring); shared by the pair law and the wall law. */
+typedef struct law4_in {
+  __m256d vx, vy, vz, px, py, pz, sx, sy, sz, invm, nx, ny, nz, delta, h0, h1, h2;
+  __m256d kfac, gfac, kt, gt, mu, ikt;
+} law4_in;
+typedef struct law4_out {
+  __m256d hx, hy, hz, fx, fy, fz, qx, qy, qz;
+} law4_out;
+
+static inline __attribute__((always_inline)) void law4(const law4_in *restrict in, double dt_, law4_out *restrict o) {
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), sign = _mm256_set1_pd(-0.0);
+  const __m256d vx = in->vx, vy = in->vy, vz = in->vz, px = in->px, py = in->py, pz = in->pz;
+  const __m256d sx = in->sx, sy = in->sy, sz = in->sz, invm = in->invm, nx = in->nx, ny = in->ny, nz = in->nz;
+  const __m256d delta = in->delta, h0 = in->h0, h1 = in->h1, h2 = in->h2, kfac = in->kfac, gfac = in->gfac;
+  const __m256d mu = in->mu;
+  const __m256d meff = _mm256_div_pd(one, invm);
+  const __m256d kn = MUL(meff, kfac), gn = MUL(meff, gfac);
+  const __m256d vnp = dot3(ADD(vx, px), nx, ADD(vy, py), ny, ADD(vz, pz), nz);
+  const __m256d fn = SUB(MUL(kn, delta), MUL(gn, vnp));
+  const __m256d vrx = SUB(vx, SUB(MUL(sy, nz), MUL(sz, ny)));
+  const __m256d vry = SUB(vy, SUB(MUL(sz, nx), MUL(sx, nz)));
+  const __m256d vrz = SUB(vz, SUB(MUL(sx, ny), MUL(sy, nx)));
+  const __m256d vrn = dot3(vrx, nx, vry, ny, vrz, nz);
+  const __m256d vtx = SUB(vrx, MUL(vrn, nx)), vty = SUB(vry, MUL(vrn, ny)), vtz = SUB(vrz, MUL(vrn, nz));
+  const __m256d hn = dot3(h0, nx, h1, ny, h2, nz);
+  const __m256d dt = _mm256_set1_pd(dt_);
+  __m256d hx = ADD(SUB(h0, MUL(hn, nx)), MUL(vtx, dt));
+  __m256d hy = ADD(SUB(h1, MUL(hn, ny)), MUL(vty, dt));
+  __m256d hz = ADD(SUB(h2, MUL(hn, nz)), MUL(vtz, dt));
+  const __m256d kt = MUL(in->kt, kn), gt = MUL(in->gt, gn);
+  const __m256d mkt = _mm256_xor_pd(kt, sign);
+  __m256d ftx = SUB(MUL(mkt, hx), MUL(gt, vtx));
+  __m256d fty = SUB(MUL(mkt, hy), MUL(gt, vty));
+  __m256d ftz = SUB(MUL(mkt, hz), MUL(gt, vtz));
+  const __m256d ft2 = dot3(ftx, ftx, fty, fty, ftz, ftz);
+  const __m256d fmax = MUL(mu, _mm256_blendv_pd(zero, fn, _mm256_cmp_pd(fn, zero, _CMP_GT_OQ)));
+  const __m256d slide = _mm256_cmp_pd(ft2, MUL(fmax, fmax), _CMP_GT_OQ);
+  /* the Coulomb truncation, blended in where a lane slides; always computed: a branch on
+   * whether any lane slides was mispredicted often in a flowing heap (bench/README.md, session
+   * 18), and where no lane slides the blends keep every value, so the same bits */
+  {
+    const __m256d scale =
+        _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
+    ftx = MUL(ftx, scale);
+    fty = MUL(fty, scale);
+    ftz = MUL(ftz, scale);
+    const __m256d ikt = MUL(invm, in->ikt);
+    hx = _mm256_blendv_pd(hx, MUL(_mm256_xor_pd(ADD(ftx, MUL(gt, vtx)), sign), ikt), slide);
+    hy = _mm256_blendv_pd(hy, MUL(_mm256_xor_pd(ADD(fty, MUL(gt, vty)), sign), ikt), slide);
+    hz = _mm256_blendv_pd(hz, MUL(_mm256_xor_pd(ADD(ftz, MUL(gt, vtz)), sign), ikt), slide);
+  }
+  o->hx = hx;
+  o->hy = hy;
+  o->hz = hz;
+  o->fx = ADD(MUL(fn, nx), ftx);
+  o->fy = ADD(MUL(fn, ny), fty);
+  o->fz = ADD(MUL(fn, nz), ftz);
+  o->qx = _mm256_xor_pd(SUB(MUL(ny, ftz), MUL(nz, fty)), sign);
+  o->qy = _mm256_xor_pd(SUB(MUL(nz, ftx), MUL(nx, ftz)), sign);
+  o->qz = _mm256_xor_pd(SUB(MUL(nx, fty), MUL(ny, ftx)), sign);
+}
+
 /* Contacts c .. c + 3 of the batch: sf_forces_eval_body's lane code and sf_contact_eval,
  * operation by operation. */
 static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
@@ -108,7 +172,7 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
                                                         const int cons) {
   const sf_particles *p = &sim->p;
   const int32_t *restrict j = b->j + c;
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), sign = _mm256_set1_pd(-0.0);
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
   const __m256d im = ADD(ldi4(p->invm, i, cons), ld4(p->invm, j));
   const __m256d ok = _mm256_cmp_pd(im, zero, _CMP_GT_OQ);
   const __m256d ri = ldi4(p->r, i, cons), rj = ld4(p->r, j);
@@ -129,52 +193,19 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
   for (int l = 0; l < 4; l++) k3[l] = 3 * b->k[c + l];
   __m256d h0, h1, h2;
   springs4(b->hist, k3, &h0, &h1, &h2);
-  /* sf_contact_eval */
-  const __m256d meff = _mm256_div_pd(one, invm);
-  const __m256d kn = MUL(meff, kfac), gn = MUL(meff, gfac);
-  const __m256d vnp = dot3(ADD(vx, px), nx, ADD(vy, py), ny, ADD(vz, pz), nz);
-  const __m256d fn = SUB(MUL(kn, delta), MUL(gn, vnp));
-  const __m256d vrx = SUB(vx, SUB(MUL(sy, nz), MUL(sz, ny)));
-  const __m256d vry = SUB(vy, SUB(MUL(sz, nx), MUL(sx, nz)));
-  const __m256d vrz = SUB(vz, SUB(MUL(sx, ny), MUL(sy, nx)));
-  const __m256d vrn = dot3(vrx, nx, vry, ny, vrz, nz);
-  const __m256d vtx = SUB(vrx, MUL(vrn, nx)), vty = SUB(vry, MUL(vrn, ny)), vtz = SUB(vrz, MUL(vrn, nz));
-  const __m256d hn = dot3(h0, nx, h1, ny, h2, nz);
-  const __m256d dt = _mm256_set1_pd(sim->dt);
-  __m256d hx = ADD(SUB(h0, MUL(hn, nx)), MUL(vtx, dt));
-  __m256d hy = ADD(SUB(h1, MUL(hn, ny)), MUL(vty, dt));
-  __m256d hz = ADD(SUB(h2, MUL(hn, nz)), MUL(vtz, dt));
-  const __m256d kt = MUL(pp.kt, kn), gt = MUL(pp.gt, gn);
-  const __m256d mkt = _mm256_xor_pd(kt, sign);
-  __m256d ftx = SUB(MUL(mkt, hx), MUL(gt, vtx));
-  __m256d fty = SUB(MUL(mkt, hy), MUL(gt, vty));
-  __m256d ftz = SUB(MUL(mkt, hz), MUL(gt, vtz));
-  const __m256d ft2 = dot3(ftx, ftx, fty, fty, ftz, ftz);
-  const __m256d fmax = MUL(mu, _mm256_blendv_pd(zero, fn, _mm256_cmp_pd(fn, zero, _CMP_GT_OQ)));
-  const __m256d slide = _mm256_cmp_pd(ft2, MUL(fmax, fmax), _CMP_GT_OQ);
-  /* the Coulomb truncation, blended in where a lane slides; always computed: a branch on
-   * whether any lane slides was mispredicted often in a flowing heap (bench/README.md, session
-   * 18), and where no lane slides the blends keep every value, so the same bits */
-  {
-    const __m256d scale =
-        _mm256_blendv_pd(one, _mm256_div_pd(fmax, _mm256_sqrt_pd(ADD(ft2, _mm256_set1_pd(DBL_MIN)))), slide);
-    ftx = MUL(ftx, scale);
-    fty = MUL(fty, scale);
-    ftz = MUL(ftz, scale);
-    const __m256d ikt = MUL(invm, pp.ikt);
-    hx = _mm256_blendv_pd(hx, MUL(_mm256_xor_pd(ADD(ftx, MUL(gt, vtx)), sign), ikt), slide);
-    hy = _mm256_blendv_pd(hy, MUL(_mm256_xor_pd(ADD(fty, MUL(gt, vty)), sign), ikt), slide);
-    hz = _mm256_blendv_pd(hz, MUL(_mm256_xor_pd(ADD(ftz, MUL(gt, vtz)), sign), ikt), slide);
-  }
-  _mm256_storeu_pd(b->hx + c, hx);
-  _mm256_storeu_pd(b->hy + c, hy);
-  _mm256_storeu_pd(b->hz + c, hz);
-  _mm256_storeu_pd(b->fx + c, ADD(MUL(fn, nx), ftx));
-  _mm256_storeu_pd(b->fy + c, ADD(MUL(fn, ny), fty));
-  _mm256_storeu_pd(b->fz + c, ADD(MUL(fn, nz), ftz));
-  _mm256_storeu_pd(b->qx + c, _mm256_xor_pd(SUB(MUL(ny, ftz), MUL(nz, fty)), sign));
-  _mm256_storeu_pd(b->qy + c, _mm256_xor_pd(SUB(MUL(nz, ftx), MUL(nx, ftz)), sign));
-  _mm256_storeu_pd(b->qz + c, _mm256_xor_pd(SUB(MUL(nx, fty), MUL(ny, ftx)), sign));
+  const law4_in in = {vx, vy,    vz, px, py, pz,   sx,   sy,    sz,    invm, nx,    ny,
+                      nz, delta, h0, h1, h2, kfac, gfac, pp.kt, pp.gt, mu,   pp.ikt};
+  law4_out o;
+  law4(&in, sim->dt, &o);
+  _mm256_storeu_pd(b->hx + c, o.hx);
+  _mm256_storeu_pd(b->hy + c, o.hy);
+  _mm256_storeu_pd(b->hz + c, o.hz);
+  _mm256_storeu_pd(b->fx + c, o.fx);
+  _mm256_storeu_pd(b->fy + c, o.fy);
+  _mm256_storeu_pd(b->fz + c, o.fz);
+  _mm256_storeu_pd(b->qx + c, o.qx);
+  _mm256_storeu_pd(b->qy + c, o.qy);
+  _mm256_storeu_pd(b->qz + c, o.qz);
 }
 
 static inline __attribute__((always_inline)) void eval_all(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
@@ -199,6 +230,68 @@ void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
     eval_all(sim, pt, b, 1);
   else
     eval_all(sim, pt, b, 0);
+}
+
+/* Wall contacts c .. c + 3 of a wall batch: sf_forces_eval_walls_body's lane code, particle
+ * i against wall w at rest, through law4. */
+static inline __attribute__((always_inline)) void walls4(const sf_sim *restrict sim, const sf_spring *restrict hist,
+                                                         sf_wbatch *restrict b, int c, const own4 *i, const int cons) {
+  const sf_particles *p = &sim->p;
+  const int32_t *w = b->w + c;
+  const sf_wall *wl[4] = {&sim->walls[w[0]], &sim->walls[w[1]], &sim->walls[w[2]], &sim->walls[w[3]]};
+  const sf_pairp *wp[4] = {&sim->wallp[w[0]], &sim->wallp[w[1]], &sim->wallp[w[2]], &sim->wallp[w[3]]};
+  const __m256d ri = ldi4(p->r, i, cons);
+  law4_in in;
+  in.vx = ldi4(p->vx, i, cons);
+  in.vy = ldi4(p->vy, i, cons);
+  in.vz = ldi4(p->vz, i, cons);
+  in.px = ldi4(p->px, i, cons);
+  in.py = ldi4(p->py, i, cons);
+  in.pz = ldi4(p->pz, i, cons);
+  in.sx = MUL(ri, ldi4(p->wx, i, cons));
+  in.sy = MUL(ri, ldi4(p->wy, i, cons));
+  in.sz = MUL(ri, ldi4(p->wz, i, cons));
+  in.invm = ldi4(p->invm, i, cons);
+  in.nx = _mm256_setr_pd(wl[0]->n[0], wl[1]->n[0], wl[2]->n[0], wl[3]->n[0]);
+  in.ny = _mm256_setr_pd(wl[0]->n[1], wl[1]->n[1], wl[2]->n[1], wl[3]->n[1]);
+  in.nz = _mm256_setr_pd(wl[0]->n[2], wl[1]->n[2], wl[2]->n[2], wl[3]->n[2]);
+  in.delta = _mm256_loadu_pd(b->delta + c);
+  in.kfac = _mm256_setr_pd(wp[0]->kfac, wp[1]->kfac, wp[2]->kfac, wp[3]->kfac);
+  in.gfac = _mm256_setr_pd(wp[0]->gfac, wp[1]->gfac, wp[2]->gfac, wp[3]->gfac);
+  in.kt = _mm256_setr_pd(wp[0]->kt, wp[1]->kt, wp[2]->kt, wp[3]->kt);
+  in.gt = _mm256_setr_pd(wp[0]->gt, wp[1]->gt, wp[2]->gt, wp[3]->gt);
+  in.mu = _mm256_setr_pd(wp[0]->mu, wp[1]->mu, wp[2]->mu, wp[3]->mu);
+  in.ikt = _mm256_setr_pd(wp[0]->ikt, wp[1]->ikt, wp[2]->ikt, wp[3]->ikt);
+  int32_t k3[4];
+  for (int l = 0; l < 4; l++) k3[l] = 3 * b->k[c + l];
+  springs4(hist, k3, &in.h0, &in.h1, &in.h2);
+  law4_out o;
+  law4(&in, sim->dt, &o);
+  _mm256_storeu_pd(b->hx + c, o.hx);
+  _mm256_storeu_pd(b->hy + c, o.hy);
+  _mm256_storeu_pd(b->hz + c, o.hz);
+  _mm256_storeu_pd(b->fx + c, o.fx);
+  _mm256_storeu_pd(b->fy + c, o.fy);
+  _mm256_storeu_pd(b->fz + c, o.fz);
+  _mm256_storeu_pd(b->qx + c, o.qx);
+  _mm256_storeu_pd(b->qy + c, o.qy);
+  _mm256_storeu_pd(b->qz + c, o.qz);
+}
+
+void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b) {
+  const int n4 = (b->n + 3) & ~3; /* the pads of wall_forces (forces.c) */
+  const size_t n = sim->p.n;
+  for (int c = 0; c < n4; c += 4) {
+    own4 o = {.i = b->i + c, .i0 = b->i[c]};
+    const __m128i d = sf_owners_offsets(_mm_loadu_si128((const __m128i *)(b->i + c)), _mm_set1_epi32(-1));
+    if (sf_owners_ok(d, o.i0, n)) {
+      o.sel = sf_owners_sel(d);
+      walls4(sim, hist, b, c, &o, 1);
+    } else {
+      o.sel = _mm256_setzero_si256();
+      walls4(sim, hist, b, c, &o, 0);
+    }
+  }
 }
 
 /* ---- the mixed-precision law, 8 contacts at a time (sf_forces_eval_mixed) ----

@@ -128,4 +128,39 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf
   }
 }
 
+/* The wall law over contacts c0 .. n - 1 of a wall batch (sf_forces_eval_walls), one at a
+ * time: the kinematics of particle i against a wall at rest. */
+static inline void sf_forces_eval_walls_body(const sf_sim *restrict sim, const sf_spring *restrict hist,
+                                             sf_wbatch *restrict b, const int c0) {
+  const sf_particles *p = &sim->p;
+  for (int c = c0; c < b->n; c++) {
+    const int32_t i = b->i[c], w = b->w[c], k3 = 3 * b->k[c];
+    const sf_wall *wall = &sim->walls[w];
+    sf_kin kin;
+    kin.dx = kin.dy = kin.dz = 0.0;
+    kin.vx = p->vx[i];
+    kin.vy = p->vy[i];
+    kin.vz = p->vz[i];
+    kin.px = p->px[i];
+    kin.py = p->py[i];
+    kin.pz = p->pz[i];
+    kin.sx = p->r[i] * p->wx[i];
+    kin.sy = p->r[i] * p->wy[i];
+    kin.sz = p->r[i] * p->wz[i];
+    kin.rsum = p->r[i];
+    kin.invm = p->invm[i];
+    double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
+    sf_contact_eval(&kin, wall->n[0], wall->n[1], wall->n[2], b->delta[c], &sim->wallp[w], sim->dt, h, f, tq);
+    b->hx[c] = h[0];
+    b->hy[c] = h[1];
+    b->hz[c] = h[2];
+    b->fx[c] = f[0];
+    b->fy[c] = f[1];
+    b->fz[c] = f[2];
+    b->qx[c] = tq[0];
+    b->qy[c] = tq[1];
+    b->qz[c] = tq[2];
+  }
+}
+
 #endif

@@ -16,3 +16,7 @@ __attribute__((noinline)) void sf_forces_eval_mixed(const sf_sim *sim, const sf_
   else
     sf_forces_eval_body_f(sim, pt, b, 0, 0);
 }
+
+__attribute__((noinline)) void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b) {
+  sf_forces_eval_walls_body(sim, hist, b, 0);
+}

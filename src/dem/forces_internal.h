@@ -59,6 +59,26 @@ void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
  * qzf). Same backends; all give the same bits. */
 void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b);
 
+/* Wall contacts are evaluated in batches as well (wall_forces in forces.c): the touching
+ * entries of a wall list in list order with their overlaps; the law writes force, torque per
+ * unit radius and spring into the batch, and wall_forces adds them in batch order. */
+#define SF_WBATCH 64
+#define SF_WBATCH_CAP (SF_WBATCH + 4)
+typedef struct sf_wbatch {
+  double delta[SF_WBATCH_CAP];
+  double hx[SF_WBATCH_CAP], hy[SF_WBATCH_CAP], hz[SF_WBATCH_CAP];
+  double fx[SF_WBATCH_CAP], fy[SF_WBATCH_CAP], fz[SF_WBATCH_CAP];
+  double qx[SF_WBATCH_CAP], qy[SF_WBATCH_CAP], qz[SF_WBATCH_CAP];
+  int32_t i[SF_WBATCH_CAP], w[SF_WBATCH_CAP], k[SF_WBATCH_CAP];
+  int n;
+} sf_wbatch;
+
+/* The wall law for the batch's contacts (b->n > 0, padded to a multiple of 4 with copies of
+ * the last, which a vector law may evaluate too): sf_contact_eval with particle i's kinematics,
+ * wall w's normal and parameters and the spring hist[3 k .. 3 k + 2]. Same backends as
+ * sf_forces_eval; all give the same bits. */
+void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b);
+
 /* Evaluate the batch's contacts and scatter forces, torques and springs in batch order;
  * empties the batch. */
 void sf_forces_flush(sf_sim *sim, sf_cbatch *b);
