@@ -165,6 +165,31 @@ static inline __attribute__((always_inline)) void law4(const law4_in *restrict i
   o->qz = _mm256_xor_pd(SUB(MUL(nx, fty), MUL(ny, ftx)), sign);
 }
 
+/* The law's results at h, f and q (the x, y and z arrays of a pair or wall batch at the
+ * group's first contact). */
+static inline void law4_store(const law4_out *o, double *hx, double *fx, double *qx, double *hy, double *fy, double *qy,
+                              double *hz, double *fz, double *qz) {
+  _mm256_storeu_pd(hx, o->hx);
+  _mm256_storeu_pd(hy, o->hy);
+  _mm256_storeu_pd(hz, o->hz);
+  _mm256_storeu_pd(fx, o->fx);
+  _mm256_storeu_pd(fy, o->fy);
+  _mm256_storeu_pd(fz, o->fz);
+  _mm256_storeu_pd(qx, o->qx);
+  _mm256_storeu_pd(qy, o->qy);
+  _mm256_storeu_pd(qz, o->qz);
+}
+
+/* The first particles of the 4 lanes at i (of n particles): *cons is 1 when they are 4
+ * consecutive ones (forces_avx2_owners.h), with the lanes' permutation. */
+static inline own4 own4_of(const int32_t *i, size_t n, int *cons) {
+  own4 o = {.i = i, .i0 = i[0], .sel = _mm256_setzero_si256()};
+  const __m128i d = sf_owners_offsets(_mm_loadu_si128((const __m128i *)i), _mm_set1_epi32(-1));
+  *cons = sf_owners_ok(d, o.i0, n);
+  if (*cons) o.sel = sf_owners_sel(d);
+  return o;
+}
+
 /* Contacts c .. c + 3 of the batch: sf_forces_eval_body's lane code and sf_contact_eval,
  * operation by operation. */
 static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
@@ -197,15 +222,7 @@ static inline __attribute__((always_inline)) void eval4(const sf_sim *restrict s
                       nz, delta, h0, h1, h2, kfac, gfac, pp.kt, pp.gt, mu,   pp.ikt};
   law4_out o;
   law4(&in, sim->dt, &o);
-  _mm256_storeu_pd(b->hx + c, o.hx);
-  _mm256_storeu_pd(b->hy + c, o.hy);
-  _mm256_storeu_pd(b->hz + c, o.hz);
-  _mm256_storeu_pd(b->fx + c, o.fx);
-  _mm256_storeu_pd(b->fy + c, o.fy);
-  _mm256_storeu_pd(b->fz + c, o.fz);
-  _mm256_storeu_pd(b->qx + c, o.qx);
-  _mm256_storeu_pd(b->qy + c, o.qy);
-  _mm256_storeu_pd(b->qz + c, o.qz);
+  law4_store(&o, b->hx + c, b->fx + c, b->qx + c, b->hy + c, b->fy + c, b->qy + c, b->hz + c, b->fz + c, b->qz + c);
 }
 
 static inline __attribute__((always_inline)) void eval_all(const sf_sim *restrict sim, const sf_pairtab *restrict pt,
@@ -213,15 +230,12 @@ static inline __attribute__((always_inline)) void eval_all(const sf_sim *restric
   const int n4 = (b->n + 3) & ~3; /* the pads of sf_forces_flush */
   const size_t n = sim->p.n;
   for (int c = 0; c < n4; c += 4) {
-    own4 o = {.i = b->i + c, .i0 = b->i[c]};
-    const __m128i d = sf_owners_offsets(_mm_loadu_si128((const __m128i *)(b->i + c)), _mm_set1_epi32(-1));
-    if (sf_owners_ok(d, o.i0, n)) {
-      o.sel = sf_owners_sel(d);
+    int cons;
+    const own4 o = own4_of(b->i + c, n, &cons);
+    if (cons)
       eval4(sim, pt, b, c, uniform, &o, 1);
-    } else {
-      o.sel = _mm256_setzero_si256();
+    else
       eval4(sim, pt, b, c, uniform, &o, 0);
-    }
   }
 }
 
@@ -267,30 +281,19 @@ static inline __attribute__((always_inline)) void walls4(const sf_sim *restrict 
   springs4(hist, k3, &in.h0, &in.h1, &in.h2);
   law4_out o;
   law4(&in, sim->dt, &o);
-  _mm256_storeu_pd(b->hx + c, o.hx);
-  _mm256_storeu_pd(b->hy + c, o.hy);
-  _mm256_storeu_pd(b->hz + c, o.hz);
-  _mm256_storeu_pd(b->fx + c, o.fx);
-  _mm256_storeu_pd(b->fy + c, o.fy);
-  _mm256_storeu_pd(b->fz + c, o.fz);
-  _mm256_storeu_pd(b->qx + c, o.qx);
-  _mm256_storeu_pd(b->qy + c, o.qy);
-  _mm256_storeu_pd(b->qz + c, o.qz);
+  law4_store(&o, b->hx + c, b->fx + c, b->qx + c, b->hy + c, b->fy + c, b->qy + c, b->hz + c, b->fz + c, b->qz + c);
 }
 
 void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b) {
   const int n4 = (b->n + 3) & ~3; /* the pads of wall_forces (forces.c) */
   const size_t n = sim->p.n;
   for (int c = 0; c < n4; c += 4) {
-    own4 o = {.i = b->i + c, .i0 = b->i[c]};
-    const __m128i d = sf_owners_offsets(_mm_loadu_si128((const __m128i *)(b->i + c)), _mm_set1_epi32(-1));
-    if (sf_owners_ok(d, o.i0, n)) {
-      o.sel = sf_owners_sel(d);
+    int cons;
+    const own4 o = own4_of(b->i + c, n, &cons);
+    if (cons)
       walls4(sim, hist, b, c, &o, 1);
-    } else {
-      o.sel = _mm256_setzero_si256();
+    else
       walls4(sim, hist, b, c, &o, 0);
-    }
   }
 }
 

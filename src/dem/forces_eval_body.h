@@ -9,6 +9,21 @@
 #include "contact_kernel.h"
 #include "forces_internal.h"
 
+/* Contact c's spring h, force f and torque per unit radius tq into batch b (a pair or a wall
+ * batch: the same array names). */
+#define SF_BATCH_PUT(b, c, h, f, tq) \
+  do {                               \
+    (b)->hx[c] = (h)[0];             \
+    (b)->hy[c] = (h)[1];             \
+    (b)->hz[c] = (h)[2];             \
+    (b)->fx[c] = (f)[0];             \
+    (b)->fy[c] = (f)[1];             \
+    (b)->fz[c] = (f)[2];             \
+    (b)->qx[c] = (tq)[0];            \
+    (b)->qy[c] = (tq)[1];            \
+    (b)->qz[c] = (tq)[2];            \
+  } while (0)
+
 /* The contact law over a batch: every lane gathers its pair's kinematics straight from the
  * particle arrays (vector gathers), runs sf_contact_eval and stores force, torque per unit
  * radius and spring into the batch. */
@@ -61,15 +76,7 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_s
     const double rr = b->r2[c] * rinv;
     double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
     sf_contact_eval(&kin, kin.dx * rinv, kin.dy * rinv, kin.dz * rinv, kin.rsum - rr, &pp, dt, h, f, tq);
-    b->hx[c] = h[0];
-    b->hy[c] = h[1];
-    b->hz[c] = h[2];
-    b->fx[c] = f[0];
-    b->fy[c] = f[1];
-    b->fz[c] = f[2];
-    b->qx[c] = tq[0];
-    b->qy[c] = tq[1];
-    b->qz[c] = tq[2];
+    SF_BATCH_PUT(b, c, h, f, tq);
   }
 }
 
@@ -151,15 +158,7 @@ static inline void sf_forces_eval_walls_body(const sf_sim *restrict sim, const s
     kin.invm = p->invm[i];
     double h[3] = {hist[k3], hist[k3 + 1], hist[k3 + 2]}, f[3], tq[3];
     sf_contact_eval(&kin, wall->n[0], wall->n[1], wall->n[2], b->delta[c], &sim->wallp[w], sim->dt, h, f, tq);
-    b->hx[c] = h[0];
-    b->hy[c] = h[1];
-    b->hz[c] = h[2];
-    b->fx[c] = f[0];
-    b->fy[c] = f[1];
-    b->fz[c] = f[2];
-    b->qx[c] = tq[0];
-    b->qy[c] = tq[1];
-    b->qz[c] = tq[2];
+    SF_BATCH_PUT(b, c, h, f, tq);
   }
 }
 
