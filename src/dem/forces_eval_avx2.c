@@ -5,11 +5,14 @@
  * 22 gathers per contact), and that loop was 41 % of a heap run's samples (perf record, the
  * W = 50 d_l c_inlet 0.2 heap of the scale study at t = 3.6 s, 1 thread). Here 4 contacts go
  * at a time: each lane's particle data is read by scalar loads (vgatherdpd is microcoded on
- * AMD Zen 1 and 2, see forces_scan_avx2.c), and sf_contact_eval's operations are written out
- * as 4-lane intrinsics in exactly its order, with its selects as blends: no FMA (CMake
- * compiles the kernels with -ffp-contract=off), the same correctly rounded sqrt and
- * divisions, negation as a sign flip. So every lane gives the bits of the scalar loop, which
- * does the last n mod 4 contacts (tests/bitwise/compare and the physics tests check it). */
+ * AMD Zen 1 and 2, and slower than lane loads on Zen 5 too, bench/README.md, session 18), the
+ * first particle's by one vector load and a permutation when the 4 lanes' first particles are
+ * consecutive (forces_avx2_owners.h), and sf_contact_eval's operations are written out as
+ * 4-lane intrinsics in exactly its order (law4, shared with the wall law), with its selects as
+ * blends: no FMA (CMake compiles the kernels with -ffp-contract=off), the same correctly
+ * rounded sqrt and divisions, negation as a sign flip. So every lane gives the bits of the
+ * scalar loop (tests/bitwise/compare and the physics tests check it); the batch comes padded to
+ * whole vectors (sf_cbatch_pad), so no contact is left to a scalar remainder. */
 #include <float.h>
 #include <immintrin.h>
 

@@ -4,7 +4,8 @@
  *
  * The flat loop of forces_scan_avx512.c on AVX2: the entries 4 at a time across particle
  * boundaries (own gives each entry's i), the positions read lane by lane
- * (scalar loads: vgatherdpd measured slower here, see gather4), the same operations in the
+ * (scalar loads: vgatherdpd measured slower here, see gather4; the owners' by one vector load
+ * and a permutation when they are 4 consecutive particles, forces_avx2_owners.h), the same operations in the
  * same order as the scalar scan (no FMA: CMake compiles the kernels with
  * -ffp-contract=off), so both give the same bits. AVX2 has neither mask registers nor
  * compress: the last group's lanes are loaded with _mm_maskload_epi32 (its unused lanes read
