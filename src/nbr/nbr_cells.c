@@ -194,12 +194,13 @@ sf_status sf_nbr_order_cells(sf_nbr *nb, const sf_particles *p, const sf_nbr_box
  * copied into the compact table, so the old spring array is dead until the new springs are
  * written after the listing: the packed positions borrow it when it is large enough. */
 static sf_status alloc_packed(sf_nbr *nb, size_t n) {
-  SF_CHECK(sf_nbr_grow((void **)&nb->sidx, &nb->sidxcap, n + 1, sizeof(int32_t)));
-  if (nb->hist && 3 * nb->entcap * sizeof(sf_spring) >= 4 * (n + 1) * sizeof(float)) {
+  const size_t slots = n + 1 + SF_NBR_SCAN_SLACK; /* the vector scan's last group reads past the end */
+  SF_CHECK(sf_nbr_grow((void **)&nb->sidx, &nb->sidxcap, slots, sizeof(int32_t)));
+  if (nb->hist && 3 * nb->entcap * sizeof(sf_spring) >= 4 * slots * sizeof(float)) {
     nb->spos = (float *)nb->hist;
     nb->spos_owned = 0;
   } else {
-    nb->spos = sf_calloc(4 * (n + 1), sizeof(float));
+    nb->spos = sf_calloc(4 * slots, sizeof(float));
     nb->spos_owned = 1;
     if (!nb->spos) return SF_ERROR(SF_ENOMEM, "out of memory (cell lists)");
   }

@@ -357,6 +357,12 @@ static inline int32_t sf_nbr_xwfirst(const sf_nbr *nb, size_t i) {
 /* nbr_walls.c: the wall candidate list, springs carried over. */
 sf_status sf_nbr_walls_build(sf_nbr *nb, const sf_particles *p, const sf_wall *walls, int nwalls);
 
+/* Slots of room a candidate scan may write past a span's candidates (a vector scan's last,
+ * masked group stores a whole vector), and slots the packed species grids have past their last
+ * particle (that group's loads); sf_nbr_list_one_impl scans a span only with that much room,
+ * else takes the counting loop (the same entries). */
+#define SF_NBR_SCAN_SLACK 3
+
 /* The listing of one particle i (nbr_list_one.h, instantiated with the scalar candidate scan
  * in nbr_scan_scalar.c, the AVX2 one in nbr_scan_avx2.c or the AVX-512 one in
  * nbr_scan_avx512.c; CMake links one): its neighbours into out (at most cap written); returns

@@ -157,7 +157,7 @@ static inline __attribute__((always_inline)) int32_t sf_nbr_list_one_impl(const 
         sp.tag = (uint32_t)((w[0] + 1) * 9 + (w[1] + 1) * 3 + (w[2] + 1)) << SF_NBR_CODE_SHIFT;
         sp.k0 = k0;
         sp.k1 = k1;
-        if (cnt + (k1 - k0) <= cap)
+        if (cnt + (k1 - k0) + SF_NBR_SCAN_SLACK <= cap)
           cnt += scan(&sp, out + cnt);
         else
           cnt = sf_nbr_scan_count(&sp, out, cnt, cap);
