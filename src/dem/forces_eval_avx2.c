@@ -304,7 +304,7 @@ void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b
  * Each lane's two operand rows of sim->kin32 come in by one vector load each (32 and 16 bytes)
  * and are transposed into 8-lane vectors; the pair geometry and the spring, stored in double,
  * are converted (cvtpd2ps rounds as the scalar casts do); then sf_contact_eval_f operation by
- * operation, as eval4 does for sf_contact_eval. The scalar loop does the last n mod 8. */
+ * operation, as eval4 does for sf_contact_eval; the batch comes padded to whole vectors. */
 
 #define ADDF _mm256_add_ps
 #define SUBF _mm256_sub_ps

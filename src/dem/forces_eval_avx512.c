@@ -5,18 +5,18 @@
 
 __attribute__((noinline)) void sf_forces_eval(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
   if (pt->uniform)
-    sf_forces_eval_body(sim, pt, b, 0, 1);
+    sf_forces_eval_body(sim, pt, b, 1);
   else
-    sf_forces_eval_body(sim, pt, b, 0, 0);
+    sf_forces_eval_body(sim, pt, b, 0);
 }
 
 __attribute__((noinline)) void sf_forces_eval_mixed(const sf_sim *sim, const sf_pairtab *pt, sf_cbatch *b) {
   if (pt->uniform)
-    sf_forces_eval_body_f(sim, pt, b, 0, 1);
+    sf_forces_eval_body_f(sim, pt, b, 1);
   else
-    sf_forces_eval_body_f(sim, pt, b, 0, 0);
+    sf_forces_eval_body_f(sim, pt, b, 0);
 }
 
 __attribute__((noinline)) void sf_forces_eval_walls(const sf_sim *sim, const sf_spring *hist, sf_wbatch *b) {
-  sf_forces_eval_walls_body(sim, hist, b, 0);
+  sf_forces_eval_walls_body(sim, hist, b);
 }

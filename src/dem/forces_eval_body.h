@@ -1,6 +1,6 @@
-/* The contact law over a batch, entries c0 .. n - 1, as one straight-line loop (included by
- * the sf_forces_eval backends: forces_eval_scalar.c, forces_eval_avx512.c, and
- * forces_eval_avx2.c for what its 4-wide loop leaves). */
+/* The contact law over a batch, as one straight-line loop (included by the sf_forces_eval
+ * backends forces_eval_scalar.c and forces_eval_avx512.c; forces_eval_avx2.c takes every
+ * contact in whole vectors of a padded batch and uses only the shared declarations). */
 #ifndef SEGFLUX_FORCES_EVAL_BODY_H
 #define SEGFLUX_FORCES_EVAL_BODY_H
 
@@ -31,8 +31,7 @@
  * gathered per lane (the same values, so the same bits). */
 static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_sim *restrict sim,
                                                                       const sf_pairtab *restrict pt,
-                                                                      sf_cbatch *restrict b, const int c0,
-                                                                      const int uniform) {
+                                                                      sf_cbatch *restrict b, const int uniform) {
   const sf_particles *p = &sim->p;
   const double *restrict vx = p->vx, *restrict vy = p->vy, *restrict vz = p->vz;
   const double *restrict wx = p->wx, *restrict wy = p->wy, *restrict wz = p->wz;
@@ -44,7 +43,7 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_s
   /* read before the loop: GCC 12 does not vectorise it when they are loaded inside */
   const double kfac0 = pt->kfac[0], gfac0 = pt->gfac[0], kt0 = pt->kt[0], gt0 = pt->gt[0];
   const double mu0 = pt->mu[0], ikt0 = pt->ikt[0];
-  for (int c = c0; c < n; c++) {
+  for (int c = 0; c < n; c++) {
     const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = uniform ? 0 : b->pp[c];
     const double im = invm[i] + invm[j];
     /* two fixed particles (one just stuck): a lane with zero stiffness, damping and friction */
@@ -80,19 +79,18 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body(const sf_s
   }
 }
 
-/* The mixed-precision law over entries c0 .. n - 1 (sf_forces_eval_mixed): each lane reads its
+/* The mixed-precision law over the batch (sf_forces_eval_mixed): each lane reads its
  * pair's two operand rows (sf_kin32), converts the pair geometry and the spring to single
  * precision, runs sf_contact_eval_f and stores spring, force and torque per unit radius into
  * the batch's single-precision arrays. */
 static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf_sim *restrict sim,
                                                                         const sf_pairtab *restrict pt,
-                                                                        sf_cbatch *restrict b, const int c0,
-                                                                        const int uniform) {
+                                                                        sf_cbatch *restrict b, const int uniform) {
   const float *restrict ka = sim->kin32.a, *restrict kb = sim->kin32.b;
   const sf_spring *restrict hist = b->hist;
   const float dt = (float)sim->dt;
   const int n = b->n;
-  for (int c = c0; c < n; c++) {
+  for (int c = 0; c < n; c++) {
     const int32_t i = b->i[c], j = b->j[c], k3 = 3 * b->k[c], q = uniform ? 0 : b->pp[c];
     const float *restrict ai = ka + 8 * (size_t)i, *restrict aj = ka + 8 * (size_t)j;
     const float *restrict bi = kb + 4 * (size_t)i, *restrict bj = kb + 4 * (size_t)j;
@@ -135,12 +133,12 @@ static inline __attribute__((always_inline)) void sf_forces_eval_body_f(const sf
   }
 }
 
-/* The wall law over contacts c0 .. n - 1 of a wall batch (sf_forces_eval_walls), one at a
+/* The wall law over the contacts of a wall batch (sf_forces_eval_walls), one at a
  * time: the kinematics of particle i against a wall at rest. */
 static inline void sf_forces_eval_walls_body(const sf_sim *restrict sim, const sf_spring *restrict hist,
-                                             sf_wbatch *restrict b, const int c0) {
+                                             sf_wbatch *restrict b) {
   const sf_particles *p = &sim->p;
-  for (int c = c0; c < b->n; c++) {
+  for (int c = 0; c < b->n; c++) {
     const int32_t i = b->i[c], w = b->w[c], k3 = 3 * b->k[c];
     const sf_wall *wall = &sim->walls[w];
     sf_kin kin;
